@@ -1,0 +1,26 @@
+"""Exact piecewise-isometry (eps = 0) model of the biaxial spherical tumbler.
+
+Atoms are convex spherical polygons bounded by great-circle arcs, cut and
+shuffled exactly over the real cyclotomic field of the protocol's angles.
+"""
+
+from .angles import format_degrees, parse_degrees
+from .field import FieldElement, RealCyclotomicField, field_for_angles
+from .predicates import LazyVec, orient, predicate_stats, reset_predicate_stats, side
+from .protocol import Action, Protocol
+from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
+                      forward, half_map, inverse, itinerary, validate_points)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "__version__",
+    # angles and protocol
+    "parse_degrees", "format_degrees", "Protocol", "Action",
+    # exact arithmetic and predicates
+    "RealCyclotomicField", "FieldElement", "field_for_angles",
+    "LazyVec", "orient", "side", "predicate_stats", "reset_predicate_stats",
+    # the map
+    "forward", "inverse", "half_map", "action_map", "action_inverse",
+    "exact_forward", "exact_inverse", "exact_half_map", "itinerary", "validate_points",
+]

@@ -1,0 +1,63 @@
+"""The ``tumbler`` command line: one entry point, a subcommand per job.
+
+Each package registers its subcommands through a private ``_cli`` module
+exposing ``register(subparsers)``; heavy imports happen only when a
+subcommand runs, so ``tumbler --help`` is fast.  User errors (bad angles,
+files, ranges) print one readable line and exit with status 2; Ctrl-C exits
+with status 130 and never leaves a partial result file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import sys
+
+__all__ = ["main", "build_parser"]
+
+_PACKAGES = ("pwi_geom._cli_cells", "flowing_layer._cli", "diffusion._cli", "pwi_geom._cli_reproduce")
+
+
+class UserError(Exception):
+    """An error caused by the input, reported as one line without traceback."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from . import __version__
+
+    parser = argparse.ArgumentParser(
+        prog="tumbler",
+        description="Mixing in a half-filled spherical tumbler rotated about two axes: "
+                    "exact piecewise-isometry cells, flowing-layer model, collisional diffusion.",
+    )
+    parser.add_argument("--version", action="version", version=f"tumbler {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for modname in _PACKAGES:
+        try:
+            mod = importlib.import_module(modname)
+        except ModuleNotFoundError as exc:  # a package not built yet
+            if exc.name != modname:
+                raise
+            continue
+        mod.register(sub)
+    return parser
+
+
+def main(argv=None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        rc = args.func(args)
+    except KeyboardInterrupt:
+        print("tumbler: interrupted", file=sys.stderr)
+        return 130
+    except (UserError, ValueError, TypeError, OSError) as exc:
+        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
+        return 2
+    return int(rc or 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

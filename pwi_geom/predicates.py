@@ -1,0 +1,163 @@
+"""Geometric predicates: float64 with a rigorous error bound, exact fallback.
+
+Vectors (points as rays, great circles as normals) are :class:`LazyVec`: a
+float64 approximation of the *unit* vector, a bound ``err`` on the Euclidean
+norm of its error, and a way to obtain the exact vector over the protocol's
+field (computed on first need and cached).  A predicate first evaluates in
+float64; if the magnitude exceeds the error bound (input errors propagated
+through the multilinear form plus the rounding of the evaluation) the sign is
+proven and returned.  Otherwise the exact vectors are formed and the sign is
+decided exactly.  The counts of both paths are in :func:`predicate_stats`.
+
+>>> from pwi_geom.field import RealCyclotomicField
+>>> K = RealCyclotomicField(4)
+>>> x = LazyVec.from_exact((K(1), K(0), K(0)))
+>>> y = LazyVec.from_exact((K(0), K(1), K(0)))
+>>> orient(x, y, LazyVec.from_exact((K(0), K(0), K(1))))
+1
+>>> orient(x, y, LazyVec.from_exact((K(1), K(1), K(0))))   # degenerate: exact zero
+0
+"""
+
+from __future__ import annotations
+
+import math
+
+__all__ = [
+    "LazyVec", "orient", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
+    "exact_dot", "exact_cross", "exact_det",
+]
+
+_U = 2.0 ** -53
+# rounding of a 3x3 determinant (cross then dot) of vectors of norm <= 1+d:
+# at most gamma_4 times the sum of the six |triple products|, each <= (1+d)^3.
+_DET_ROUND = 6 * 4.5 * _U
+_DOT_ROUND = 3 * 3.5 * _U
+
+_STATS = {"float": 0, "exact": 0}
+
+
+def predicate_stats() -> dict:
+    """Counts of predicate evaluations decided in float64 and exactly.
+
+    Returns a dict with ``float``, ``exact``, ``total`` and ``exact_share``.
+    """
+    tot = _STATS["float"] + _STATS["exact"]
+    return {"float": _STATS["float"], "exact": _STATS["exact"], "total": tot,
+            "exact_share": (_STATS["exact"] / tot) if tot else 0.0}
+
+
+def reset_predicate_stats() -> None:
+    _STATS["float"] = 0
+    _STATS["exact"] = 0
+
+
+def exact_dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def exact_cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+def exact_det(a, b, c):
+    return exact_dot(a, exact_cross(b, c))
+
+
+def sign_dot(a, b) -> int:
+    """Exact sign of ``a . b`` for exact 3-vectors (counted as exact)."""
+    _STATS["exact"] += 1
+    return exact_dot(a, b).sign()
+
+
+class LazyVec:
+    """A direction with a float64 unit approximation and a lazy exact value.
+
+    Parameters
+    ----------
+    approx : tuple of 3 floats
+        Approximation of the unit vector in the direction of the exact vector.
+    err : float
+        Bound on ``|approx - exact/|exact||`` (Euclidean).
+    thunk : callable returning a 3-tuple of field elements, or None
+        Computes the exact vector (any positive multiple).
+    exact : 3-tuple of field elements, optional
+        Exact value if already known.
+    """
+
+    __slots__ = ("approx", "err", "_thunk", "_exact")
+
+    def __init__(self, approx, err, thunk=None, exact=None):
+        self.approx = approx
+        self.err = err
+        self._thunk = thunk
+        self._exact = exact
+
+    @classmethod
+    def from_exact(cls, v) -> "LazyVec":
+        """Build from an exact vector; the float part is certified with arb."""
+        balls = [x.accurate_ball(60) for x in v]
+        mids = [float(b.mid()) for b in balls]
+        n = math.sqrt(mids[0] ** 2 + mids[1] ** 2 + mids[2] ** 2)
+        if n == 0.0:
+            raise ValueError("zero vector")
+        rad = math.sqrt(sum(float(b.rad()) ** 2 for b in balls))
+        # error of normalising an approximation with absolute error rad:
+        # |u - v/|v|| <= 2 |u|v| - v| / |v|, plus rounding.
+        approx = (mids[0] / n, mids[1] / n, mids[2] / n)
+        err = 2.0 * (rad + 4 * _U * n) / max(n - rad, 1e-300) + 8 * _U
+        return cls(approx, err, exact=tuple(v))
+
+    @property
+    def exact(self):
+        if self._exact is None:
+            self._exact = self._thunk()
+            self._thunk = None
+        return self._exact
+
+    def __neg__(self):
+        a = self.approx
+        ex = self._exact
+        th = self._thunk
+        if ex is not None:
+            return LazyVec((-a[0], -a[1], -a[2]), self.err, exact=tuple(-x for x in ex))
+        return LazyVec((-a[0], -a[1], -a[2]), self.err, thunk=lambda: tuple(-x for x in self.exact))
+
+    def __repr__(self):
+        return f"LazyVec(({self.approx[0]:.6g}, {self.approx[1]:.6g}, {self.approx[2]:.6g}), err={self.err:.2g})"
+
+
+def orient(a: LazyVec, b: LazyVec, c: LazyVec) -> int:
+    """Sign of ``det(a, b, c) = a . (b x c)`` (exact)."""
+    ax, ay, az = a.approx
+    bx, by, bz = b.approx
+    cx, cy, cz = c.approx
+    d = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
+    e = a.err + b.err + c.err
+    g = 1.0 + e
+    bound = e * g * g * 1.01 + _DET_ROUND * g * g * g
+    if d > bound:
+        _STATS["float"] += 1
+        return 1
+    if d < -bound:
+        _STATS["float"] += 1
+        return -1
+    _STATS["exact"] += 1
+    return exact_det(a.exact, b.exact, c.exact).sign()
+
+
+def side(n: LazyVec, p: LazyVec) -> int:
+    """Sign of ``n . p`` (exact)."""
+    ax, ay, az = n.approx
+    bx, by, bz = p.approx
+    d = ax * bx + ay * by + az * bz
+    e = n.err + p.err
+    bound = e * (1.0 + e) * 1.01 + _DOT_ROUND * (1.0 + e) ** 2
+    if d > bound:
+        _STATS["float"] += 1
+        return 1
+    if d < -bound:
+        _STATS["float"] += 1
+        return -1
+    _STATS["exact"] += 1
+    return exact_dot(n.exact, p.exact).sign()

@@ -1,0 +1,229 @@
+"""The piecewise isometry ``f = W o U`` on the lower hemisphere.
+
+Two implementations of the same map:
+
+* exact, on points given as 3-tuples of field elements (rays: any positive
+  multiple represents the same point), deciding every piece by an exact sign;
+* float64, vectorised over arrays of shape ``(n, 3)`` of unit vectors, for
+  plotting and sampling.
+
+Ownership: for an action with cut normal ``n``, piece 0 is ``n.p > 0`` and
+piece 1 (which owns the cut) is ``n.p <= 0``.  The inverse of an action uses
+the image pieces: image of piece 1 is ``m.q > 0`` and image of piece 0 is
+``m.q <= 0`` with ``m = sin(theta) D - sigma cos(theta) E``; on the rim the
+two halves of a chord are identified (the jump), so ``f^-1 o f`` is the
+identity except on the preimages of the upstream half rim, where it returns
+the identified point.
+
+Examples
+--------
+>>> import numpy as np
+>>> from pwi_geom import Protocol
+>>> p = Protocol(90, 90)
+>>> q = np.array([[1.0, -1.0, 1.0]]) / np.sqrt(3)
+>>> np.round(forward(p, q, 2), 12).tolist() == np.round(q, 12).tolist()
+True
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .predicates import sign_dot
+
+__all__ = [
+    "forward", "inverse", "half_map", "action_map", "action_inverse",
+    "exact_forward", "exact_inverse", "exact_half_map", "exact_action",
+    "exact_action_inverse", "itinerary", "validate_points",
+]
+
+_SPHERE_TOL = 1e-9
+
+
+def validate_points(points, name: str = "points") -> np.ndarray:
+    """Check a float array of points on the lower unit hemisphere.
+
+    Accepts shape ``(3,)`` or ``(n, 3)``; returns a float64 ``(n, 3)`` array.
+    Raises ``ValueError`` naming the problem (shape, NaN, off the sphere,
+    above the free surface ``y = 0``).
+    """
+    a = np.asarray(points, dtype=float)
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} contains NaN or infinite coordinates")
+    r = np.linalg.norm(a, axis=1)
+    bad = np.abs(r - 1) > _SPHERE_TOL
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} must lie on the unit sphere (|p| = 1 within {_SPHERE_TOL}); "
+                         f"point {i} has |p| = {r[i]!r}")
+    if np.any(a[:, 1] > _SPHERE_TOL):
+        i = int(np.argmax(a[:, 1]))
+        raise ValueError(f"{name} must lie in the lower hemisphere y <= 0 (the bed); "
+                         f"point {i} has y = {a[i, 1]!r}")
+    return a
+
+
+def _apply_action_float(act, pts):
+    if act.identity:
+        return pts.copy()
+    s = pts @ act.cut_normal
+    out = pts @ act.rotation.T
+    one = s <= 0
+    if np.any(one):
+        out[one] = pts[one] @ act.flipped.T
+    return out
+
+
+def _inverse_normal(act):
+    D, E = act.downstream, act.E
+    st, ct = np.sin(act.theta), np.cos(act.theta)
+    return st * D - act.sigma * ct * E
+
+
+def _apply_action_inverse_float(act, pts):
+    if act.identity:
+        return pts.copy()
+    m = _inverse_normal(act)
+    s = pts @ m
+    out = pts @ act.rotation  # R^-1 = R^T: rows p @ R
+    one = s > 0
+    if np.any(one):
+        out[one] = pts[one] @ act.flipped
+    return out
+
+
+def action_map(protocol, points, which: str = "U", *, validate: bool = True) -> np.ndarray:
+    """Apply one action (``"U"`` or ``"W"``) to float points, shape ``(n, 3)``."""
+    pts = validate_points(points) if validate else np.asarray(points, float)
+    return _apply_action_float(protocol.actions[_which(which)], pts)
+
+
+def action_inverse(protocol, points, which: str = "U", *, validate: bool = True) -> np.ndarray:
+    """Inverse of one action on float points."""
+    pts = validate_points(points) if validate else np.asarray(points, float)
+    return _apply_action_inverse_float(protocol.actions[_which(which)], pts)
+
+
+def _which(which):
+    if which not in ("U", "W"):
+        raise ValueError(f"which must be 'U' or 'W', got {which!r}")
+    return 0 if which == "U" else 1
+
+
+def _check_n(n):
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
+        raise ValueError(f"n (number of iterations) must be a non-negative integer, got {n!r}")
+    return int(n)
+
+
+def half_map(protocol, points) -> np.ndarray:
+    """The half iteration U on float points."""
+    return action_map(protocol, points, "U")
+
+
+def forward(protocol, points, n: int = 1) -> np.ndarray:
+    """``f^n`` on float points of shape ``(3,)`` or ``(n, 3)``."""
+    n = _check_n(n)
+    pts = validate_points(points)
+    U, W = protocol.actions
+    for _ in range(n):
+        pts = _apply_action_float(W, _apply_action_float(U, pts))
+    return pts
+
+
+def inverse(protocol, points, n: int = 1) -> np.ndarray:
+    """``f^-n`` on float points."""
+    n = _check_n(n)
+    pts = validate_points(points)
+    U, W = protocol.actions
+    for _ in range(n):
+        pts = _apply_action_inverse_float(U, _apply_action_inverse_float(W, pts))
+    return pts
+
+
+# -- exact ------------------------------------------------------------------
+def _matvec(M, v):
+    return tuple(M[i][0] * v[0] + M[i][1] * v[1] + M[i][2] * v[2] for i in range(3))
+
+
+def _matTvec(M, v):
+    return tuple(M[0][i] * v[0] + M[1][i] * v[1] + M[2][i] * v[2] for i in range(3))
+
+
+def _exact_point(protocol, p):
+    K = protocol.field
+    if len(p) != 3:
+        raise ValueError(f"an exact point must have 3 coordinates, got {len(p)}")
+    v = tuple(K(x) for x in p)
+    if all(x.is_zero() for x in v):
+        raise ValueError("an exact point (ray) must not be the zero vector")
+    if v[1].sign() > 0:
+        raise ValueError("an exact point must lie in the lower hemisphere y <= 0 (the bed)")
+    return v
+
+
+def exact_action(protocol, p, which: str = "U", *, piece: list | None = None):
+    """Apply one action exactly to a ray ``p`` (3 field elements).
+
+    If ``piece`` is a list, the piece index used (0 or 1) is appended.
+    """
+    act = protocol.exact_actions[_which(which)]
+    if act.identity:
+        if piece is not None:
+            piece.append(0)
+        return tuple(p)
+    s = sign_dot(act.cut_normal, p)
+    k = 0 if s > 0 else 1
+    if piece is not None:
+        piece.append(k)
+    return _matvec(act.rotation if k == 0 else act.flipped, p)
+
+
+def exact_action_inverse(protocol, p, which: str = "U"):
+    act = protocol.exact_actions[_which(which)]
+    if act.identity:
+        return tuple(p)
+    K = protocol.field
+    st, ct = K.sin_deg(act.theta_deg), K.cos_deg(act.theta_deg)
+    m = tuple(st * act.downstream[i] - act.sigma * ct * act.E[i] for i in range(3))
+    s = sign_dot(m, p)
+    return _matTvec(act.flipped if s > 0 else act.rotation, p)
+
+
+def exact_half_map(protocol, p):
+    """U exactly on one ray."""
+    return exact_action(protocol, _exact_point(protocol, p), "U")
+
+
+def exact_forward(protocol, p, n: int = 1):
+    """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
+    n = _check_n(n)
+    v = _exact_point(protocol, p)
+    for _ in range(n):
+        v = exact_action(protocol, exact_action(protocol, v, "U"), "W")
+    return v
+
+
+def exact_inverse(protocol, p, n: int = 1):
+    """``f^-n`` exactly on one ray."""
+    n = _check_n(n)
+    v = _exact_point(protocol, p)
+    for _ in range(n):
+        v = exact_action_inverse(protocol, exact_action_inverse(protocol, v, "W"), "U")
+    return v
+
+
+def itinerary(protocol, p, n: int) -> tuple[int, ...]:
+    """Exact itinerary of a ray over ``n`` iterations: the piece (0/1) of
+    each half step, length ``2 n``."""
+    n = _check_n(n)
+    v = _exact_point(protocol, p)
+    word: list[int] = []
+    for _ in range(n):
+        v = exact_action(protocol, v, "U", piece=word)
+        v = exact_action(protocol, v, "W", piece=word)
+    return tuple(word)
