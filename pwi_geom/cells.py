@@ -1,0 +1,470 @@
+"""Periodic cells of the piecewise isometry, found exactly.
+
+Method
+------
+A cell ``C`` of period ``p`` has one itinerary ``w^inf`` with ``w`` a
+primitive word of ``p`` iterations, so it lies in the atom ``A_w`` of
+``f^p``, on which ``f^p`` is one rotation ``R``.  Its centre is the fixed
+point ``c`` of ``R`` in the lower hemisphere, and ``c`` lies in the interior
+of ``A_w``.  Conversely, if the fixed point of ``R_w`` is interior to
+``A_w``, the set of points with itinerary ``w^inf`` is
+``K = intersection of R^j(A_w)`` over ``j >= 0``:
+
+* ``R`` of infinite order (angle an irrational multiple of pi): ``K`` is the
+  disc about ``c`` of radius ``dist(c, boundary of A_w)``: ``sin^2 r`` is the
+  minimum over the edges ``m`` of ``A_w`` of ``(m.c)^2 / (c.c)``, an element
+  of the field, so ``r = asin(sqrt(X))`` exactly;
+* ``R`` of finite order ``m``: ``K`` is the polygon ``cap_{j<m} R^j(A_w)``.
+
+The partition is refined level by level up to ``max_period``; atoms of
+certified area below ``min_area`` are dropped (they cannot hold a cell of
+that area).  Hence the result is **complete for every cell of period
+<= max_period and area >= min_area**; cells smaller than ``min_area`` that
+happen to be found are reported too but are not claimed complete.  Every
+combinatorial decision (containment of ``c``, finite order, which edge is
+nearest) is exact or float-with-proof; the areas are certified intervals.
+
+Examples
+--------
+>>> from pwi_geom import Protocol
+>>> cs = find_cells(Protocol(90, 90), max_period=3)
+>>> [(c.period, c.shape, c.rotation_order) for c in cs]
+[(2, 'polygon', 3), (2, 'polygon', 3), (2, 'polygon', 3), (2, 'polygon', 3)]
+>>> import math; all(abs(c.area_float - math.pi / 2) < 1e-12 for c in cs)
+True
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from fractions import Fraction
+
+import numpy as np
+from flint import arb
+
+from .field import _Precision
+from .partition import Partition, _exact_mul
+from .polygon import SphericalPolygon
+from .predicates import LazyVec, exact_cross, exact_dot
+
+__all__ = ["Cell", "CellSearch", "find_cells", "coverage_upper"]
+
+
+@dataclass(eq=False)
+class Cell:
+    """A periodic cell.
+
+    Attributes
+    ----------
+    period : int
+        Least ``p`` with ``f^p(C) = C``.
+    orbit : int
+        Label shared by the cells of one orbit (``0, 1, ...``).
+    word : tuple of int
+        Itinerary over one period (piece of each half step).
+    center : tuple of FieldElement
+        Exact periodic point (a ray; any positive multiple).
+    center_float : ndarray (3,)
+        Unit vector of the periodic point.
+    rotation_cos : FieldElement
+        Exact ``cos`` of the rotation angle of ``f^p`` about the centre.
+    rotation_deg : float
+        Rotation angle (degrees, in ``(-180, 180]``, right-handed about the
+        centre as an outward vector).
+    rotation_fraction : Fraction or None
+        Angle as a fraction of a full turn when it is a rational multiple of
+        pi (finite order), else None.
+    rotation_order : int or None
+        Order of ``f^p`` on the cell (None for irrational rotations).
+    shape : str
+        ``"disc"`` or ``"polygon"``.
+    radius_sin2 : FieldElement or None
+        Discs: ``sin^2`` of the angular radius (exact).
+    radius_float : float or None
+        Discs: angular radius in radians.
+    polygon : SphericalPolygon or None
+        Polygons: the cell (exact normals).
+    area_interval : (float, float)
+        Certified enclosure of the area (steradians).
+    """
+
+    period: int
+    orbit: int
+    word: tuple
+    center: tuple
+    center_float: np.ndarray
+    rotation_cos: object
+    rotation_deg: float
+    rotation_fraction: Fraction | None
+    rotation_order: int | None
+    shape: str
+    radius_sin2: object = None
+    radius_float: float | None = None
+    polygon: SphericalPolygon | None = None
+    area_interval: tuple = (0.0, 0.0)
+    _sin_sign: int = field(default=1, repr=False)
+
+    @property
+    def area_float(self) -> float:
+        lo, hi = self.area_interval
+        return 0.5 * (lo + hi)
+
+    @property
+    def radius_deg(self) -> float | None:
+        return None if self.radius_float is None else math.degrees(self.radius_float)
+
+    def vertices_float(self) -> np.ndarray:
+        """Polygon vertices (unit vectors), empty for discs."""
+        if self.polygon is None:
+            return np.zeros((0, 3))
+        return np.array(self.polygon.vertices_float())
+
+    def contains(self, points) -> np.ndarray:
+        """Vectorised float membership test for unit vectors ``(n, 3)``
+        (interior of the cell; for sampling and tracer bookkeeping)."""
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if pts.shape[-1] != 3:
+            raise ValueError(f"points must have shape (n, 3), got {np.shape(points)}")
+        nrm = np.linalg.norm(pts, axis=1)
+        u = pts / np.where(nrm > 0, nrm, 1)[:, None]
+        if self.shape == "disc":
+            return u @ self.center_float > math.cos(self.radius_float)
+        N = np.array([e.approx for e in self.polygon.edges])
+        return np.all(u @ N.T > 0, axis=1)
+
+    def boundary_float(self, n: int = 256) -> np.ndarray:
+        """Points on the boundary (unit vectors), for plotting."""
+        if self.shape == "disc":
+            c = self.center_float
+            a = np.cross(c, [0.0, 1.0, 0.0] if abs(c[1]) < 0.9 else [1.0, 0.0, 0.0])
+            a /= np.linalg.norm(a)
+            b = np.cross(c, a)
+            t = np.linspace(0, 2 * np.pi, n)
+            r = self.radius_float
+            return (np.cos(r) * c[None, :] + np.sin(r) * (np.cos(t)[:, None] * a + np.sin(t)[:, None] * b))
+        V = self.vertices_float()
+        pts = []
+        per = max(2, n // len(V))
+        for i in range(len(V)):
+            a, b = V[i - 1], V[i]
+            om = math.acos(max(-1.0, min(1.0, float(a @ b))))
+            for t in np.linspace(0, 1, per, endpoint=False):
+                if om < 1e-12:
+                    pts.append(a)
+                else:
+                    pts.append((math.sin((1 - t) * om) * a + math.sin(t * om) * b) / math.sin(om))
+        pts.append(pts[0])
+        return np.array(pts)
+
+    # -- symbolic ------------------------------------------------------------------
+    def sympy_center(self):
+        """Periodic point as a sympy unit vector (Matrix)."""
+        import sympy
+
+        v = sympy.Matrix([x.to_sympy() for x in self.center])
+        return v / sympy.sqrt(sum(x ** 2 for x in v))
+
+    def sympy_rotation_angle(self):
+        """Rotation angle of ``f^p`` about the centre (sympy)."""
+        import sympy
+
+        if self.rotation_fraction is not None:
+            return 2 * sympy.pi * sympy.Rational(self.rotation_fraction.numerator,
+                                                 self.rotation_fraction.denominator)
+        return self._sin_sign * sympy.acos(self.rotation_cos.to_sympy())
+
+    def sympy_area(self):
+        """Area (steradians) in closed form (sympy)."""
+        import sympy
+
+        if self.shape == "disc":
+            X = self.radius_sin2.to_sympy()
+            return 2 * sympy.pi * (1 - sympy.sqrt(1 - X))
+        E = [e.exact for e in self.polygon.edges]
+        k = len(E)
+        tot = 0
+        for i in range(k):
+            a, b = E[i], E[(i + 1) % k]
+            d = exact_dot(a, b).to_sympy()
+            na = exact_dot(a, a).to_sympy()
+            nb = exact_dot(b, b).to_sympy()
+            tot += sympy.acos(sympy.nsimplify(d / sympy.sqrt(na * nb)) if False else d / sympy.sqrt(na * nb))
+        return sympy.simplify(2 * sympy.pi - tot)
+
+    def sympy_radius(self):
+        import sympy
+
+        if self.shape != "disc":
+            return None
+        return sympy.asin(sympy.sqrt(self.radius_sin2.to_sympy()))
+
+    def to_dict(self) -> dict:
+        """JSON-friendly description."""
+        lo, hi = self.area_interval
+        return {
+            "period": self.period,
+            "orbit": self.orbit,
+            "word": "".join(map(str, self.word)),
+            "center": [float(x) for x in self.center_float],
+            "shape": self.shape,
+            "radius_deg": self.radius_deg,
+            "area_sr": self.area_float,
+            "area_sr_interval": [lo, hi],
+            "rotation_deg": self.rotation_deg,
+            "rotation_order": self.rotation_order,
+            "rotation_turns": (None if self.rotation_fraction is None else
+                               f"{self.rotation_fraction.numerator}/{self.rotation_fraction.denominator}"),
+            "n_vertices": None if self.polygon is None else self.polygon.n_edges,
+        }
+
+
+def _totient(n):
+    result, m, p = n, n, 2
+    while p * p <= m:
+        if m % p == 0:
+            while m % p == 0:
+                m //= p
+            result -= result // p
+        p += 1
+    if m > 1:
+        result -= result // m
+    return result
+
+
+def _possible_orders(degree):
+    """Orders m of rotations whose cosine can lie in a field of this degree:
+    ``2 cos(2 pi k / m)`` has degree ``phi(m)/2`` (1 for m <= 2), which must
+    divide the field degree.  ``phi(m) >= sqrt(m / 2)`` bounds the search."""
+    out = []
+    for m in range(1, 8 * (2 * degree) ** 2 + 8):
+        d = 1 if m <= 2 else _totient(m) // 2
+        if degree % d == 0:
+            out.append(m)
+    return out
+
+
+def _mat_pow(R, m, I):
+    out, base = I, R
+    while m:
+        if m & 1:
+            out = _exact_mul(base, out)
+        base = _exact_mul(base, base)
+        m >>= 1
+    return out
+
+
+def _is_identity(R):
+    return all((R[i][j] - (1 if i == j else 0)).is_zero() for i in range(3) for j in range(3))
+
+
+def _primitive_period(word):
+    """Least number of iterations q such that the word is (w[:2q])^(p/q)."""
+    p = len(word) // 2
+    for q in range(1, p + 1):
+        if p % q == 0 and word == word[:2 * q] * (p // q):
+            return q
+    return p
+
+
+def _canonical_rotation(word):
+    p = len(word) // 2
+    return min(word[2 * i:] + word[:2 * i] for i in range(p))
+
+
+class CellSearch:
+    """Level-by-level cell search (see module docstring).
+
+    Parameters
+    ----------
+    protocol : Protocol
+    max_period : int
+        Find cells of period ``1 .. max_period``.
+    min_area : float
+        Completeness threshold in steradians (atoms below it are dropped).
+    """
+
+    def __init__(self, protocol, max_period: int = 10, min_area: float = 0.0):
+        if isinstance(max_period, bool) or not isinstance(max_period, (int, np.integer)) \
+                or not 1 <= max_period <= 100000:
+            raise ValueError(f"max_period must be an integer in [1, 100000], got {max_period!r}")
+        if not isinstance(min_area, (int, float)) or not math.isfinite(min_area) \
+                or not 0 <= min_area < 2 * math.pi:
+            raise ValueError(f"min_area must be a number of steradians in [0, 2 pi), got {min_area!r}")
+        self.protocol = protocol
+        self.max_period = int(max_period)
+        self.min_area = float(min_area)
+        self.partition = Partition(protocol, min_area=self.min_area)
+        self.cells: list[Cell] = []
+        self._orbits: dict[tuple, int] = {}
+        self.level = 0
+        self._orders = _possible_orders(protocol.field.degree)
+        self.candidates_exact = 0
+
+    def run(self, progress: bool = False) -> list[Cell]:
+        it = range(self.level + 1, self.max_period + 1)
+        if progress:
+            from tqdm.auto import tqdm
+            it = tqdm(it, desc="cells", unit="period")
+        for p in it:
+            self.partition.step()
+            self.level = p
+            self._scan_level(p)
+            if progress:
+                it.set_postfix(atoms=len(self.partition.atoms), cells=len(self.cells))
+        return self.cells
+
+    # ---------------------------------------------------------------------------
+    def _scan_level(self, p):
+        for at in self.partition.atoms:
+            if _primitive_period(at.word) != p:
+                continue
+            if self._float_excludes(at):
+                continue
+            cell = self._exact_cell(at, p)
+            if cell is not None:
+                self.cells.append(cell)
+
+    def _float_excludes(self, at) -> bool:
+        """True when a float computation with an error bound proves that the
+        fixed point of the atom's rotation is not interior to the atom."""
+        R = at.R
+        w = (R[7] - R[5], R[2] - R[6], R[3] - R[1])
+        nw = math.sqrt(w[0] ** 2 + w[1] ** 2 + w[2] ** 2)
+        ew = 2 * math.sqrt(2) * (at.eR + 1e-15)
+        if nw < 1e-6 or nw <= 4 * ew:
+            return False
+        ea = 2 * ew / (nw - ew) + 1e-15
+        c = (w[0] / nw, w[1] / nw, w[2] / nw)
+        if abs(c[1]) <= ea:
+            return False
+        if c[1] > 0:
+            c = (-c[0], -c[1], -c[2])
+        for m in at.poly.edges:
+            d = m.approx[0] * c[0] + m.approx[1] * c[1] + m.approx[2] * c[2]
+            if d < -(m.err + ea + 1e-15):
+                return True
+        return False
+
+    def _exact_cell(self, at, p):
+        self.candidates_exact += 1
+        K = self.protocol.field
+        R = self.partition.exact_rotation(at)
+        I = self.partition.exact_rotations.identity
+        w = (R[2][1] - R[1][2], R[0][2] - R[2][0], R[1][0] - R[0][1])
+        identity = False
+        if all(x.is_zero() for x in w):
+            if _is_identity(R):
+                identity = True
+                c = None
+            else:  # half-turn: R + I = 2 a a^T
+                cols = [tuple(R[i][j] + (1 if i == j else 0) for i in range(3)) for j in range(3)]
+                c = next(col for col in cols if not all(x.is_zero() for x in col))
+        else:
+            c = w
+        if identity:
+            poly = at.poly
+            V = [LazyVec.from_exact(v) for v in poly.vertices_exact()] if poly.n_edges > 1 else []
+            if not V:
+                return None
+            ex = tuple(sum((v[i] for v in poly.vertices_exact()), K.zero) for i in range(3))
+            c = ex
+        sy = c[1].sign()
+        if sy == 0:
+            return None  # fixed points on the rim: never interior to an atom
+        sin_sign = 1
+        if sy > 0:
+            c = tuple(-x for x in c)
+            sin_sign = -1
+        cv = LazyVec.from_exact(c)
+        if not at.poly.contains_strictly(cv):
+            return None
+        # -- rotation ---------------------------------------------------------
+        cosphi = (R[0][0] + R[1][1] + R[2][2] - 1) / 2
+        if identity:
+            order, frac, sin_sign = 1, Fraction(0), 1
+        elif all(x.is_zero() for x in w):
+            order, frac = 2, Fraction(1, 2)
+        else:
+            order, frac = self._finite_order(R, I, cosphi, sin_sign, w)
+        if identity or all(x.is_zero() for x in w):
+            phi = 0.0 if identity else math.pi
+        else:
+            s = math.sqrt(float(exact_dot(w, w))) / 2
+            phi = math.atan2(sin_sign * s, float(cosphi))
+        # -- shape --------------------------------------------------------------
+        if order is None:
+            vals = [(exact_dot(m.exact, c) ** 2) for m in at.poly.edges]
+            best = vals[0]
+            for v in vals[1:]:
+                if (v - best).sign() < 0:
+                    best = v
+            X = best / exact_dot(c, c)
+            with _Precision(128):
+                xb = X.accurate_ball(100)
+                rb = xb.sqrt().asin()
+                ab = 2 * arb.pi() * (1 - (1 - xb).sqrt())
+            r = float(rb.mid())
+            area = (max(0.0, math.nextafter(float(ab.lower()), -math.inf)),
+                    math.nextafter(float(ab.upper()), math.inf))
+            shape, polygon, X_, r_ = "disc", None, X, r
+        else:
+            polygon = at.poly
+            if order > 1:
+                Rj = I
+                normals = [m.exact for m in at.poly.edges]
+                for _ in range(order - 1):
+                    Rj = _exact_mul(R, Rj)
+                    for m in normals:
+                        mj = tuple(Rj[i][0] * m[0] + Rj[i][1] * m[1] + Rj[i][2] * m[2] for i in range(3))
+                        polygon = polygon.intersect(LazyVec.from_exact(mj), closed=False)
+                        if polygon is None:  # cannot happen: c is interior to all
+                            raise ArithmeticError("empty polygon cell around an interior fixed point")
+            polygon = SphericalPolygon([LazyVec.from_exact(e.exact) for e in polygon.edges],
+                                       [False] * polygon.n_edges)
+            area = polygon.area_interval(exact=True)
+            shape, X_, r_ = "polygon", None, None
+        key = _canonical_rotation(at.word)
+        orbit = self._orbits.setdefault(key, len(self._orbits))
+        return Cell(period=p, orbit=orbit, word=at.word, center=c,
+                    center_float=np.array(cv.approx), rotation_cos=cosphi,
+                    rotation_deg=math.degrees(phi), rotation_fraction=frac, rotation_order=order,
+                    shape=shape, radius_sin2=X_, radius_float=r_, polygon=polygon,
+                    area_interval=area, _sin_sign=sin_sign)
+
+    def _finite_order(self, R, I, cosphi, sin_sign, w):
+        """Exact decision: the least m with R^m = I among the orders possible
+        in this field, or (None, None) for an irrational rotation."""
+        cb = float(cosphi)
+        s = math.sqrt(max(0.0, float(exact_dot(w, w)))) / 2
+        phi = math.atan2(s, cb)  # in [0, pi]
+        t = phi / (2 * math.pi)
+        for m in self._orders:
+            if m == 1:
+                continue
+            x = m * t
+            if abs(x - round(x)) > 1e-9 * m + 1e-12:
+                continue  # float proves cos(m phi) != 1 (phi error < 1e-13)
+            if _is_identity(_mat_pow(R, m, I)):
+                k = round(x) % m
+                frac = Fraction(k, m) * sin_sign
+                return m, frac
+        return None, None
+
+
+def find_cells(protocol, max_period: int = 10, min_area: float = 0.0, progress: bool = False) -> list[Cell]:
+    """All periodic cells of period ``<= max_period`` (complete for area
+    ``>= min_area`` steradians), sorted by period then orbit.
+
+    See :mod:`pwi_geom.cells` for the method and guarantees.
+    """
+    search = CellSearch(protocol, max_period=max_period, min_area=min_area)
+    cells = search.run(progress=progress)
+    return sorted(cells, key=lambda c: (c.period, c.orbit, c.word))
+
+
+def coverage_upper(cells, total: float = 2 * math.pi) -> float:
+    """Certified upper bound on the coverage ``1 - (area of all cells)/2 pi``
+    from a subset of the cells (their certified lower area bounds)."""
+    lo = sum(c.area_interval[0] for c in cells)
+    return math.nextafter(1 - lo * (1 - 1e-15) / total, math.inf)

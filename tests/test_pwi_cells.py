@@ -1,0 +1,147 @@
+"""Cells: known exact cases, agreement with the float map, maximality."""
+
+import math
+from fractions import Fraction
+
+import numpy as np
+import pytest
+import sympy
+
+from pwi_geom import Protocol, forward, half_map
+from pwi_geom.cells import CellSearch, coverage_upper, find_cells
+
+
+@pytest.fixture(scope="module")
+def cells5757():
+    return find_cells(Protocol(57, 57), max_period=12, min_area=1e-4)
+
+
+def _disc_points(cell, n, frac, rng):
+    c = cell.center_float
+    a = np.cross(c, [0.0, 1.0, 0.0])
+    a /= np.linalg.norm(a)
+    b = np.cross(c, a)
+    t = rng.uniform(0, 2 * np.pi, n)
+    r = cell.radius_float * frac
+    return np.cos(r) * c + np.sin(r) * (np.cos(t)[:, None] * a + np.sin(t)[:, None] * b)
+
+
+def test_9090_quarters_exact():
+    cs = find_cells(Protocol(90, 90), max_period=6)
+    assert len(cs) == 4
+    for c in cs:
+        assert c.period == 2 and c.shape == "polygon" and c.rotation_order == 3
+        assert abs(abs(c.rotation_deg) - 120) < 1e-9
+        lo, hi = c.area_interval
+        assert lo <= math.pi / 2 <= hi and hi - lo < 1e-12
+        assert sympy.simplify(c.sympy_area() - sympy.pi / 2) == 0
+        assert sympy.simplify(sympy.Abs(c.sympy_rotation_angle()) - 2 * sympy.pi / 3) == 0
+        v = c.sympy_center()
+        assert all(sympy.simplify(abs(x) - 1 / sympy.sqrt(3)) == 0 for x in v)
+    assert len({c.orbit for c in cs}) == 2  # f maps each quarter onto the opposite one
+    assert coverage_upper(cs) < 1e-12
+
+
+def test_5757_two_orbits_of_three_period3_discs(cells5757):
+    small = [c for c in cells5757 if c.period <= 3]
+    assert len(small) == 6
+    assert all(c.period == 3 and c.shape == "disc" for c in small)
+    orbits = {}
+    for c in small:
+        orbits.setdefault(c.orbit, []).append(c)
+    assert sorted(len(v) for v in orbits.values()) == [3, 3]
+    # same radius on an orbit, both orbits mirror images (S o U symmetry)
+    radii = {round(c.radius_float, 12) for c in small}
+    assert len(radii) == 1
+    assert 13 < small[0].radius_deg < 15
+
+
+def test_cells_are_invariant_under_float_map(cells5757):
+    rng = np.random.default_rng(0)
+    by_orbit = {}
+    for c in cells5757:
+        by_orbit.setdefault(c.orbit, []).append(c)
+    for c in cells5757:
+        pts = _disc_points(c, 200, 0.98, rng) if c.shape == "disc" else None
+        if pts is None:
+            continue
+        # f maps the cell into another member of its orbit
+        img = forward(Protocol(57, 57), pts, 1)
+        members = by_orbit[c.orbit]
+        assert any(np.all(m.contains(img)) for m in members)
+        # f^p maps the cell onto itself, rotating by rotation_deg about the centre
+        back = forward(Protocol(57, 57), pts, c.period)
+        assert np.all(c.contains(back))
+        d0 = pts @ c.center_float
+        assert np.allclose(back @ c.center_float, d0, atol=1e-9)
+        # rotation angle about the centre
+        u = pts - d0[:, None] * c.center_float
+        v = back - (back @ c.center_float)[:, None] * c.center_float
+        ang = np.degrees(np.arctan2(np.einsum("ij,ij->i", np.cross(u, v), np.broadcast_to(c.center_float, u.shape)),
+                                    np.einsum("ij,ij->i", u, v)))
+        assert np.allclose(ang, c.rotation_deg, atol=1e-6)
+
+
+def test_disc_radius_is_maximal(cells5757):
+    """Points just outside the disc leave the cell's itinerary within one period."""
+    p = Protocol(57, 57)
+    rng = np.random.default_rng(1)
+    for c in cells5757[:6]:
+        pts = _disc_points(c, 4000, 1.02, rng)
+        pts = pts[pts[:, 1] < 0]
+        after = forward(p, pts, c.period)
+        moved = np.abs(after @ c.center_float - pts @ c.center_float) > 1e-9
+        # an isometry of the cell keeps the distance to the centre; a point that
+        # took another branch generically does not
+        assert moved.any()
+        inner = _disc_points(c, 4000, 0.999, rng)
+        after = forward(p, inner, c.period)
+        assert np.allclose(after @ c.center_float, inner @ c.center_float, atol=1e-9)
+
+
+def test_orbit_radius_matches_distance_along_orbit(cells5757):
+    """Independent check of the radius: min distance to cuts and rim along the
+    orbit, half steps included (float)."""
+    p = Protocol(57, 57)
+    U, W = p.actions
+    for c in cells5757[:6]:
+        q = c.center_float[None, :]
+        d = []
+        for _ in range(c.period):
+            for act in (U, W):
+                d += [abs(float(q[0] @ act.cut_normal)), abs(float(q[0, 1]))]
+                q = q @ (act.rotation.T if q[0] @ act.cut_normal > 0 else act.flipped.T)
+        assert math.isclose(math.asin(min(d)), c.radius_float, rel_tol=1e-9)
+
+
+def test_symmetry_S_o_U_maps_A_to_B(cells5757):
+    p = Protocol(57, 57)
+    S = np.array([[0, 0, 1], [0, 1, 0], [1, 0, 0]], float)
+    small = [c for c in cells5757 if c.period == 3]
+    o0 = [c for c in small if c.orbit == small[0].orbit]
+    others = [c for c in small if c.orbit != small[0].orbit]
+    for c in o0:
+        img = half_map(p, c.center_float[None]) @ S.T
+        assert any(np.allclose(img[0], d.center_float, atol=1e-12) for d in others)
+        # the half map alone sends A onto the mirror image S(B), not onto B
+        h = half_map(p, c.center_float[None])[0]
+        assert not any(np.allclose(h, d.center_float, atol=1e-6) for d in others)
+
+
+def test_completeness_statement_and_pruning():
+    s = CellSearch(Protocol(57, 57), max_period=20, min_area=1e-3)
+    cs = s.run()
+    s0 = CellSearch(Protocol(57, 57), max_period=20, min_area=0.0)
+    cs0 = s0.run()
+    big0 = {c.word for c in cs0 if c.area_interval[0] >= 1e-3}
+    assert big0 <= {c.word for c in cs}
+    assert s.partition.n_pruned > 0
+
+
+def test_bad_limits():
+    with pytest.raises(ValueError, match="max_period"):
+        find_cells(Protocol(57, 57), max_period=0)
+    with pytest.raises(ValueError, match="min_area"):
+        find_cells(Protocol(57, 57), max_period=3, min_area=-1)
+    with pytest.raises(ValueError, match="min_area"):
+        find_cells(Protocol(57, 57), max_period=3, min_area=float("nan"))
