@@ -8,8 +8,13 @@ from .angles import format_degrees, parse_degrees
 from .field import FieldElement, RealCyclotomicField, field_for_angles
 from .predicates import LazyVec, orient, predicate_stats, reset_predicate_stats, side
 from .protocol import Action, Protocol
+from .polygon import SphericalPolygon, lower_hemisphere
+from .partition import Atom, ExactRotations, Partition
+from .cells import Cell, CellSearch, coverage_upper, find_cells
+from .exceptional import Arc, cut_arcs, exceptional_set, push_arcs
+from .plotting import figure_cells, figure_exceptional, plot_cells, plot_exceptional, project
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
-                      forward, half_map, inverse, itinerary, validate_points)
+                      forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
 __version__ = "0.1.0"
 
@@ -21,6 +26,12 @@ __all__ = [
     "RealCyclotomicField", "FieldElement", "field_for_angles",
     "LazyVec", "orient", "side", "predicate_stats", "reset_predicate_stats",
     # the map
-    "forward", "inverse", "half_map", "action_map", "action_inverse",
+    "forward", "forward_fast", "inverse", "half_map", "action_map", "action_inverse",
     "exact_forward", "exact_inverse", "exact_half_map", "itinerary", "validate_points",
+    # geometry, partition, cells
+    "SphericalPolygon", "lower_hemisphere", "Atom", "ExactRotations", "Partition",
+    "Cell", "CellSearch", "find_cells", "coverage_upper",
+    # exceptional set and figures
+    "Arc", "cut_arcs", "exceptional_set", "push_arcs",
+    "project", "plot_cells", "plot_exceptional", "figure_cells", "figure_exceptional",
 ]

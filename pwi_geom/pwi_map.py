@@ -34,7 +34,7 @@ from .predicates import sign_dot
 __all__ = [
     "forward", "inverse", "half_map", "action_map", "action_inverse",
     "exact_forward", "exact_inverse", "exact_half_map", "exact_action",
-    "exact_action_inverse", "itinerary", "validate_points",
+    "exact_action_inverse", "itinerary", "validate_points", "forward_fast",
 ]
 
 _SPHERE_TOL = 1e-9
@@ -133,6 +133,16 @@ def forward(protocol, points, n: int = 1) -> np.ndarray:
     for _ in range(n):
         pts = _apply_action_float(W, _apply_action_float(U, pts))
     return pts
+
+
+def forward_fast(protocol, points, n: int = 1, parallel: bool = True) -> np.ndarray:
+    """``f^n`` on float points with a compiled (numba) kernel, parallel over
+    points; same results as :func:`forward` (identical arithmetic)."""
+    from ._kernels import forward_arrays, make_forward_kernel
+
+    n = _check_n(n)
+    pts = validate_points(points)
+    return make_forward_kernel(bool(parallel))(np.ascontiguousarray(pts), n, *forward_arrays(protocol))
 
 
 def inverse(protocol, points, n: int = 1) -> np.ndarray:

@@ -1,0 +1,53 @@
+"""PWI benchmarks (printed figures, not timed tests).
+
+1. Time to find all cells of (57, 57) with area >= 1e-5 of the hemisphere and
+   period <= 50, and the share of predicates that needed the exact path.
+2. Throughput of the float point map (points per second): compiled kernel
+   against the plain numpy implementation, same points, same run.
+
+Output lines ``RESULT <name> <value> <unit>``.  Run: ``python bench/bench_pwi.py``.
+"""
+
+import math
+import time
+
+import numpy as np
+
+from pwi_geom import CellSearch, Protocol, forward, forward_fast, predicate_stats, reset_predicate_stats
+from pwi_geom.cells import coverage_upper
+
+
+def main():
+    p = Protocol(57, 57)
+    reset_predicate_stats()
+    t = time.perf_counter()
+    s = CellSearch(p, max_period=50, min_area=1e-5 * 2 * math.pi)
+    cells = s.run()
+    dt = time.perf_counter() - t
+    st = predicate_stats()
+    print(f"RESULT pwi_cells_5757_P50_seconds {dt:.3f} s")
+    print(f"RESULT pwi_cells_5757_P50_count {len(cells)} cells")
+    print(f"RESULT pwi_cells_5757_P50_exact_share {st['exact_share']:.3e} fraction")
+    print(f"RESULT pwi_cells_5757_P50_predicates {st['total']} predicates")
+    print(f"RESULT pwi_cells_5757_P50_coverage_upper {coverage_upper(cells):.6f} fraction")
+
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(200_000, 3))
+    pts /= np.linalg.norm(pts, axis=1)[:, None]
+    pts[:, 1] = -np.abs(pts[:, 1])
+    n = 20
+    forward_fast(p, pts[:10], 1)  # compile
+    t = time.perf_counter()
+    a = forward(p, pts, n)
+    t_np = time.perf_counter() - t
+    t = time.perf_counter()
+    b = forward_fast(p, pts, n)
+    t_nb = time.perf_counter() - t
+    assert np.allclose(a, b, atol=1e-12)
+    print(f"RESULT pwi_map_numpy_points_per_s {len(pts) * n / t_np:.4g} point-iterations/s")
+    print(f"RESULT pwi_map_compiled_points_per_s {len(pts) * n / t_nb:.4g} point-iterations/s")
+    print(f"RESULT pwi_map_speedup_vs_numpy {t_np / t_nb:.2f} ratio")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,126 @@
+"""Subcommands ``tumbler cells`` and ``tumbler pwi``."""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+
+
+def _protocol_args(p):
+    p.add_argument("theta_z", metavar="THETA_Z", help="U angle in degrees (57, 57.5, 115/2)")
+    p.add_argument("theta_x", metavar="THETA_X", help="W angle in degrees")
+    p.add_argument("--axis-angle", default="90", metavar="G",
+                   help="angle of the second axis (sin G, 0, cos G) from z, degrees, 0 < G < 180 (default 90)")
+    p.add_argument("--sense", choices=("paper", "right"), default="paper",
+                   help="rotation senses: 'paper' (MODEL.md) or 'right' (both right-handed)")
+
+
+def _positive_int(name, lo=1, hi=10 ** 6):
+    def conv(s):
+        try:
+            v = int(s)
+        except ValueError:
+            raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {s!r}") from None
+        if not lo <= v <= hi:
+            raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v}")
+        return v
+    return conv
+
+
+def register(sub):
+    p = sub.add_parser("cells", help="exact periodic cells of the PWI (eps = 0)",
+                       description="Find the periodic cells of the piecewise isometry exactly. "
+                                   "Complete for every cell of period <= --max-period and area >= --min-area.")
+    _protocol_args(p)
+    p.add_argument("--max-period", default="12", metavar="P", help="largest period searched (default 12)")
+    p.add_argument("--min-area", default="1e-4", metavar="A",
+                   help="completeness threshold, steradians, 0 <= A < 2 pi (default 1e-4)")
+    p.add_argument("--iterations", default="40", metavar="N",
+                   help="iterations of the exceptional set drawn with --plot (default 40)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--plot", metavar="FILE", help="bottom view of the exceptional set with the cells")
+    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.set_defaults(func=run_cells)
+
+    q = sub.add_parser("pwi", help="the PWI exceptional set (blue/red), as the paper's Fig. 1d",
+                       description="Push the U cut (blue) and W cut (red) forward exactly and draw them "
+                                   "in the bottom view and the Lambert equal-area view.")
+    _protocol_args(q)
+    q.add_argument("--iterations", default="60", metavar="N", help="iterations (default 60)")
+    q.add_argument("--plot", metavar="FILE", required=True, help="output figure")
+    q.add_argument("--cells", action="store_true", help="outline the cells of period <= 12")
+    q.set_defaults(func=run_pwi)
+
+
+def _float_arg(s, name, lo, hi):
+    try:
+        v = float(s)
+    except ValueError:
+        raise ValueError(f"{name} must be a number in [{lo}, {hi}), got {s!r}") from None
+    if not math.isfinite(v) or not lo <= v < hi:
+        raise ValueError(f"{name} must be a number in [{lo}, {hi}), got {s}")
+    return v
+
+
+def run_cells(args) -> int:
+    from . import Protocol
+    from .cells import CellSearch, coverage_upper
+    from .predicates import predicate_stats
+
+    proto = Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
+    P = _positive_int("--max-period", 1, 100000)(args.max_period)
+    A = _float_arg(args.min_area, "--min-area", 0.0, 2 * math.pi)
+    N = _positive_int("--iterations", 0, 100000)(args.iterations)
+    search = CellSearch(proto, max_period=P, min_area=A)
+    cells = sorted(search.run(progress=args.progress), key=lambda c: (c.period, c.orbit, c.word))
+    shown = [c for c in cells if c.area_interval[1] >= A]
+    cov = coverage_upper(cells)
+    if args.plot:
+        from .exceptional import exceptional_set
+        from .plotting import figure_cells
+
+        figure_cells(proto, shown, args.plot, exceptional=exceptional_set(proto, N))
+    if args.json:
+        out = {
+            "protocol": proto.to_dict(),
+            "max_period": P,
+            "min_area_sr": A,
+            "complete": f"all cells of period <= {P} and area >= {A} sr",
+            "cells": [c.to_dict() for c in shown],
+            "coverage_upper": cov,
+            "atoms_final": len(search.partition.atoms),
+            "predicates": predicate_stats(),
+        }
+        json.dump(out, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+    else:
+        print(f"{proto!r}: {len(shown)} cells of period <= {P} with area >= {A} sr "
+              f"(complete); coverage <= {cov:.6f}")
+        print(f"{'period':>6} {'orbit':>5} {'shape':>7} {'radius_deg':>10} {'area_sr':>12} "
+              f"{'rotation_deg':>12}  center")
+        for c in shown:
+            r = "" if c.radius_deg is None else f"{c.radius_deg:.6f}"
+            print(f"{c.period:>6} {c.orbit:>5} {c.shape:>7} {r:>10} {c.area_float:>12.6g} "
+                  f"{c.rotation_deg:>12.6f}  ({c.center_float[0]:+.5f}, {c.center_float[1]:+.5f}, "
+                  f"{c.center_float[2]:+.5f})")
+        if args.plot:
+            print(f"figure written to {args.plot}")
+    return 0
+
+
+def run_pwi(args) -> int:
+    from . import Protocol
+    from .exceptional import exceptional_set
+    from .plotting import figure_exceptional
+
+    proto = Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
+    N = _positive_int("--iterations", 0, 100000)(args.iterations)
+    ex = exceptional_set(proto, N, progress=N > 80)
+    cells = None
+    if args.cells:
+        from .cells import find_cells
+        cells = find_cells(proto, max_period=12, min_area=1e-4)
+    figure_exceptional(proto, ex, args.plot, cells=cells)
+    print(f"{len(ex['blue'])} blue and {len(ex['red'])} red arcs; figure written to {args.plot}")
+    return 0

@@ -1,0 +1,42 @@
+"""Numba kernels for the float PWI map (built by factory functions; no fastmath:
+the piece choice is a sign test)."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+
+@lru_cache(maxsize=None)
+def make_forward_kernel(parallel: bool = True):
+    import numba
+
+    @numba.njit(parallel=parallel, cache=True, fastmath=False)
+    def kernel(pts, n, cuts, mats, ident):
+        out = np.empty_like(pts)
+        for i in numba.prange(pts.shape[0]):
+            x0, x1, x2 = pts[i, 0], pts[i, 1], pts[i, 2]
+            for _ in range(n):
+                for a in range(2):
+                    if ident[a]:
+                        continue
+                    s = cuts[a, 0] * x0 + cuts[a, 1] * x1 + cuts[a, 2] * x2
+                    k = 0 if s > 0.0 else 1
+                    M = mats[a, k]
+                    y0 = M[0, 0] * x0 + M[0, 1] * x1 + M[0, 2] * x2
+                    y1 = M[1, 0] * x0 + M[1, 1] * x1 + M[1, 2] * x2
+                    y2 = M[2, 0] * x0 + M[2, 1] * x1 + M[2, 2] * x2
+                    x0, x1, x2 = y0, y1, y2
+            out[i, 0], out[i, 1], out[i, 2] = x0, x1, x2
+        return out
+
+    return kernel
+
+
+def forward_arrays(protocol):
+    acts = protocol.actions
+    cuts = np.array([a.cut_normal for a in acts])
+    mats = np.array([[a.rotation, a.flipped] for a in acts])
+    ident = np.array([a.identity for a in acts])
+    return cuts, mats, ident

@@ -1,0 +1,74 @@
+"""The tumbler CLI for the PWI: JSON contents, figures, readable errors."""
+
+import json
+import math
+import os
+import subprocess
+import sys
+
+import pytest
+
+from pwi_geom._cli import main
+
+
+def test_help_lists_subcommands(capsys):
+    with pytest.raises(SystemExit) as e:
+        main(["--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    assert "cells" in out and "pwi" in out
+
+
+def test_cells_json(capsys):
+    rc = main(["cells", "57", "57", "--max-period", "3", "--min-area", "1e-3", "--json"])
+    assert rc == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["protocol"]["theta_z"] == "57"
+    cells = d["cells"]
+    assert len(cells) == 6
+    for c in cells:
+        for key in ("period", "orbit", "center", "shape", "radius_deg", "area_sr", "area_sr_interval",
+                    "rotation_deg"):
+            assert key in c
+        lo, hi = c["area_sr_interval"]
+        assert lo <= c["area_sr"] <= hi
+        assert abs(sum(x * x for x in c["center"]) - 1) < 1e-12
+        # disc area from the radius
+        r = math.radians(c["radius_deg"])
+        assert math.isclose(2 * math.pi * (1 - math.cos(r)), c["area_sr"], rel_tol=1e-9)
+    assert 0 < d["coverage_upper"] < 1
+    assert math.isclose(d["coverage_upper"], 1 - sum(c["area_sr"] for c in cells) / (2 * math.pi), rel_tol=1e-9)
+
+
+def test_cells_9090_json(capsys):
+    assert main(["cells", "90", "90", "--max-period", "4", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert [c["period"] for c in d["cells"]] == [2, 2, 2, 2]
+    assert all(c["shape"] == "polygon" and c["radius_deg"] is None for c in d["cells"])
+    assert d["coverage_upper"] < 1e-12
+
+
+def test_plots_written(tmp_path, capsys):
+    f1, f2 = tmp_path / "cells.png", tmp_path / "pwi.png"
+    assert main(["cells", "57", "57", "--max-period", "3", "--plot", str(f1), "--iterations", "5"]) == 0
+    assert main(["pwi", "57", "57", "--iterations", "5", "--plot", str(f2)]) == 0
+    assert f1.stat().st_size > 10000 and f2.stat().st_size > 10000
+    assert not [p for p in os.listdir(tmp_path) if p.startswith(".tmp-")]
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["cells", "57", "nan"], "theta_x"),
+    (["cells", "57", "57", "--max-period", "0"], "--max-period"),
+    (["cells", "57", "57", "--min-area", "-1"], "--min-area"),
+    (["cells", "57", "57", "--axis-angle", "190"], "axis_angle"),
+    (["cells", "abc", "57"], "theta_z"),
+])
+def test_errors_are_one_line(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and "Traceback" not in err
+
+
+def test_console_script_runs():
+    r = subprocess.run([sys.executable, "-m", "pwi_geom._cli", "cells", "57", "inf"], capture_output=True, text=True)
+    assert r.returncode == 2 and "theta_x" in r.stderr and "Traceback" not in r.stderr

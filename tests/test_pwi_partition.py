@@ -1,0 +1,93 @@
+"""Atoms of f^n: area, disjointness and cover, words = itineraries, exactness."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pwi_geom import Partition, Protocol, forward, predicate_stats, reset_predicate_stats
+
+
+def _random_points(n, seed=0):
+    rng = np.random.default_rng(seed)
+    p = rng.normal(size=(n, 3))
+    p /= np.linalg.norm(p, axis=1)[:, None]
+    p[:, 1] = -np.abs(p[:, 1])
+    return p
+
+
+def _float_words(p, pts, n):
+    U, W = p.actions
+    words = np.zeros((len(pts), 2 * n), dtype=np.int8)
+    x = pts.copy()
+    for k in range(2 * n):
+        act = (U, W)[k % 2]
+        s = x @ act.cut_normal
+        one = s <= 0
+        words[:, k] = one
+        y = x @ act.rotation.T
+        y[one] = x[one] @ act.flipped.T
+        x = y
+    return words
+
+
+@pytest.mark.parametrize("angles,G,sense", [((57, 57), 90, "paper"), ((75, 60), 90, "paper"),
+                                            ((38, 113), 90, "right"), ((45, 45), 60, "paper"),
+                                            ((21, 84), 135, "right")])
+def test_partition_invariants(angles, G, sense):
+    p = Protocol(*angles, axis_angle=G, sense=sense)
+    P = Partition(p)
+    P.iterate(6)
+    lo, hi = P.total_area_interval()
+    assert lo <= 2 * math.pi <= hi and hi - lo < 1e-8
+    pts = _random_points(3000, 1)
+    N = np.array([[e.approx for e in a.poly.edges] + [a.poly.edges[0].approx] * (40 - a.poly.n_edges)
+                  for a in P.atoms])
+    inside = np.all(np.einsum("aek,nk->nae", N, pts) > 0, axis=2)
+    counts = inside.sum(axis=1)
+    assert np.all(counts == 1)  # disjoint and covering (generic points)
+    # the atom containing a point has the point's itinerary as its word
+    fw = _float_words(p, pts, 6)
+    idx = inside.argmax(axis=1)
+    words = np.array([a.word for a in P.atoms], dtype=np.int8)
+    assert np.array_equal(words[idx], fw)
+    # the accumulated rotation is f^6 on the atom
+    img = forward(p, pts, 6)
+    R = np.array([np.array(a.R).reshape(3, 3) for a in P.atoms])
+    assert np.allclose(np.einsum("nij,nj->ni", R[idx], pts), img, atol=1e-10)
+    # Monte Carlo areas agree with the certified areas
+    areas = np.array([a.poly.area_float() for a in P.atoms])
+    mc = np.bincount(idx, minlength=len(P.atoms)) / len(pts) * 2 * math.pi
+    assert abs(mc.sum() - areas.sum()) < 1e-9
+    assert np.max(np.abs(mc - areas)) < 0.15
+
+
+def test_9090_partition_stays_four_quarters():
+    reset_predicate_stats()
+    P = Partition(Protocol(90, 90))
+    for n in range(1, 9):
+        P.step()
+        assert len(P.atoms) == 4
+        for a in P.atoms:
+            lo, hi = a.poly.area_interval()
+            assert lo <= math.pi / 2 <= hi and a.poly.n_edges == 3
+    st = predicate_stats()
+    assert st["exact"] > 0  # every cut runs exactly along old edges: decided exactly
+
+
+def test_exact_rotation_matches_float():
+    p = Protocol(57, 57)
+    P = Partition(p)
+    P.iterate(8)
+    for a in P.atoms[::50]:
+        Rx = P.exact_rotation(a)
+        Rf = np.array([[float(x) for x in row] for row in Rx])
+        assert np.allclose(Rf, np.array(a.R).reshape(3, 3), atol=1e-13)
+        assert np.allclose(Rf @ Rf.T, np.eye(3), atol=1e-14)
+
+
+def test_bad_min_area():
+    with pytest.raises(ValueError, match="min_area"):
+        Partition(Protocol(57, 57), min_area=-1.0)
+    with pytest.raises(ValueError, match="n must"):
+        Partition(Protocol(57, 57)).iterate(-2)
