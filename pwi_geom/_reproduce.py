@@ -20,7 +20,7 @@ Examples
 >>> from pwi_geom._reproduce import resolve_names
 >>> resolve_names(["fig2"])
 ['fig2a', 'fig2b', 'fig2c', 'fig2d']
->>> resolve_names(["fig9"])
+>>> resolve_names(["fig9"])  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
 ValueError: unknown figure 'fig9'; accepted names: all, fig1, fig1a, ...
@@ -135,7 +135,17 @@ def _atomic_path(path: Path):
     """A temporary path in the same directory (same suffix) for ``path``."""
     fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
     os.close(fd)
+    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual mode
     return Path(tmp)
+
+
+def _umask() -> int:
+    old = os.umask(0o22)
+    os.umask(old)
+    return old
+
+
+_UMASK = _umask()
 
 
 def save_figure(fig, path: Path, **kw) -> Path:
