@@ -89,6 +89,8 @@ def run_cells(args) -> int:
             "complete": f"all cells of period <= {P} and area >= {A} sr",
             "cells": [c.to_dict() for c in shown],
             "coverage_upper": cov,
+            "coverage_by_period": [{"max_period": p, "cells": n, "coverage_upper": cv}
+                                   for p, n, cv in search.history],
             "atoms_final": len(search.partition.atoms),
             "predicates": predicate_stats(),
         }

@@ -37,6 +37,7 @@ True
 from __future__ import annotations
 
 import math
+from functools import lru_cache
 from dataclasses import dataclass, field
 from fractions import Fraction
 
@@ -103,6 +104,7 @@ class Cell:
     radius_float: float | None = None
     polygon: SphericalPolygon | None = None
     area_interval: tuple = (0.0, 0.0)
+    radius_interval: tuple | None = None
     _sin_sign: int = field(default=1, repr=False)
 
     @property
@@ -232,6 +234,7 @@ def _totient(n):
     return result
 
 
+@lru_cache(maxsize=None)
 def _possible_orders(degree):
     """Orders m of rotations whose cosine can lie in a field of this degree:
     ``2 cos(2 pi k / m)`` has degree ``phi(m)/2`` (1 for m <= 2), which must
@@ -241,7 +244,7 @@ def _possible_orders(degree):
         d = 1 if m <= 2 else _totient(m) // 2
         if degree % d == 0:
             out.append(m)
-    return out
+    return tuple(out)
 
 
 def _mat_pow(R, m, I):
@@ -300,6 +303,8 @@ class CellSearch:
         self.level = 0
         self._orders = _possible_orders(protocol.field.degree)
         self.candidates_exact = 0
+        #: coverage convergence: (period, cells so far, certified coverage upper bound)
+        self.history: list[tuple[int, int, float]] = []
 
     def run(self, progress: bool = False) -> list[Cell]:
         it = range(self.level + 1, self.max_period + 1)
@@ -310,6 +315,7 @@ class CellSearch:
             self.partition.step()
             self.level = p
             self._scan_level(p)
+            self.history.append((p, len(self.cells), coverage_upper(self.cells)))
             if progress:
                 it.set_postfix(atoms=len(self.partition.atoms), cells=len(self.cells))
         return self.cells
@@ -407,6 +413,7 @@ class CellSearch:
             r = float(rb.mid())
             area = (max(0.0, math.nextafter(float(ab.lower()), -math.inf)),
                     math.nextafter(float(ab.upper()), math.inf))
+            rad_iv = (math.nextafter(float(rb.lower()), -math.inf), math.nextafter(float(rb.upper()), math.inf))
             shape, polygon, X_, r_ = "disc", None, X, r
         else:
             polygon = at.poly
@@ -423,14 +430,14 @@ class CellSearch:
             polygon = SphericalPolygon([LazyVec.from_exact(e.exact) for e in polygon.edges],
                                        [False] * polygon.n_edges)
             area = polygon.area_interval(exact=True)
-            shape, X_, r_ = "polygon", None, None
+            shape, X_, r_, rad_iv = "polygon", None, None, None
         key = _canonical_rotation(at.word)
         orbit = self._orbits.setdefault(key, len(self._orbits))
         return Cell(period=p, orbit=orbit, word=at.word, center=c,
                     center_float=np.array(cv.approx), rotation_cos=cosphi,
                     rotation_deg=math.degrees(phi), rotation_fraction=frac, rotation_order=order,
                     shape=shape, radius_sin2=X_, radius_float=r_, polygon=polygon,
-                    area_interval=area, _sin_sign=sin_sign)
+                    area_interval=area, radius_interval=rad_iv, _sin_sign=sin_sign)
 
     def _finite_order(self, R, I, cosphi, sin_sign, w):
         """Exact decision: the least m with R^m = I among the orders possible

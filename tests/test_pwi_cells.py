@@ -145,3 +145,45 @@ def test_bad_limits():
         find_cells(Protocol(57, 57), max_period=3, min_area=-1)
     with pytest.raises(ValueError, match="min_area"):
         find_cells(Protocol(57, 57), max_period=3, min_area=float("nan"))
+
+
+def test_symbolic_disc_radius_and_area(cells5757):
+    c = cells5757[0]
+    r = c.sympy_radius()
+    a = c.sympy_area()
+    assert abs(float(sympy.N(r, 30)) - c.radius_float) < 1e-12
+    lo, hi = c.radius_interval
+    assert lo <= c.radius_float <= hi and hi - lo < 1e-14
+    assert abs(float(sympy.N(a, 30)) - c.area_float) < 1e-12
+    # radius closed form: sin^2 r is an element of the field, positive and < 1
+    assert 0 < c.radius_sin2.sign() and (c.radius_sin2 - 1).sign() < 0
+
+
+def test_coverage_history_decreases():
+    s = CellSearch(Protocol(57, 57), max_period=15, min_area=1e-4)
+    s.run()
+    cov = [h[2] for h in s.history]
+    assert all(b <= a for a, b in zip(cov, cov[1:]))
+    assert cov[0] == pytest.approx(1.0) and cov[-1] < 0.8
+
+
+from hypothesis import given, settings, strategies as st
+
+
+@settings(max_examples=8, deadline=None)
+@given(st.integers(1, 179), st.integers(1, 179), st.sampled_from([90, 60, 120]), st.sampled_from(["paper", "right"]))
+def test_random_protocol_cells_are_invariant(tz, tx, G, sense):
+    p = Protocol(tz, tx, axis_angle=G, sense=sense)
+    cs = find_cells(p, max_period=4, min_area=1e-3)
+    rng = np.random.default_rng(0)
+    for c in cs:
+        if c.shape == "disc":
+            pts = _disc_points(c, 50, 0.95, rng)
+        else:
+            V = c.vertices_float()
+            w = rng.dirichlet(np.ones(len(V)), 50)
+            pts = w @ V + 1e-3 * c.center_float
+            pts /= np.linalg.norm(pts, axis=1)[:, None]
+        pts = pts[pts[:, 1] < 0]
+        back = forward(p, pts, c.period)
+        assert np.all(c.contains(back))
