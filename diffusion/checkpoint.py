@@ -1,0 +1,125 @@
+"""Checkpoints: a directory of finished chunks, resumable, written atomically.
+
+A run is split into chunks of tracers; each finished chunk is saved as
+``chunk-<start>-<stop>.npz`` (temporary file then ``os.replace``), next to
+``manifest.json`` describing the run.  Re-running with the same directory
+loads the finished chunks and runs only the others, so an interruption
+(Ctrl-C, a killed worker) loses at most the chunks in flight, and the result
+is identical to an uninterrupted run (each tracer's numbers depend only on
+the seed and its index).  A directory written for different parameters is
+refused.
+
+Examples
+--------
+>>> import tempfile, numpy as np
+>>> from diffusion import Checkpoint
+>>> d = tempfile.mkdtemp()
+>>> ck = Checkpoint(d, {"seed": 1})
+>>> ck.save(0, 10, {"x": np.arange(3)})
+>>> ck.load(0, 10)["x"].tolist()
+[0, 1, 2]
+>>> Checkpoint(d, {"seed": 2})
+Traceback (most recent call last):
+...
+ValueError: checkpoint directory ... was written for different parameters (seed: 1 != 2); use another directory or delete it
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+
+import numpy as np
+
+__all__ = ["Checkpoint", "atomic_write_bytes", "atomic_write_text"]
+
+
+def atomic_write_bytes(path, data: bytes) -> None:
+    """Write ``data`` to ``path`` atomically (temp file in the same folder, then ``os.replace``)."""
+    path = os.fspath(path)
+    d = os.path.dirname(os.path.abspath(path))
+    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=d)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise
+
+
+def atomic_write_text(path, text: str) -> None:
+    atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _canon(x):
+    return json.loads(json.dumps(x, sort_keys=True, default=str))
+
+
+class Checkpoint:
+    """A checkpoint directory for one run.
+
+    Parameters
+    ----------
+    directory : str or path
+        Created if missing.
+    manifest : dict
+        JSON-able description of the run; must equal the stored one.
+    """
+
+    def __init__(self, directory, manifest: dict):
+        self.directory = os.fspath(directory)
+        if os.path.exists(self.directory) and not os.path.isdir(self.directory):
+            raise ValueError(f"checkpoint path {self.directory!r} exists and is not a directory")
+        os.makedirs(self.directory, exist_ok=True)
+        self.manifest = _canon(manifest)
+        mpath = os.path.join(self.directory, "manifest.json")
+        if os.path.exists(mpath):
+            try:
+                with open(mpath, encoding="utf-8") as f:
+                    old = json.load(f)
+            except (OSError, json.JSONDecodeError) as exc:
+                raise ValueError(f"checkpoint manifest {mpath!r} is unreadable: {exc}") from exc
+            if old != self.manifest:
+                diff = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
+                k = diff[0] if diff else "?"
+                raise ValueError(f"checkpoint directory {self.directory!r} was written for different "
+                                 f"parameters ({k}: {old.get(k)} != {self.manifest.get(k)}); use another "
+                                 "directory or delete it")
+        else:
+            atomic_write_text(mpath, json.dumps(self.manifest, sort_keys=True, indent=1))
+
+    def _path(self, start, stop):
+        return os.path.join(self.directory, f"chunk-{start:010d}-{stop:010d}.npz")
+
+    def has(self, start: int, stop: int) -> bool:
+        return os.path.exists(self._path(start, stop))
+
+    def save(self, start: int, stop: int, arrays: dict) -> None:
+        import io
+
+        buf = io.BytesIO()
+        np.savez(buf, **arrays)
+        atomic_write_bytes(self._path(start, stop), buf.getvalue())
+
+    def load(self, start: int, stop: int) -> dict:
+        path = self._path(start, stop)
+        try:
+            with np.load(path, allow_pickle=False) as z:
+                return {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise ValueError(f"checkpoint chunk {path!r} is unreadable ({exc}); delete it to recompute") from exc
+
+    def done(self) -> list[tuple[int, int]]:
+        out = []
+        for name in os.listdir(self.directory):
+            if name.startswith("chunk-") and name.endswith(".npz"):
+                a, b = name[6:-4].split("-")
+                out.append((int(a), int(b)))
+        return sorted(out)

@@ -1,0 +1,271 @@
+"""Island membership: which region (island or cell) a tracer is in.
+
+A study takes a list of *region objects* -- ``pwi_geom`` cells (eps = 0),
+``flowing_layer`` islands (eps > 0) or the :class:`DiscRegion` of this
+module -- each with ``period``, ``orbit`` (a label shared by the members of
+one periodic orbit) and a vectorised ``contains(points) -> bool array``.
+:class:`RegionSet` turns such a list into integer tables so the eps = 0 and
+eps > 0 models share all the bookkeeping:
+
+* every region is a *member* (index ``0..M-1``); a point outside all of
+  them has label ``-1``; if regions overlap, the first one listed wins;
+* the members of one orbit form one *island set* (index ``0..S-1``): a
+  period-``p`` island set is one region for residence times;
+* ``successor[m]`` is the member that the deterministic map sends member
+  ``m`` to (found by mapping the member's centre), or ``-1`` when unknown
+  (then any member of the same set continues the sojourn).
+
+Disc regions (those exposing a centre and an angular radius) are classified
+by a compiled kernel; others by calling their ``contains``.
+
+Examples
+--------
+>>> import numpy as np
+>>> from diffusion import DiscRegion, RegionSet
+>>> a = DiscRegion([0, -1, 0], 0.3, period=1, orbit="A")
+>>> rs = RegionSet([a])
+>>> rs.classify(np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0]])).tolist()
+[0, -1]
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._kernels import make_classify_discs
+
+__all__ = ["DiscRegion", "RegionSet", "region_disc", "region_size"]
+
+
+@dataclass(frozen=True, eq=False)
+class DiscRegion:
+    """A spherical cap of the unit sphere seen from the centre (a disc island).
+
+    Parameters
+    ----------
+    center : array_like, shape (3,)
+        Direction of the centre (normalised here); must have ``y <= 0``.
+    angular_radius : float
+        Angular radius in radians, in ``(0, pi/2]``.
+    period : int
+        Period of the island (>= 1).
+    orbit : hashable
+        Label shared by the members of one orbit.
+
+    ``contains`` takes points of shape (n, 3) anywhere in the ball (only
+    their direction matters).
+
+    Examples
+    --------
+    >>> d = DiscRegion([0, -1, 0], 0.1, period=3, orbit=0)
+    >>> bool(d.contains([[0.0, -2.0, 0.05]])[0])
+    True
+    """
+
+    center: np.ndarray
+    angular_radius: float
+    period: int = 1
+    orbit: object = 0
+
+    def __post_init__(self):
+        c = np.asarray(self.center, dtype=float).reshape(-1)
+        if c.shape != (3,) or not np.all(np.isfinite(c)) or np.linalg.norm(c) == 0:
+            raise ValueError(f"center must be a finite non-zero 3-vector, got {self.center!r}")
+        c = c / np.linalg.norm(c)
+        if c[1] > 1e-12:
+            raise ValueError(f"center must lie in the lower hemisphere (y <= 0), got y = {c[1]!r}")
+        r = self.angular_radius
+        if isinstance(r, bool) or not isinstance(r, (int, float, np.floating)) or not (0 < r <= math.pi / 2):
+            raise ValueError(f"angular_radius must be a number in (0, pi/2] radians, got {r!r}")
+        p = self.period
+        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
+            raise ValueError(f"period must be an integer >= 1, got {p!r}")
+        object.__setattr__(self, "center", c)
+        object.__setattr__(self, "angular_radius", float(r))
+        object.__setattr__(self, "period", int(p))
+
+    @property
+    def area(self) -> float:
+        """Solid angle of the cap (steradians)."""
+        return 2 * math.pi * (1 - math.cos(self.angular_radius))
+
+    def contains(self, points) -> np.ndarray:
+        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+        r = np.linalg.norm(pts, axis=1)
+        return (pts @ self.center >= math.cos(self.angular_radius) * r) & (r > 0)
+
+
+def region_disc(region):
+    """``(center unit vector, angular radius)`` of a disc region, or ``None``."""
+    for cname, rname in (("center_float", "radius_float"), ("center", "angular_radius")):
+        c = getattr(region, cname, None)
+        r = getattr(region, rname, None)
+        if c is not None and r is not None:
+            c = np.asarray(c, dtype=float).reshape(-1)
+            if c.shape == (3,) and np.isfinite(r) and r > 0:
+                return c / np.linalg.norm(c), float(r)
+    return None
+
+
+def region_center(region):
+    for cname in ("center_float", "center"):
+        c = getattr(region, cname, None)
+        if c is not None:
+            try:
+                c = np.asarray(c, dtype=float).reshape(-1)
+            except (TypeError, ValueError):
+                continue
+            if c.shape == (3,) and np.all(np.isfinite(c)) and np.linalg.norm(c) > 0:
+                return c / np.linalg.norm(c)
+    return None
+
+
+def region_size(region) -> float:
+    """Island size measure: the angular *diameter* (radians; arc length on
+    the unit sphere).  Discs: twice the angular radius; other regions: the
+    diameter of the cap of the same solid angle (``area_float``, ``area``),
+    or the region's own ``size`` attribute if it has one."""
+    s = getattr(region, "size", None)
+    if s is not None and np.isfinite(s):
+        return float(s)
+    d = region_disc(region)
+    if d is not None:
+        return 2 * d[1]
+    for name in ("area_float", "area"):
+        a = getattr(region, name, None)
+        if a is not None and np.isfinite(a) and a > 0:
+            # cap of solid angle a: a = 2 pi (1 - cos rho)
+            return 2 * math.acos(max(-1.0, 1 - a / (2 * math.pi)))
+    return float("nan")
+
+
+class RegionSet:
+    """Integer tables for a list of region objects (see module docstring).
+
+    Parameters
+    ----------
+    regions : sequence of region objects
+        Each with ``period``, ``orbit`` and ``contains``.
+    mapper : callable, optional
+        ``mapper(unit_vectors (n, 3)) -> unit vectors``: one iteration of the
+        deterministic map, used to find each member's successor from its
+        centre.  Without it successors are unknown (any member continues).
+    names : sequence of str, optional
+        Names of the island sets (default ``"A", "B", ...`` in order of first
+        appearance of their orbit).
+
+    Attributes
+    ----------
+    set_of : int64 array (M,)
+        Island set of each member.
+    successor : int64 array (M,)
+    periods : list of int
+        Period of each island set.
+    """
+
+    def __init__(self, regions, mapper=None, names=None):
+        regions = list(regions)
+        for i, r in enumerate(regions):
+            for attr in ("period", "orbit", "contains"):
+                if not hasattr(r, attr):
+                    raise TypeError(f"regions[{i}] has no attribute {attr!r}; a region needs "
+                                    "'period', 'orbit' and a vectorised 'contains(points)'")
+        self.regions = regions
+        orbit_index: dict = {}
+        set_of = []
+        for r in regions:
+            key = r.orbit
+            if key not in orbit_index:
+                orbit_index[key] = len(orbit_index)
+            set_of.append(orbit_index[key])
+        self.orbits = list(orbit_index)
+        self.set_of = np.array(set_of, dtype=np.int64)
+        S = len(orbit_index)
+        if names is None:
+            names = [_set_name(k) for k in range(S)]
+        names = [str(n) for n in names]
+        if len(names) != S:
+            raise ValueError(f"names must have one entry per island set ({S}), got {len(names)}")
+        self.names = names
+        self.periods = [int(regions[int(np.argmax(self.set_of == s))].period) for s in range(S)]
+        self.members_of = [np.flatnonzero(self.set_of == s) for s in range(S)]
+        self.sizes = [float(np.mean([region_size(regions[m]) for m in self.members_of[s]]))
+                      for s in range(S)]
+        discs = [region_disc(r) for r in regions]
+        self._discs = None
+        if regions and all(d is not None for d in discs) and all(
+                getattr(r, "disc_fast_path", True) for r in regions):
+            self._discs = (np.array([d[0] for d in discs]), np.array([math.cos(d[1]) for d in discs]))
+        self.successor = np.full(len(regions), -1, dtype=np.int64)
+        if mapper is not None and regions:
+            self.successor = self._successors(mapper)
+
+    @property
+    def n_members(self) -> int:
+        return len(self.regions)
+
+    @property
+    def n_sets(self) -> int:
+        return len(self.orbits)
+
+    def _successors(self, mapper):
+        succ = np.full(len(self.regions), -1, dtype=np.int64)
+        centers = [region_center(r) for r in self.regions]
+        idx = [i for i, c in enumerate(centers) if c is not None]
+        if not idx:
+            return succ
+        img = np.asarray(mapper(np.array([centers[i] for i in idx])), dtype=float)
+        lab = self.classify(img)
+        for i, m in zip(idx, lab):
+            if m >= 0 and self.set_of[m] == self.set_of[i]:
+                succ[i] = m
+        return succ
+
+    def classify(self, points) -> np.ndarray:
+        """Member label (``-1`` outside) of each point, shape (n,) int64."""
+        pts = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
+        out = np.full(pts.shape[0], -1, dtype=np.int64)
+        if not self.regions or pts.shape[0] == 0:
+            return out
+        if self._discs is not None:
+            make_classify_discs(False)(pts, self._discs[0], self._discs[1], out)
+            return out
+        for j, r in enumerate(self.regions):
+            free = out < 0
+            if not np.any(free):
+                break
+            inside = np.asarray(r.contains(pts[free]), dtype=bool)
+            sub = out[free]
+            sub[inside] = j
+            out[free] = sub
+        return out
+
+    def set_labels(self, member_labels) -> np.ndarray:
+        """Island-set labels (``-1`` outside) from member labels."""
+        m = np.asarray(member_labels)
+        out = np.full(m.shape, -1, dtype=np.int64)
+        ok = m >= 0
+        out[ok] = self.set_of[m[ok]]
+        return out
+
+    def describe(self) -> list[dict]:
+        """One dict per island set: name, period, orbit, members, size."""
+        return [{"name": self.names[s], "period": self.periods[s], "orbit": _jsonable(self.orbits[s]),
+                 "members": [int(m) for m in self.members_of[s]], "size": self.sizes[s]}
+                for s in range(self.n_sets)]
+
+
+def _set_name(k: int) -> str:
+    letters = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
+    return letters[k] if k < 26 else f"I{k}"
+
+
+def _jsonable(x):
+    if isinstance(x, (str, int, float, bool)) or x is None:
+        return x
+    if isinstance(x, np.integer):
+        return int(x)
+    return str(x)
