@@ -23,7 +23,7 @@ Examples
 >>> resolve_names(["fig9"])  # doctest: +ELLIPSIS
 Traceback (most recent call last):
 ...
-ValueError: unknown figure 'fig9'; accepted names: all, fig1, fig1a, ...
+ValueError: unknown figure 'fig9'; accepted names: all, ed1, ..., fig1d, ..., videos
 """
 
 from __future__ import annotations
@@ -67,6 +67,7 @@ class Settings:
     pwi_seeds: int = 2000          #: seeds per cut for the sampled exceptional set
     pwi_iterations: int = 10000    #: paper: 10,000 iterations
     raster: int = 900              #: pixels per side of the sampled exceptional-set image
+    exact_arc_iterations: int = 200  #: exact arcs f^k(cut), k <= this (their number grows ~ k^2)
     max_period: int = 30           #: exact cell search: periods 1..max_period
     min_area: float = 1e-5         #: exact cell search: complete above this area (sr)
     fl_seeds: int = 2000           #: FL tracers per colour
@@ -84,7 +85,7 @@ class Settings:
     def for_mode(cls, quick: bool) -> "Settings":
         if not quick:
             return cls(quick=False)
-        return cls(quick=True, pwi_seeds=300, pwi_iterations=1000, raster=600, max_period=16,
+        return cls(quick=True, pwi_seeds=300, pwi_iterations=1000, raster=600, exact_arc_iterations=40, max_period=16,
                    min_area=1e-4, fl_seeds=200, fl_iterations=150, video_frames_per_action=6)
 
     def to_dict(self) -> dict:
@@ -463,19 +464,31 @@ def _pwi_claims(name, tz, tx, nums, ctx):
 
 def _pwi_panel(name, tz, tx, caption):
     def make(ctx, out_dir):
-        from .pwi_map import forward  # noqa: F401  (the model used)
+        from . import exceptional_set, plot_exceptional  # noqa: F401  (the models used)
 
         p = ctx.protocol(tz, tx)
         cells = ctx.cells(tz, tx)
         blue, red = ctx.exceptional(tz, tx)
-        fig, (ax,) = _new_figure()
+        s = ctx.settings
+        ctx.progress(f"exact exceptional arcs of ({tz}, {tx}): {s.exact_arc_iterations} iterations")
+        ex = exceptional_set(p, s.exact_arc_iterations)
+        fig, (ax, ax2) = _new_figure(2)
         _draw_raster(ax, blue, red)
         draw_cells(ax, p, cells)
-        s = ctx.settings
-        _frame(ax, f"{name}: PWI ({tz}°, {tx}°), eps = 0\n"
-                   f"sampled exceptional set ({s.pwi_iterations} it.), exact cells")
+        _frame(ax, f"{name}: PWI ({tz}°, {tx}°), eps = 0: paper's method\n"
+                   f"{s.pwi_iterations} iterations of seeds on the cuts (float)")
+        plot_exceptional(ax2, ex["blue"], "tab:blue", lw=0.25)
+        plot_exceptional(ax2, ex["red"], "tab:red", lw=0.25)
+        draw_cells(ax2, p, cells)
+        _frame(ax2, f"exact arcs f^k(cuts), k <= {s.exact_arc_iterations}, and exact cells\n"
+                    f"(periods <= {s.max_period}, area >= {s.min_area:g} sr)")
+        ax2.set_xlabel("")
+        ax2.set_ylabel("")
+        fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
         nums = _cells_numbers(ctx, tz, tx)
+        nums["exact_arcs"] = {"iterations": s.exact_arc_iterations, "blue": len(ex["blue"]),
+                              "red": len(ex["red"])}
         nums["sampled_coverage"] = {
             "value": _raster_coverage(blue, red),
             "note": (f"fraction of {s.raster}x{s.raster} bottom-view pixels hit after "
@@ -486,7 +499,8 @@ def _pwi_panel(name, tz, tx, caption):
         return {"files": [path.name], "numbers": nums, "claims": _pwi_claims(name, tz, tx, nums, ctx)}
 
     return Panel(name, f"PWI exceptional set and cells, ({tz}, {tx})", (tz, tx),
-                 ("pwi_geom.forward", "pwi_geom.cells.find_cells"), make, caption)
+                 ("pwi_geom.forward", "pwi_geom.find_cells", "pwi_geom.exceptional_set",
+                  "pwi_geom.plot_exceptional"), make, caption)
 
 
 def _pending(name, title, proto, needs, caption):

@@ -10,7 +10,7 @@ from pwi_geom import _reproduce as R
 from pwi_geom._cli import build_parser, main
 from pwi_geom.cells import find_cells
 
-TINY = R.Settings(quick=True, pwi_seeds=40, pwi_iterations=60, raster=120, max_period=6,
+TINY = R.Settings(quick=True, pwi_seeds=40, pwi_iterations=60, raster=120, max_period=6, exact_arc_iterations=8,
                   min_area=1e-3, fl_seeds=20, fl_iterations=10, video_frames_per_action=2)
 
 
@@ -114,7 +114,7 @@ def test_summary_numbers_are_the_models(run):
 
 def test_claim_can_fail(tmp_path):
     """The (57, 57) check is computed: a search too shallow to see period 3 fails it."""
-    s = R.Settings(quick=True, pwi_seeds=10, pwi_iterations=5, raster=50, max_period=2,
+    s = R.Settings(quick=True, pwi_seeds=10, pwi_iterations=5, raster=50, max_period=2, exact_arc_iterations=2,
                    min_area=1e-3)
     res = R.reproduce(["fig1d"], out_dir=tmp_path, settings=s, progress=False)
     verdicts = [c["verdict"] for c in res["claims"] if c["figure"] == "fig1d"]
