@@ -11,7 +11,7 @@ from .protocol import Action, Protocol
 from .polygon import SphericalPolygon, lower_hemisphere
 from .partition import Atom, ExactRotations, Partition
 from .cells import Cell, CellSearch, coverage_upper, find_cells
-from .exceptional import Arc, cut_arcs, exceptional_set, push_arcs
+from .exceptional import Arc, cut_arcs, exceptional_points, exceptional_set, push_arcs
 from .plotting import figure_cells, figure_exceptional, plot_cells, plot_exceptional, project
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
@@ -32,6 +32,6 @@ __all__ = [
     "SphericalPolygon", "lower_hemisphere", "Atom", "ExactRotations", "Partition",
     "Cell", "CellSearch", "find_cells", "coverage_upper",
     # exceptional set and figures
-    "Arc", "cut_arcs", "exceptional_set", "push_arcs",
+    "Arc", "cut_arcs", "exceptional_set", "exceptional_points", "push_arcs",
     "project", "plot_cells", "plot_exceptional", "figure_cells", "figure_exceptional",
 ]

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import argparse
 import json
 import math
 import sys
@@ -40,7 +41,8 @@ def register(sub):
                    help="iterations of the exceptional set drawn with --plot (default 40)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE", help="bottom view of the exceptional set with the cells")
-    p.add_argument("--progress", action="store_true", help="show a progress bar")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: on when stderr is a terminal)")
     p.set_defaults(func=run_cells)
 
     q = sub.add_parser("pwi", help="the PWI exceptional set (blue/red), as the paper's Fig. 1d",
@@ -50,6 +52,10 @@ def register(sub):
     q.add_argument("--iterations", default="60", metavar="N", help="iterations (default 60)")
     q.add_argument("--plot", metavar="FILE", required=True, help="output figure")
     q.add_argument("--cells", action="store_true", help="outline the cells of period <= 12")
+    q.add_argument("--method", choices=("arcs", "points"), default="arcs",
+                   help="'arcs': exact images of the cuts (default); 'points': the paper's float "
+                        "picture, tracers seeded on the cuts and iterated (use for N in the thousands)")
+    q.add_argument("--seeds", default="2000", metavar="S", help="tracers per cut for --method points")
     q.set_defaults(func=run_pwi)
 
 
@@ -73,7 +79,8 @@ def run_cells(args) -> int:
     A = _float_arg(args.min_area, "--min-area", 0.0, 2 * math.pi)
     N = _positive_int("--iterations", 0, 100000)(args.iterations)
     search = CellSearch(proto, max_period=P, min_area=A)
-    cells = sorted(search.run(progress=args.progress), key=lambda c: (c.period, c.orbit, c.word))
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
     shown = [c for c in cells if c.area_interval[1] >= A]
     cov = coverage_upper(cells)
     if args.plot:
@@ -118,11 +125,20 @@ def run_pwi(args) -> int:
 
     proto = Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
     N = _positive_int("--iterations", 0, 100000)(args.iterations)
-    ex = exceptional_set(proto, N, progress=N > 80)
     cells = None
     if args.cells:
         from .cells import find_cells
         cells = find_cells(proto, max_period=12, min_area=1e-4)
+    if args.method == "points":
+        from .exceptional import exceptional_points
+        from .plotting import figure_exceptional_points
+
+        S = _positive_int("--seeds", 1, 10 ** 7)(args.seeds)
+        ex = exceptional_points(proto, max(N, 1), S)
+        figure_exceptional_points(proto, ex, args.plot, cells=cells)
+        print(f"{S} blue and {S} red tracers, {N} iterations; figure written to {args.plot}")
+        return 0
+    ex = exceptional_set(proto, N, progress=sys.stderr.isatty() and N > 80)
     figure_exceptional(proto, ex, args.plot, cells=cells)
     print(f"{len(ex['blue'])} blue and {len(ex['red'])} red arcs; figure written to {args.plot}")
     return 0

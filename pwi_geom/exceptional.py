@@ -31,7 +31,7 @@ import numpy as np
 
 from .predicates import LazyVec, exact_cross, orient, side
 
-__all__ = ["Arc", "exceptional_set", "push_arcs", "cut_arcs"]
+__all__ = ["Arc", "exceptional_set", "push_arcs", "cut_arcs", "exceptional_points"]
 
 _EP = 1.0e-15
 _ROUND = 1.0e-15
@@ -168,3 +168,45 @@ def exceptional_set(protocol, n_iter: int, progress: bool = False) -> dict:
         it.close()
     res["n_iter"] = n_iter
     return res
+
+
+def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0) -> dict:
+    """The paper's float picture: ``n_seeds`` tracers spread uniformly (random,
+    from ``seed``) along the U cut ("blue", time 0) and the W cut ("red",
+    time 1/2), iterated ``n_iter`` times with the float map.
+
+    Returns ``{"blue": (n_iter + 1, n_seeds, 3), "red": (n_iter, n_seeds, 3)}``
+    float32 arrays of positions at integer times.  This is sampling (for
+    pictures at the paper's 10,000 iterations), not the exact arcs of
+    :func:`exceptional_set`.
+    """
+    from .pwi_map import _apply_action_float
+    from ._kernels import forward_arrays, make_forward_kernel
+
+    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or not 1 <= n_iter <= 10 ** 6:
+        raise ValueError(f"n_iter must be an integer in [1, 1000000], got {n_iter!r}")
+    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or not 1 <= n_seeds <= 10 ** 7:
+        raise ValueError(f"n_seeds must be an integer in [1, 10000000], got {n_seeds!r}")
+    rng = np.random.default_rng(seed)
+    kern = make_forward_kernel(True)
+    arrs = forward_arrays(protocol)
+    out = {}
+    for color, which in (("blue", 0), ("red", 1)):
+        act = protocol.actions[which]
+        if act.identity:
+            out[color] = np.zeros((0, n_seeds, 3), np.float32)
+            continue
+        # the cut: from the axis a through q = -cos(t) D + sigma sin(t) E to -a
+        q = -np.cos(act.theta) * act.downstream + act.sigma * np.sin(act.theta) * act.E
+        t = rng.uniform(0, np.pi, n_seeds)[:, None]
+        x = np.cos(t) * act.axis + np.sin(t) * q
+        if which == 1:
+            x = _apply_action_float(act, x)
+        steps = n_iter + 1 if which == 0 else n_iter
+        traj = np.empty((steps, n_seeds, 3), np.float32)
+        traj[0] = x
+        for k in range(1, steps):
+            x = kern(np.ascontiguousarray(x), 1, *arrs)
+            traj[k] = x
+        out[color] = traj
+    return out

@@ -24,7 +24,7 @@ import tempfile
 import numpy as np
 
 __all__ = ["project", "plot_cells", "plot_exceptional", "plot_rim", "save_figure",
-           "figure_cells", "figure_exceptional", "PROJECTIONS"]
+           "figure_cells", "figure_exceptional", "figure_exceptional_points", "PROJECTIONS"]
 
 PROJECTIONS = ("bottom", "lambert")
 
@@ -132,5 +132,35 @@ def figure_exceptional(protocol, exceptional, path, cells=None):
         ax.set_title(f"{'bottom view' if proj == 'bottom' else 'Lambert equal-area view'}, "
                      f"N = {exceptional['n_iter']}")
     fig.suptitle(f"PWI exceptional set of {protocol!r}: U cut (blue), W cut (red)")
+    save_figure(fig, path)
+    plt.close(fig)
+
+
+def figure_exceptional_points(protocol, ex, path, cells=None):
+    """Float tracer picture of the exceptional set (blue/red points), bottom
+    and Lambert views."""
+    import matplotlib
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), dpi=150)
+    n_iter = ex["blue"].shape[0] - 1
+    for ax, proj in zip(axes, PROJECTIONS):
+        for color, c in (("blue", "tab:blue"), ("red", "tab:red")):
+            pts = ex[color].reshape(-1, 3).astype(float)
+            if len(pts):
+                xy = project(pts, proj)
+                ax.scatter(xy[:, 0], xy[:, 1], s=0.05, c=c, lw=0, rasterized=True)
+        if cells:
+            for cl in cells:
+                xy = project(cl.boundary_float(128), proj)
+                ax.plot(xy[:, 0], xy[:, 1], color="k", lw=0.4)
+        plot_rim(ax, proj)
+        r = 1.05 if proj == "bottom" else 1.05 * np.sqrt(2)
+        ax.set_xlim(-r, r)
+        ax.set_ylim(-r, r)
+        ax.set_title(f"{'bottom view' if proj == 'bottom' else 'Lambert equal-area view'}, "
+                     f"{n_iter} iterations")
+    fig.suptitle(f"PWI tracers seeded on the U cut (blue) and W cut (red), {protocol!r}")
     save_figure(fig, path)
     plt.close(fig)

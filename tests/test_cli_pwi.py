@@ -72,3 +72,10 @@ def test_errors_are_one_line(argv, needle, capsys):
 def test_console_script_runs():
     r = subprocess.run([sys.executable, "-m", "pwi_geom._cli", "cells", "57", "inf"], capture_output=True, text=True)
     assert r.returncode == 2 and "theta_x" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_pwi_points_method(tmp_path, capsys):
+    f = tmp_path / "pts.png"
+    assert main(["pwi", "45", "45", "--method", "points", "--iterations", "50", "--seeds", "100",
+                 "--plot", str(f)]) == 0
+    assert f.stat().st_size > 10000

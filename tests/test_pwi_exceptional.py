@@ -38,3 +38,20 @@ def test_exact_endpoints_lie_on_their_circle():
 def test_bad_iterations():
     with pytest.raises(ValueError, match="n_iter"):
         exceptional_set(Protocol(57, 57), -1)
+
+
+def test_float_tracers_avoid_cells():
+    from pwi_geom import exceptional_points
+
+    p = Protocol(57, 57)
+    ex = exceptional_points(p, 200, 300, seed=1)
+    assert ex["blue"].shape == (201, 300, 3) and ex["red"].shape == (200, 300, 3)
+    cells = find_cells(p, max_period=3)
+    for col in ("blue", "red"):
+        pts = ex[col].reshape(-1, 3).astype(float)
+        for c in cells:
+            # float32 storage: allow points within 1e-6 of the boundary
+            d = pts @ c.center_float
+            assert not np.any(d > np.cos(c.radius_float) + 1e-6)
+    with pytest.raises(ValueError, match="n_seeds"):
+        exceptional_points(p, 10, 0)

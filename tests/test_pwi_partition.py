@@ -91,3 +91,29 @@ def test_bad_min_area():
         Partition(Protocol(57, 57), min_area=-1.0)
     with pytest.raises(ValueError, match="n must"):
         Partition(Protocol(57, 57)).iterate(-2)
+
+
+def test_exact_points_on_cuts_and_vertices_have_one_owner():
+    """Points exactly on cut lines and atom vertices: at most one 2-D atom owns
+    each (points on dropped lower-dimensional pieces own none), and the owner's
+    word is the exact itinerary of the point."""
+    from pwi_geom import itinerary
+    from pwi_geom.predicates import LazyVec
+
+    p = Protocol(57, 57)
+    P = Partition(p)
+    P.iterate(3)
+    pts = []
+    for a in P.atoms[::3]:
+        for v in a.poly.vertices_exact():
+            if v[1].sign() <= 0:
+                pts.append(v)
+    owned = 0
+    for v in pts:
+        lv = LazyVec.from_exact(v)
+        owners = [a for a in P.atoms if a.poly.contains(lv)]
+        assert len(owners) <= 1
+        if owners:
+            owned += 1
+            assert owners[0].word == itinerary(p, v, 3)
+    assert owned > 0
