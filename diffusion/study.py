@@ -332,18 +332,29 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
         bar = tqdm(total=n_tracers * n_iter, unit="tr-it", unit_scale=True, desc="residence",
                    initial=sum((b - a) * n_iter for a, b in results))
     futs = {}
+    pending = list(todo)
+    max_inflight = max(2, 2 * nw)
     try:
-        for a, b in todo:
-            task = (protocol, model_kw, regions, a, b, positions[a:b], seed, n_iter, bool(record))
-            futs[ex.submit(_run_chunk, task)] = (a, b)
-        for f in cf.as_completed(futs):
-            a, b = futs[f]
-            out = f.result()
-            if ck is not None:
-                ck.save(a, b, out)
-            results[(a, b)] = out
-            if bar is not None:
-                bar.update((b - a) * n_iter)
+        while pending or futs:
+            while pending and len(futs) < max_inflight:
+                a, b = pending.pop(0)
+                task = (protocol, model_kw, regions, a, b, positions[a:b], seed, n_iter, bool(record))
+                futs[ex.submit(_run_chunk, task)] = (a, b)
+            done, _ = cf.wait(list(futs), return_when=cf.FIRST_COMPLETED)
+            err = None
+            for f in sorted(done, key=lambda f: futs[f]):
+                a, b = futs.pop(f)
+                if f.exception() is not None:
+                    err = err or f.exception()
+                    continue
+                out = f.result()
+                if ck is not None:
+                    ck.save(a, b, out)
+                results[(a, b)] = out
+                if bar is not None:
+                    bar.update((b - a) * n_iter)
+            if err is not None:
+                raise err
     except BaseException:
         for f in futs:
             f.cancel()

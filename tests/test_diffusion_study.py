@@ -1,0 +1,166 @@
+"""diffusion: ensembles through executors, checkpoints and resume, sweeps, virtual experiments."""
+
+import concurrent.futures as cf
+from concurrent.futures.process import BrokenProcessPool
+import json
+
+import numpy as np
+import pytest
+
+from pwi_geom import Protocol
+
+from diffusion import (Checkpoint, DiscRegion, RegionSet, SequentialExecutor, as_executor,
+                       fit_power_law, run_study, scaling_study, seed_positions, virtual_experiment)
+
+P = Protocol(57, 57)
+
+
+def _same(r1, r2):
+    assert np.array_equal(r1.positions, r2.positions)
+    assert np.array_equal(r1.passes, r2.passes)
+    for name in ("time_in", "visits", "hist", "sums", "hist_censored", "sums_censored", "hops",
+                 "transitions"):
+        assert np.array_equal(getattr(r1.stats, name), getattr(r2.stats, name)), name
+
+
+@pytest.fixture(scope="module")
+def reference():
+    return run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=SequentialExecutor(),
+                     chunk_size=60, progress=False, record=True)
+
+
+def test_default_regions_are_the_cells(reference):
+    s = reference.summary()
+    assert [d["period"] for d in s] == [3, 3]
+    # tracers seeded in the islands start inside them
+    lab = reference.labels[:, 0]
+    assert np.all(lab >= 0)
+    assert np.array_equal(np.bincount(lab, minlength=6), [10] * 6)
+    # successors follow the orbit: a deterministic (d = 0) run never leaves
+    r0 = run_study(P, 0.0, diameter=0.0, n_tracers=30, n_iter=30, seed=1,
+                   executor=SequentialExecutor(), progress=False)
+    assert r0.stats.time_in.sum() == 30 * 30
+    assert all(d["n_sojourns"] == 0 and d["n_censored"] > 0 for d in r0.summary())
+
+
+def test_chunks_and_executors_give_identical_results(reference):
+    r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=SequentialExecutor(),
+                  chunk_size=7, progress=False, record=True)
+    _same(reference, r)
+    assert np.array_equal(reference.labels, r.labels)
+    with cf.ThreadPoolExecutor(2) as ex:
+        _same(reference, run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=ex,
+                                   chunk_size=13, progress=False))
+
+
+def test_dask_local_cluster(reference):
+    distributed = pytest.importorskip("distributed")
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+        ex = as_executor(client)
+        assert isinstance(ex, cf.Executor)
+        r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=client, chunk_size=16,
+                      progress=False)
+    _same(reference, r)
+
+
+def test_local_process_pool(reference):
+    r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, workers=2, chunk_size=20, progress=False)
+    _same(reference, r)
+
+
+class _Failing(cf.Executor):
+    """Runs tasks in order; the k-th submission fails (a killed worker) or raises Ctrl-C."""
+
+    def __init__(self, k, exc):
+        self.k, self.exc, self.n = k, exc, 0
+
+    def submit(self, fn, *a):
+        self.n += 1
+        if self.n == self.k:
+            if isinstance(self.exc, KeyboardInterrupt):
+                raise self.exc
+            f = cf.Future()
+            f.set_exception(self.exc)
+            return f
+        return SequentialExecutor().submit(fn, *a)
+
+
+@pytest.mark.parametrize("exc", [KeyboardInterrupt(), BrokenProcessPool("worker killed")])
+def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
+    kw = dict(n_tracers=60, n_iter=80, seed=5, chunk_size=10, progress=False, record=True)
+    with pytest.raises(type(exc)):
+        run_study(P, 0.0, executor=_Failing(4, exc), checkpoint=tmp_path, **kw)
+    done = Checkpoint(tmp_path, json.load(open(tmp_path / "manifest.json"))).done()
+    assert 2 <= len(done) < 6  # at most the chunks in flight were lost
+    calls = []
+
+    class Counting(SequentialExecutor):
+        def submit(self, fn, *a):
+            calls.append(a[0][3])
+            return super().submit(fn, *a)
+
+    r = run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+    assert len(calls) == 6 - len(done)
+    _same(reference, r)
+    assert np.array_equal(reference.labels, r.labels)
+    # a finished checkpoint replays without running anything
+    calls.clear()
+    _same(reference, run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw))
+    assert calls == []
+    with pytest.raises(ValueError, match="different parameters"):
+        run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **{**kw, "seed": 6})
+
+
+def test_study_validation():
+    isl = [DiscRegion([0, -1, 0], 0.3, 1, "A")]
+    with pytest.raises(ValueError, match="n_tracers"):
+        run_study(P, 0.0, isl, n_tracers=0, progress=False)
+    with pytest.raises(ValueError, match="shell"):
+        run_study(P, 0.0, isl, n_tracers=2, shell=1.5, progress=False)
+    with pytest.raises(ValueError, match="where"):
+        seed_positions(isl, 3, 0, where="nowhere")
+    with pytest.raises(TypeError, match="executor"):
+        as_executor(42)
+    with pytest.raises(ValueError, match="workers"):
+        as_executor(None, workers=0)
+    # seeding is inside the regions and deterministic
+    pos = seed_positions(isl, 500, 3)
+    assert np.all(isl[0].contains(pos)) and np.allclose(np.linalg.norm(pos, axis=1), 0.9)
+    assert np.array_equal(pos, seed_positions(isl, 500, 3))
+
+
+def test_power_law_fit_recovers_exponent():
+    rng = np.random.default_rng(0)
+    x = np.geomspace(2, 40, 12)
+    y = 0.5 * x ** 2 * np.exp(rng.normal(0, 0.05, x.size))
+    f = fit_power_law(x, y, 0.05 * y)
+    assert abs(f["exponent"] - 2) < 3 * f["exponent_err"] and f["exponent_err"] < 0.05
+    with pytest.raises(ValueError, match="positive"):
+        fit_power_law([1, -2], [1, 2])
+
+
+def test_residence_grows_with_island_size_over_diameter():
+    """Scaling over d (one protocol): residence time grows like (size/d)^b, b near 2."""
+    cases = [{"protocol": P, "diameter": d} for d in (0.04, 0.08, 0.16)]
+    out = scaling_study(cases, n_tracers=150, n_iter=600, seed=2, executor=SequentialExecutor(),
+                        progress=False)
+    means = [p["mean_residence"] for p in out["points"] if p["name"] == "A"]
+    assert means[0] > means[1] > means[2]
+    assert 1.3 < out["fit"]["exponent"] < 2.7
+    assert out["paper_estimate_5757"] == 350.0
+
+
+def test_virtual_experiment_bookkeeping():
+    ve = virtual_experiment(P, 0.0, n_repeats=40, n_iter=100, seed=1, executor=SequentialExecutor(),
+                            progress=False)
+    tin, out = ve["time_in"], ve["outside"]
+    assert tin.shape == (40, 2)
+    assert np.array_equal(tin.sum(axis=1) + out, np.full(40, 100))
+    labels = ve["result"].labels
+    assert labels.shape == (40, 101) and np.all(labels[:, 0] == 0)
+    rs = ve["result"].regions
+    setlab = rs.set_labels(labels[:, 1:])
+    assert np.array_equal((setlab == 0).sum(axis=1), tin[:, 0])
+    # every repeat starts at the same point but has its own stream
+    assert len({tuple(r) for r in tin}) > 5
