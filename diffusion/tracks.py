@@ -1,0 +1,254 @@
+"""Experimental tracer tracks: read, validate, classify, and the same statistics.
+
+CSV format: a header row, then one row per iteration.  Columns (names are
+case-insensitive; others are ignored):
+
+* ``iteration`` (or ``iter``): integers, consecutive and increasing; the
+  first row is the initial position ``L_0``;
+* positions, either 3-D ``x, y, z`` (``y`` vertical, the bed is ``y <= 0``),
+  or the bottom view ``x, z`` of the X-ray images; in millimetres
+  (``units="mm"``, with the tumbler radius ``radius_mm``, default 70) or in
+  units of R (``units="R"``).
+
+A bottom-view point is lifted onto the tracer's shell of radius ``shell``
+(default 0.9, where the paper's tracer rides): ``y = -sqrt(shell^2 - x^2 -
+z^2)``.  Points whose horizontal radius exceeds ``shell`` are an error (they
+are not silently moved); pass a larger ``shell`` or 3-D positions.
+
+Examples
+--------
+>>> import io
+>>> from diffusion.tracks import read_track
+>>> tr = read_track(io.StringIO("iteration,x,z\\n0,0,0\\n1,10,5\\n"), units="mm")
+>>> tr.iterations.tolist(), tr.positions.shape
+([0, 1], (2, 3))
+>>> read_track(io.StringIO("iteration,x\\n0,1\\n"))
+Traceback (most recent call last):
+...
+ValueError: track <stream>: missing position columns: need x, y, z (3-D) or x, z (bottom view); found columns ['iteration', 'x']
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
+
+_TOL = 1e-6
+
+
+@dataclass
+class Track:
+    """A validated track: ``iterations`` (n,), ``positions`` (n, 3) in units of R,
+    ``view`` ("3d" or "bottom"), ``source`` (file name)."""
+
+    iterations: np.ndarray
+    positions: np.ndarray
+    view: str
+    source: str
+
+    @property
+    def n_iter(self) -> int:
+        return int(len(self.iterations) - 1)
+
+
+def _num(x, name):
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
+        raise ValueError(f"{name} must be a finite number, got {x!r}")
+    return float(x)
+
+
+def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: float = 0.9) -> Track:
+    """Read and validate a track CSV (file name, path or text stream).
+
+    Parameters
+    ----------
+    source : str, path or file-like
+    units : {"mm", "R"}
+    radius_mm : float
+        Tumbler radius in mm (``units="mm"``), > 0.
+    shell : float
+        Radius (units of R) of the shell a bottom-view point is lifted onto, in (0, 1].
+
+    Raises
+    ------
+    ValueError
+        Missing columns, non-numeric values, NaN, positions outside the
+        tumbler (or the shell, for the bottom view), iterations not
+        consecutive increasing integers, fewer than one row.
+    """
+    if units not in ("mm", "R"):
+        raise ValueError(f"units must be 'mm' or 'R', got {units!r}")
+    radius_mm = _num(radius_mm, "radius_mm")
+    if radius_mm <= 0:
+        raise ValueError(f"radius_mm must be > 0, got {radius_mm!r}")
+    shell = _num(shell, "shell")
+    if not 0 < shell <= 1:
+        raise ValueError(f"shell must be in (0, 1] (units of R), got {shell!r}")
+    if isinstance(source, (str, os.PathLike)):
+        name = os.fspath(source)
+        with open(name, newline="", encoding="utf-8-sig") as f:
+            text = f.read()
+    else:
+        name = getattr(source, "name", "<stream>")
+        text = source.read()
+    where = f"track {name}"
+    rows = list(csv.reader(io.StringIO(text)))
+    rows = [r for r in rows if any(c.strip() for c in r)]
+    if not rows:
+        raise ValueError(f"{where}: the file is empty (need a header row and at least one data row)")
+    header = [h.strip().lower() for h in rows[0]]
+    col = {}
+    for i, h in enumerate(header):
+        key = {"iter": "iteration"}.get(h, h)
+        if key in col:
+            raise ValueError(f"{where}: column {h!r} appears twice")
+        col[key] = i
+    if "iteration" not in col:
+        raise ValueError(f"{where}: missing column 'iteration'; found columns {header}")
+    if all(k in col for k in "xyz"):
+        view, names = "3d", ["x", "y", "z"]
+    elif "x" in col and "z" in col:
+        view, names = "bottom", ["x", "z"]
+    else:
+        raise ValueError(f"{where}: missing position columns: need x, y, z (3-D) or x, z (bottom view); "
+                         f"found columns {header}")
+    data = rows[1:]
+    if not data:
+        raise ValueError(f"{where}: no data rows after the header")
+    its, vals = [], []
+    for ln, r in enumerate(data, start=2):
+        if len(r) < len(header):
+            raise ValueError(f"{where}, line {ln}: expected {len(header)} fields, got {len(r)}")
+        s = r[col["iteration"]].strip()
+        try:
+            itv = float(s)
+        except ValueError:
+            raise ValueError(f"{where}, line {ln}: iteration {s!r} is not a number") from None
+        if not math.isfinite(itv) or itv != int(itv):
+            raise ValueError(f"{where}, line {ln}: iteration must be an integer, got {s!r}")
+        its.append(int(itv))
+        v = []
+        for c in names:
+            s = r[col[c]].strip()
+            try:
+                x = float(s)
+            except ValueError:
+                raise ValueError(f"{where}, line {ln}: {c} = {s!r} is not a number") from None
+            if not math.isfinite(x):
+                raise ValueError(f"{where}, line {ln}: {c} is NaN or infinite")
+            v.append(x)
+        vals.append(v)
+    it = np.array(its, dtype=np.int64)
+    d = np.diff(it)
+    if np.any(d <= 0):
+        i = int(np.argmax(d <= 0))
+        raise ValueError(f"{where}, line {i + 3}: iterations must increase (got {it[i + 1]} after {it[i]})")
+    if np.any(d != 1):
+        i = int(np.argmax(d != 1))
+        raise ValueError(f"{where}, line {i + 3}: iterations must be consecutive (got {it[i + 1]} after "
+                         f"{it[i]}; missing frames are not supported)")
+    a = np.array(vals, dtype=float)
+    if units == "mm":
+        a = a / radius_mm
+    if view == "3d":
+        pos = a
+        r = np.linalg.norm(pos, axis=1)
+        bad = (r > 1 + _TOL) | (pos[:, 1] > _TOL)
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"{where}, line {i + 2}: position outside the bed (|p| = {r[i]:.4g} R, "
+                             f"y = {pos[i, 1]:.4g} R; need |p| <= 1 and y <= 0)")
+        if np.any(r == 0):
+            raise ValueError(f"{where}, line {int(np.argmax(r == 0)) + 2}: position at the centre "
+                             "(no direction)")
+    else:
+        rho = np.hypot(a[:, 0], a[:, 1])
+        if np.any(rho > 1 + _TOL):
+            i = int(np.argmax(rho > 1 + _TOL))
+            raise ValueError(f"{where}, line {i + 2}: position outside the tumbler (horizontal radius "
+                             f"{rho[i]:.4g} R > 1)")
+        if np.any(rho > shell + _TOL):
+            i = int(np.argmax(rho > shell + _TOL))
+            raise ValueError(f"{where}, line {i + 2}: horizontal radius {rho[i]:.4g} R exceeds the "
+                             f"tracer shell {shell} R; pass a larger shell or 3-D positions")
+        y = -np.sqrt(np.maximum(shell * shell - rho * rho, 0.0))
+        pos = np.column_stack([a[:, 0], y, a[:, 1]])
+    return Track(it, pos, view, name)
+
+
+def classify_track(track: Track, regions) -> np.ndarray:
+    """Member labels (``-1`` outside) of each row of a track."""
+    from .membership import RegionSet
+
+    rs = regions if isinstance(regions, RegionSet) else RegionSet(regions)
+    return rs.classify(track.positions)
+
+
+def track_statistics(track: Track, protocol, eps: float = 0.0, regions=None, *, max_period: int = 4,
+                     min_area: float = 0.01):
+    """Classify a track into the islands of a protocol and compute the sojourn
+    statistics (the same :class:`~diffusion.SojournStats` as the simulations).
+
+    Returns ``(stats, labels, regions)``.
+    """
+    from .langevin import StochasticModel, check_eps
+    from .membership import RegionSet
+    from .sojourns import sojourns_from_labels
+    from .study import default_regions
+
+    eps = check_eps(eps)
+    if regions is None:
+        regions = default_regions(protocol, eps, max_period=max_period, min_area=min_area)
+    if not isinstance(regions, RegionSet):
+        regions = RegionSet(regions, mapper=StochasticModel(protocol, eps, 0.0).map_deterministic)
+    labels = regions.classify(track.positions)
+    return sojourns_from_labels(labels, regions), labels, regions
+
+
+def comparison_table(experiment, model) -> list[dict]:
+    """One row per quantity: experiment value against the model's distribution.
+
+    Parameters
+    ----------
+    experiment : SojournStats
+        Of one track (one tracer).
+    model : dict
+        Output of :func:`~diffusion.virtual_experiment` (same regions).
+
+    Returns
+    -------
+    list of dict
+        ``quantity``, ``experiment``, ``model_median``, ``model_p5``,
+        ``model_p95``, ``percentile`` (share of repeats below the experiment).
+    """
+    names = list(experiment.names)
+    if list(model["names"]) != names:
+        raise ValueError(f"experiment and model have different island sets: {names} vs {model['names']}")
+    rows = []
+
+    def row(q, e, dist):
+        dist = np.asarray(dist, float)
+        dist = dist[np.isfinite(dist)]
+        if dist.size == 0:
+            rows.append({"quantity": q, "experiment": e, "model_median": None, "model_p5": None,
+                         "model_p95": None, "percentile": None})
+            return
+        p5, p50, p95 = np.percentile(dist, [5, 50, 95])
+        rows.append({"quantity": q, "experiment": e, "model_median": float(p50), "model_p5": float(p5),
+                     "model_p95": float(p95),
+                     "percentile": None if not math.isfinite(e) else float(np.mean(dist < e) + 0.5 * np.mean(dist == e))})
+
+    for s, n in enumerate(names):
+        row(f"iterations in {n}", float(experiment.time_in[0, s]), model["time_in"][:, s])
+        v = experiment.visits[0, s]
+        row(f"mean per visit in {n}", float(experiment.time_in[0, s] / v) if v else float("nan"),
+            model["mean_per_visit"][:, s])
+    row("iterations outside", float(experiment.outside_time()[0]), model["outside"])
+    return rows
