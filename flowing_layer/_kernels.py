@@ -1,0 +1,544 @@
+"""Numba kernels of the flowing-layer model (private).
+
+Everything here works in the *canonical frame* of one action: ``X = p.D``
+(towards the downstream end of the free surface), ``Y = p_y`` (vertical),
+``Z = p.a`` (along the rotation axis).  In that frame every action is the
+same steady planar flow (MODEL.md section 3): bulk velocity ``(Y, -X)``,
+layer velocity ``((delta + Y)/eps^2, X Y / delta)``, ``Z`` constant, with
+``delta = c * sqrt(R0^2 - X^2)``, ``R0^2 = 1 - Z^2``, and ``c = eps``
+(interface "paper") or ``c = eps / sqrt(1 + eps^2)`` ("balanced").
+
+Closed form (paper interface)
+-----------------------------
+Bulk streamlines are circles ``X^2 + Y^2 = r^2``; the circle meets the
+interface at ``X = +-a`` with ``a^2 = (r^2 - eps^2 R0^2) / (1 - eps^2)``.  In
+the layer, with ``q = Y + delta``, ``dX/dt = q / eps^2`` and ``dq/dt = -X``,
+so ``q^2 + eps^2 X^2`` is constant: ``X = -a cos(phi)``,
+``q = eps a sin(phi)``, ``phi = t / eps``.  Every transit takes ``eps pi``.
+Each streamline is labelled by ``a``; its phase ``s`` runs over
+``[0, eps pi)`` in the layer and ``[eps pi, eps pi + 2 beta)`` in the bulk
+(``beta = atan2(a, delta(a))``), so the flow for any time is a phase shift.
+
+Balanced interface
+------------------
+The layer flow is no longer divergence-free.  With ``v = q / s``
+(``s = sqrt(R0^2 - X^2)``) the streamlines satisfy the homogeneous equation
+``s dv/ds = (eps^2 - eps^2 c v - v^2) / v`` whose roots are ``v = c`` (the
+free surface) and ``v = -eps^2 / c``.  Its first integral is
+``ln s + A ln(c - v) + B ln(v + eps^2/c)``, ``A = 1/(2 + eps^2)``,
+``B = 1 - A``: the streamline entering at ``X = -a`` leaves at ``X = +a``.
+Position on the streamline is exact (a scalar root solve to rounding); the
+time along it, ``int eps^2 dX / q``, is evaluated by Gauss-Legendre
+quadrature in ``phi`` (``X = -a cos phi``), whose integrand is analytic, and
+inverted by Newton's method.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+import numpy as np
+
+PAPER = 0
+BALANCED = 1
+CONSERVATIVE = 2
+
+_PI = math.pi
+_GL_N = 20
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_N)
+
+
+# ---------------------------------------------------------------------------
+# paper interface: exact closed form
+# ---------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
+    """Advance canonical (X, Y) by time t (any sign) on the paper model.
+
+    ``kap`` scales the layer velocity (1: paper; 1 - eps^2: conservative).
+    """
+    if R0sq <= 0.0:
+        return X, Y
+    if eps == 0.0:
+        r = math.sqrt(X * X + Y * Y)
+        if r == 0.0:
+            return X, Y
+        alpha = math.atan2(X, -Y)
+        s = 0.5 * _PI - alpha
+        s = s + t
+        s = s - _PI * math.floor(s / _PI)
+        alpha = 0.5 * _PI - s
+        return r * math.sin(alpha), -r * math.cos(alpha)
+    e2 = eps * eps
+    sX = R0sq - X * X
+    if sX < 0.0:
+        sX = 0.0
+    delta = eps * math.sqrt(sX)
+    layer = Y >= -delta
+    alpha = 0.0
+    phi = 0.0
+    if layer:
+        w = (Y + delta) / eps
+        if w < 0.0:
+            w = 0.0
+        a2 = X * X + w * w
+        phi = math.atan2(w, -X)
+    else:
+        r2 = X * X + Y * Y
+        a2 = (r2 - e2 * R0sq) / (1.0 - e2)
+        alpha = math.atan2(X, -Y)
+    if a2 < 0.0:
+        a2 = 0.0
+    if a2 > R0sq:
+        a2 = R0sq
+    a = math.sqrt(a2)
+    sa2 = R0sq - a2
+    da = eps * math.sqrt(sa2)
+    beta = math.atan2(a, da)
+    r = math.sqrt(a2 + da * da)
+    Tl = eps * _PI / kap
+    P = Tl + 2.0 * beta
+    if layer:
+        s = eps * phi / kap
+    else:
+        s = Tl + beta - alpha
+        if s < Tl:
+            s = Tl
+        if s > P:
+            s = P
+    s = s + t
+    s = s - P * math.floor(s / P)
+    if s < Tl:
+        phi = s * kap / eps
+        Xn = -a * math.cos(phi)
+        sn = R0sq - Xn * Xn
+        if sn < 0.0:
+            sn = 0.0
+        den = math.sqrt(sn) + a * math.sin(phi)
+        if den > 0.0:
+            Yn = -eps * sa2 / den
+        else:
+            Yn = 0.0
+    else:
+        alpha = beta - (s - Tl)
+        Xn = r * math.sin(alpha)
+        Yn = -r * math.cos(alpha)
+    return Xn, Yn
+
+
+# ---------------------------------------------------------------------------
+# balanced interface: exact streamlines, time by Gauss-Legendre quadrature
+# ---------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _bal_g(v, c, k, A, B):
+    """g(v) = h(0) - h(v) >= 0 with h(v) = A ln(c - v) + B ln(v + k)."""
+    return -A * math.log1p(-v / c) - B * math.log1p(v / k)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_solve_v(D, c, k, A, B):
+    """Root v in [0, c] of g(v) = D (D >= 0), safeguarded Newton."""
+    if D <= 0.0:
+        return 0.0
+    kappa = 0.5 * (A / (c * c) + B / (k * k))
+    lo = 0.0
+    hi = c
+    v = math.sqrt(D / kappa)
+    if not v < c:
+        v = c * (1.0 - math.exp(-D / A))
+        if not v < c:
+            return c
+    for _ in range(100):
+        g = _bal_g(v, c, k, A, B) - D
+        if g > 0.0:
+            hi = v
+        else:
+            lo = v
+        dg = A / (c - v) - B / (v + k)
+        vn = v - g / dg if dg > 0.0 else 0.5 * (lo + hi)
+        if not (lo < vn < hi):
+            vn = 0.5 * (lo + hi)
+        if abs(vn - v) <= 1e-16 * c or hi - lo <= 4e-16 * c:
+            v = vn
+            break
+        v = vn
+    return v
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_rate(phi, a, sa, R0sq, eps, c, k, A, B):
+    """dt/dphi on the layer streamline a (X = -a cos phi)."""
+    sp = math.sin(phi)
+    s = math.sqrt(sa * sa + a * a * sp * sp)  # = sqrt(R0^2 - X^2), no cancellation
+    if sa > 0.0:
+        D = 0.5 * math.log1p(a * a * sp * sp / (sa * sa))
+        v = _bal_solve_v(D, c, k, A, B)
+    else:
+        v = c  # the free surface streamline
+    if v <= 0.0:
+        # v ~ a sin(phi) / (sa sqrt(2 kappa)) for tiny phi
+        kappa = 0.5 * (A / (c * c) + B / (k * k))
+        return eps * eps * sa * math.sqrt(2.0 * kappa) / s
+    return eps * eps * a * sp / (v * s)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_panel(p1, p2, a, sa, R0sq, eps, c, k, A, B, glx, glw):
+    """One Gauss-Legendre panel of the layer time between phi = p1 and p2."""
+    h = 0.5 * (p2 - p1)
+    m = 0.5 * (p2 + p1)
+    tot = 0.0
+    for j in range(glx.shape[0]):
+        tot += glw[j] * _bal_rate(m + h * glx[j], a, sa, R0sq, eps, c, k, A, B)
+    return h * tot
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_d0(a, sa):
+    """Distance of the integrand's complex singularities from phi = 0 (about sa / a)."""
+    if a <= 0.0 or sa >= a * 1.5:
+        return 0.5 * _PI
+    if sa <= 0.0:
+        return 0.5 * _PI  # surface streamline: constant rate
+    return math.asinh(sa / a)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_tau_half(phi, a, sa, R0sq, eps, c, k, A, B, glx, glw):
+    """Layer time from the entry to phi in [0, pi/2], geometric panels from phi = 0."""
+    if phi <= 0.0:
+        return 0.0
+    d0 = _bal_d0(a, sa)
+    tot = 0.0
+    lo = 0.0
+    hi = d0 if d0 < phi else phi
+    while True:
+        tot += _bal_panel(lo, hi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+        if hi >= phi:
+            break
+        lo = hi
+        hi = 2.0 * hi
+        if hi > phi:
+            hi = phi
+    return tot
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw):
+    """Layer time from the entry (phi = 0) to phi in [0, pi] (symmetric rate)."""
+    if phi <= 0.5 * _PI:
+        return _bal_tau_half(phi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+    return Tl - _bal_tau_half(_PI - phi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_seg(p1, p2, a, sa, R0sq, eps, c, k, A, B, glx, glw):
+    """Layer time between two nearby phases, panels no longer than the singularity distance."""
+    d0 = _bal_d0(a, sa)
+    e1 = min(p1, _PI - p1)
+    e2 = min(p2, _PI - p2)
+    L = max(d0, min(e1, e2))
+    m = int(math.ceil(abs(p2 - p1) / L))
+    if m < 1:
+        m = 1
+    if m > 64:
+        m = 64
+    tot = 0.0
+    step = (p2 - p1) / m
+    for j in range(m):
+        tot += _bal_panel(p1 + j * step, p1 + (j + 1) * step, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+    return tot
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_phi_of_tau(tau, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw):
+    """Invert tau(phi) on [0, pi] (tau increasing) by safeguarded Newton steps."""
+    if tau <= 0.0:
+        return 0.0
+    if tau >= Tl:
+        return _PI
+    lo = 0.0
+    hi = _PI
+    phi = _PI * tau / Tl
+    cur = _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+    for _ in range(80):
+        f = cur - tau
+        if f > 0.0:
+            hi = phi
+        else:
+            lo = phi
+        d = _bal_rate(phi, a, sa, R0sq, eps, c, k, A, B)
+        pn = phi - f / d if d > 0.0 else 0.5 * (lo + hi)
+        if not (lo < pn < hi):
+            pn = 0.5 * (lo + hi)
+        if abs(pn - phi) <= 1e-16 * _PI or hi - lo <= 4e-16:
+            phi = pn
+            break
+        cur = cur + _bal_seg(phi, pn, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+        phi = pn
+    return phi
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bal_layer_point(phi, a, sa, R0sq, c, k, A, B):
+    """(X, Y) of phase angle phi on the layer streamline a."""
+    sp = math.sin(phi)
+    X = -a * math.cos(phi)
+    s = math.sqrt(sa * sa + a * a * sp * sp)
+    if sa > 0.0:
+        D = 0.5 * math.log1p(a * a * sp * sp / (sa * sa))
+        v = _bal_solve_v(D, c, k, A, B)
+    else:
+        v = c
+    Y = (v - c) * s  # q - delta with q = v s, delta = c s
+    if Y > 0.0:
+        Y = 0.0
+    return X, Y
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _balanced_phase_shift(X, Y, R0sq, eps, t, glx, glw):
+    if R0sq <= 0.0:
+        return X, Y
+    if eps == 0.0:
+        return _paper_phase_shift(X, Y, R0sq, 0.0, t, 1.0)
+    e2 = eps * eps
+    c = eps / math.sqrt(1.0 + e2)
+    c2 = c * c
+    k = e2 / c
+    A = 1.0 / (2.0 + e2)
+    B = 1.0 - A
+    sX = R0sq - X * X
+    if sX < 0.0:
+        sX = 0.0
+    sx = math.sqrt(sX)
+    delta = c * sx
+    layer = Y >= -delta
+    alpha = 0.0
+    phi = 0.0
+    if layer:
+        if sx > 0.0:
+            v = (Y + delta) / sx
+            if v < 0.0:
+                v = 0.0
+            if v >= c:
+                sa = 0.0
+                wa = sX
+            else:
+                D = _bal_g(v, c, k, A, B)
+                sa = sx * math.exp(-D)
+                # a^2 - X^2 = s^2 - sa^2 = -s^2 expm1(-2 D), accurate near the interface
+                wa = -sX * math.expm1(-2.0 * D)
+            a2 = R0sq - sa * sa
+            phi = math.atan2(math.sqrt(wa), -X)
+        else:
+            a2 = R0sq
+            sa = 0.0
+            phi = 0.0 if X < 0.0 else _PI
+    else:
+        r2 = X * X + Y * Y
+        a2 = (r2 - c2 * R0sq) / (1.0 - c2)
+        alpha = math.atan2(X, -Y)
+    if a2 < 0.0:
+        a2 = 0.0
+    if a2 > R0sq:
+        a2 = R0sq
+    a = math.sqrt(a2)
+    sa2 = R0sq - a2
+    sa = math.sqrt(sa2)
+    da = c * sa
+    beta = math.atan2(a, da)
+    r = math.sqrt(a2 + da * da)
+    Tl = 2.0 * _bal_tau_half(0.5 * _PI, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+    P = Tl + 2.0 * beta
+    if layer:
+        s = _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+    else:
+        s = Tl + beta - alpha
+        if s < Tl:
+            s = Tl
+        if s > P:
+            s = P
+    s = s + t
+    s = s - P * math.floor(s / P)
+    if s < Tl:
+        phi = _bal_phi_of_tau(s, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+        return _bal_layer_point(phi, a, sa, R0sq, c, k, A, B)
+    alpha = beta - (s - Tl)
+    return r * math.sin(alpha), -r * math.cos(alpha)
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _balanced_transit_time(a, R0sq, eps, glx, glw):
+    e2 = eps * eps
+    c = eps / math.sqrt(1.0 + e2)
+    k = e2 / c
+    A = 1.0 / (2.0 + e2)
+    B = 1.0 - A
+    sa = math.sqrt(max(R0sq - a * a, 0.0))
+    return 2.0 * _bal_tau_half(0.5 * _PI, a, sa, R0sq, eps, c, k, A, B, glx, glw)
+
+
+# ---------------------------------------------------------------------------
+# one action in world coordinates
+# ---------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _act(px, py, pz, Dx, Dz, ax, az, eps, iface, t, glx, glw):
+    X = px * Dx + pz * Dz
+    Z = px * ax + pz * az
+    R0sq = 1.0 - Z * Z
+    if iface == PAPER:
+        Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0)
+    elif iface == CONSERVATIVE:
+        Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0 - eps * eps)
+    else:
+        Xn, Yn = _balanced_phase_shift(X, py, R0sq, eps, t, glx, glw)
+    return Xn * Dx + Z * ax, Yn, Xn * Dz + Z * az
+
+
+def _make_seq_kernel(parallel):
+    """Kernel applying a sequence of actions to every particle.
+
+    ``frames[k] = (Dx, Dz, ax, az)`` and ``dur[k]`` (signed time) describe
+    action k; after every ``stride`` actions the positions are stored in
+    ``out[j]`` (``out[0]`` holds the input).
+    """
+
+    @nb.njit(parallel=parallel, cache=True, error_model="numpy")
+    def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw):
+        n = pts.shape[0]
+        m = dur.shape[0]
+        for i in nb.prange(n):
+            px = pts[i, 0]
+            py = pts[i, 1]
+            pz = pts[i, 2]
+            out[0, i, 0] = px
+            out[0, i, 1] = py
+            out[0, i, 2] = pz
+            j = 1
+            for kk in range(m):
+                px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
+                                  frames[kk, 3], eps, iface, dur[kk], glx, glw)
+                if (kk + 1) % stride == 0:
+                    out[j, i, 0] = px
+                    out[j, i, 1] = py
+                    out[j, i, 2] = pz
+                    j += 1
+    return kernel
+
+
+_SEQ = {}
+
+
+def seq_kernel(parallel: bool):
+    if parallel not in _SEQ:
+        _SEQ[parallel] = _make_seq_kernel(parallel)
+    return _SEQ[parallel]
+
+
+def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
+    """Apply the action sequence; returns out of shape (m // stride + 1, n, 3)."""
+    pts = np.ascontiguousarray(pts, dtype=np.float64)
+    frames = np.ascontiguousarray(frames, dtype=np.float64)
+    dur = np.ascontiguousarray(dur, dtype=np.float64)
+    m = dur.shape[0]
+    if stride is None or stride <= 0:
+        stride = max(m, 1)
+    nrec = m // stride
+    out = np.empty((nrec + 1, pts.shape[0], 3))
+    if parallel is None:
+        parallel = pts.shape[0] * max(m, 1) >= 200_000
+    seq_kernel(bool(parallel))(pts, frames, dur, float(eps), int(iface), int(stride), out, _GL_X, _GL_W)
+    return out
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _in_layer_kernel(pts, Dx, Dz, ax, az, c, out):
+    for i in range(pts.shape[0]):
+        X = pts[i, 0] * Dx + pts[i, 2] * Dz
+        Z = pts[i, 0] * ax + pts[i, 2] * az
+        s2 = 1.0 - X * X - Z * Z
+        if s2 < 0.0:
+            s2 = 0.0
+        out[i] = pts[i, 1] >= -c * math.sqrt(s2)
+
+
+def transit_time_balanced(a, R0sq, eps):
+    return _balanced_transit_time(float(a), float(R0sq), float(eps), _GL_X, _GL_W)
+
+
+# ---------------------------------------------------------------------------
+# reference integrator (the paper's scheme)
+# ---------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy")
+def _vel(X, Y, R0sq, eps, c, kap):
+    s2 = R0sq - X * X
+    if s2 < 0.0:
+        s2 = 0.0
+    delta = c * math.sqrt(s2)
+    if Y >= -delta and delta > 0.0:
+        return kap * (delta + Y) / (eps * eps), kap * X * Y / delta
+    return Y, -X
+
+
+def _make_ref_kernel(parallel):
+    @nb.njit(parallel=parallel, cache=True, error_model="numpy")
+    def kernel(pts, frames, dur, eps, c, kap, dt, out):
+        n = pts.shape[0]
+        m = dur.shape[0]
+        for i in nb.prange(n):
+            px = pts[i, 0]
+            py = pts[i, 1]
+            pz = pts[i, 2]
+            for kk in range(m):
+                Dx = frames[kk, 0]
+                Dz = frames[kk, 1]
+                ax = frames[kk, 2]
+                az = frames[kk, 3]
+                X = px * Dx + pz * Dz
+                Z = px * ax + pz * az
+                Y = py
+                R0sq = 1.0 - Z * Z
+                T = dur[kk]
+                nst = int(math.ceil(abs(T) / dt - 1e-9))
+                if nst > 0:
+                    h = T / nst
+                    for _ in range(nst):
+                        s2 = R0sq - X * X
+                        if s2 < 0.0:
+                            s2 = 0.0
+                        delta = c * math.sqrt(s2)
+                        if Y >= -delta and delta > 0.0:
+                            k1x, k1y = _vel(X, Y, R0sq, eps, c, kap)
+                            k2x, k2y = _vel(X + 0.5 * h * k1x, Y + 0.5 * h * k1y, R0sq, eps, c, kap)
+                            k3x, k3y = _vel(X + 0.5 * h * k2x, Y + 0.5 * h * k2y, R0sq, eps, c, kap)
+                            k4x, k4y = _vel(X + h * k3x, Y + h * k3y, R0sq, eps, c, kap)
+                            X = X + h * (k1x + 2.0 * k2x + 2.0 * k3x + k4x) / 6.0
+                            Y = Y + h * (k1y + 2.0 * k2y + 2.0 * k3y + k4y) / 6.0
+                        else:
+                            X = X + h * Y
+                            Y = Y - h * X
+                px = X * Dx + Z * ax
+                py = Y
+                pz = X * Dz + Z * az
+            out[i, 0] = px
+            out[i, 1] = py
+            out[i, 2] = pz
+    return kernel
+
+
+_REF = {}
+
+
+def run_reference(pts, frames, dur, eps, c, kap, dt, parallel=None):
+    pts = np.ascontiguousarray(pts, dtype=np.float64)
+    if parallel is None:
+        parallel = pts.shape[0] >= 64
+    parallel = bool(parallel)
+    if parallel not in _REF:
+        _REF[parallel] = _make_ref_kernel(parallel)
+    out = np.empty_like(pts)
+    _REF[parallel](pts, np.ascontiguousarray(frames, dtype=np.float64),
+                   np.ascontiguousarray(dur, dtype=np.float64), float(eps), float(c), float(kap), float(dt), out)
+    return out

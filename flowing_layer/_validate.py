@@ -1,0 +1,88 @@
+"""Input checks shared by the public functions (private)."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+INTERFACES = ("paper", "balanced", "conservative")
+DOMAIN_TOL = 1e-9
+
+
+def check_protocol(protocol):
+    from pwi_geom import Protocol
+
+    if not isinstance(protocol, Protocol):
+        raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
+    return protocol
+
+
+def check_eps(eps, name: str = "eps") -> float:
+    if isinstance(eps, bool) or not isinstance(eps, numbers.Real):
+        raise TypeError(f"{name} (layer thickness) must be a real number in [0, 0.5), got {eps!r}")
+    e = float(eps)
+    if not math.isfinite(e) or not 0.0 <= e < 0.5:
+        raise ValueError(f"{name} (layer thickness) must be in [0, 0.5), got {eps!r}")
+    return e
+
+
+def check_interface(interface) -> int:
+    if interface not in INTERFACES:
+        raise ValueError(f"interface must be one of {INTERFACES}, got {interface!r}")
+    return INTERFACES.index(interface)
+
+
+def check_action(action) -> int:
+    if action not in ("U", "W"):
+        raise ValueError(f"action must be 'U' or 'W', got {action!r}")
+    return 0 if action == "U" else 1
+
+
+def check_duration(duration, name: str = "duration") -> float:
+    if isinstance(duration, bool) or not isinstance(duration, numbers.Real):
+        raise TypeError(f"{name} must be a real number >= 0 (time in units of 1/omega), got {duration!r}")
+    d = float(duration)
+    if not math.isfinite(d) or d < 0:
+        raise ValueError(f"{name} must be a finite number >= 0 (time in units of 1/omega), got {duration!r}")
+    return d
+
+
+def check_n(n, name: str = "n") -> int:
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
+    if n < 0:
+        raise ValueError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
+    return int(n)
+
+
+def check_points(points, name: str = "points"):
+    """Float64 (n, 3) array of points of the lower half ball.
+
+    Returns ``(array, was_1d)``.  Accepts ``|p| <= 1`` and ``y <= 0`` within
+    ``DOMAIN_TOL``; raises otherwise (nothing is clipped).
+    """
+    try:
+        a = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of floats of shape (3,) or (n, 3)") from exc
+    was_1d = a.ndim == 1
+    if was_1d:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
+    if not np.all(np.isfinite(a)):
+        i = int(np.argmax(~np.all(np.isfinite(a), axis=1)))
+        raise ValueError(f"{name} contains NaN or infinite coordinates (point {i})")
+    r2 = np.einsum("ij,ij->i", a, a)
+    bad = r2 > (1.0 + DOMAIN_TOL) ** 2
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} must lie in the lower half ball |p| <= 1, y <= 0 "
+                         f"(tolerance {DOMAIN_TOL}); point {i} has |p| = {math.sqrt(r2[i])!r}")
+    if np.any(a[:, 1] > DOMAIN_TOL):
+        i = int(np.argmax(a[:, 1]))
+        raise ValueError(f"{name} must lie in the lower half ball |p| <= 1, y <= 0 "
+                         f"(tolerance {DOMAIN_TOL}); point {i} has y = {a[i, 1]!r}")
+    return np.ascontiguousarray(a), was_1d

@@ -1,0 +1,335 @@
+"""The flowing-layer (FL) map with finite layer thickness ``eps``.
+
+One action (U or W, any sense and axis angle) is, in its local frame
+``X = p.D``, ``Y = p_y``, ``Z = p.a`` (``D`` the downstream end of the free
+surface, ``a`` the rotation axis, see :class:`pwi_geom.Protocol`), the steady
+planar flow of MODEL.md section 3.  Every particle moves on a closed
+streamline, so the flow for any duration is computed in closed form (a phase
+shift on the streamline, no time step), vectorised with numba.
+
+Two layer interfaces:
+
+* ``interface="paper"`` (default): ``delta = eps sqrt(1 - X^2 - Z^2)``, the
+  paper's model.  Every layer transit takes ``eps pi``.  Not exactly
+  area-preserving (see :func:`jacobian_det` and ``docs/flowing_layer.md``).
+* ``interface="balanced"``: ``delta = eps sqrt(1 - X^2 - Z^2)/sqrt(1+eps^2)``
+  with the same velocity formula (MODEL.md's variant); the layer and bulk
+  fluxes through every vertical section are equal, but the layer velocity is
+  then not divergence-free and the normal velocity still jumps at the
+  interface, so the map is NOT area-preserving where a particle starts or
+  ends in the layer (measured, see ``docs/flowing_layer.md``).  Streamlines are
+  exact; the time along a layer streamline is a Gauss-Legendre quadrature
+  (converged to rounding).
+* ``interface="conservative"``: the paper's ``delta`` with the layer velocity
+  multiplied by ``1 - eps^2``.  The layer and bulk stream functions then agree
+  on the interface, the normal velocity is continuous and every action is
+  exactly area-preserving; each transit takes ``eps pi / (1 - eps^2)``.
+
+A reference integrator (:func:`reference_flow`, the paper's RK4 in the layer
+and semi-implicit Euler in the bulk) exists to validate the closed form.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from . import _kernels as K
+from ._validate import (check_action, check_duration, check_eps, check_interface, check_n,
+                        check_points, check_protocol)
+
+__all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow",
+           "reference_map", "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det",
+           "PAPER_DT"]
+
+#: The paper's time step, ``dt = 5e-5 T`` with ``T = 2 pi``.
+PAPER_DT = 5e-5 * 2 * math.pi
+
+
+def _frame(act):
+    D, a = act.downstream, act.axis
+    return (float(D[0]), float(D[2]), float(a[0]), float(a[2]))
+
+
+def _frames(protocol, seq):
+    acts = protocol.actions
+    fr = np.array([_frame(acts[k]) for k in (0, 1)])
+    th = np.array([acts[0].theta, acts[1].theta])
+    seq = np.asarray(seq, dtype=np.int64)
+    return fr[seq], th[seq]
+
+
+def _interface_c(eps, iface):
+    return eps / math.sqrt(1.0 + eps * eps) if iface == K.BALANCED else eps
+
+
+def _interface_kap(eps, iface):
+    return 1.0 - eps * eps if iface == K.CONSERVATIVE else 1.0
+
+
+def _ret(out, was_1d):
+    return out[0] if was_1d else out
+
+
+def flow(points, protocol, action, eps, duration, *, interface="paper", parallel=None):
+    """Advance points by the steady flow of one action for a given time.
+
+    Parameters
+    ----------
+    points : array_like, shape (3,) or (n, 3)
+        Points of the lower half ball (``|p| <= 1``, ``y <= 0``).
+    protocol : pwi_geom.Protocol
+        Supplies the axis, sense and downstream direction of the action.
+    action : {"U", "W"}
+    eps : float
+        Layer thickness, ``0 <= eps < 0.5``.
+    duration : float
+        Time (units of ``1/omega``, i.e. the rotation angle in radians), ``>= 0``;
+        any value, not only the action's angle.
+    interface : {"paper", "balanced"}
+    parallel : bool or None
+        Force the parallel (``True``) or serial numba kernel; ``None`` picks
+        parallel for large inputs.
+
+    Returns
+    -------
+    ndarray, same shape as ``points``
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pwi_geom import Protocol
+    >>> p = Protocol(57, 57)
+    >>> x = np.array([0.3, -0.5, 0.2])
+    >>> y = flow(x, p, "U", 0.15, 1.0)
+    >>> bool(np.allclose(flow(y, p, "U", 0.15, 0.0), y))
+    True
+    >>> flow(x, p, "U", 0.6, 1.0)
+    Traceback (most recent call last):
+    ...
+    ValueError: eps (layer thickness) must be in [0, 0.5), got 0.6
+    """
+    check_protocol(protocol)
+    k = check_action(action)
+    eps = check_eps(eps)
+    t = check_duration(duration)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    fr, _ = _frames(protocol, [k])
+    out = K.run_sequence(pts, fr, np.array([t]), eps, iface, parallel=parallel)[-1]
+    return _ret(out, was_1d)
+
+
+def _signed_flow(pts, protocol, k, eps, t, iface, parallel=None):
+    """Internal: flow without validation, any sign of t."""
+    fr, _ = _frames(protocol, [k])
+    return K.run_sequence(pts, fr, np.array([float(t)]), eps, iface, parallel=parallel)[-1]
+
+
+def in_layer(points, protocol, action, eps, *, interface="paper"):
+    """Whether points lie in the flowing layer ``-delta <= y <= 0`` of an action.
+
+    Examples
+    --------
+    >>> from pwi_geom import Protocol
+    >>> in_layer([[0.0, -0.1, 0.0], [0.0, -0.2, 0.0]], Protocol(57, 57), "U", 0.15).tolist()
+    [True, False]
+    """
+    check_protocol(protocol)
+    k = check_action(action)
+    eps = check_eps(eps)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    Dx, Dz, ax, az = _frame(protocol.actions[k])
+    out = np.empty(pts.shape[0], dtype=np.bool_)
+    K._in_layer_kernel(pts, Dx, Dz, ax, az, _interface_c(eps, iface), out)
+    if eps == 0.0:
+        out &= pts[:, 1] >= 0.0
+    return out[0] if was_1d else out
+
+
+def layer_thickness(points, eps, *, interface="paper"):
+    """``delta(x, z)`` at the horizontal position of each point (same for U and W)."""
+    eps = check_eps(eps)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    s2 = np.clip(1.0 - pts[:, 0] ** 2 - pts[:, 2] ** 2, 0.0, None)
+    d = _interface_c(eps, iface) * np.sqrt(s2)
+    return d[0] if was_1d else d
+
+
+def layer_transit_time(a, z, eps, *, interface="paper"):
+    """Time spent in the layer by the streamline entering at ``X = -a`` in the slice ``Z = z``.
+
+    Paper interface: ``eps * pi`` for every streamline.
+
+    Examples
+    --------
+    >>> import math
+    >>> round(layer_transit_time(0.4, 0.1, 0.15) / (0.15 * math.pi), 12)
+    1.0
+    """
+    eps = check_eps(eps)
+    iface = check_interface(interface)
+    R0sq = 1.0 - float(z) ** 2
+    a = float(a)
+    if not (0 <= a * a <= R0sq):
+        raise ValueError(f"a must satisfy 0 <= a <= sqrt(1 - z^2) = {math.sqrt(max(R0sq, 0)):.6g}, got {a!r}")
+    if iface == K.PAPER:
+        return eps * math.pi
+    if iface == K.CONSERVATIVE:
+        return eps * math.pi / (1.0 - eps * eps)
+    return K.transit_time_balanced(a, R0sq, eps)
+
+
+def _iter_seq(n, start_with_W=False):
+    seq = [0, 1] * n
+    return [1] + seq if start_with_W else seq
+
+
+def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
+    """``n`` full iterations ``f = W o U`` of the FL model.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pwi_geom import Protocol, forward
+    >>> p = Protocol(57, 57)
+    >>> x = np.array([[0.6, -0.7, 0.3]]); x /= np.linalg.norm(x)
+    >>> bool(np.allclose(fl_map(x, p, 0.0, 3), forward(p, x, 3)))
+    True
+    """
+    check_protocol(protocol)
+    eps = check_eps(eps)
+    n = check_n(n)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    if n == 0:
+        return _ret(pts.copy(), was_1d)
+    fr, th = _frames(protocol, _iter_seq(n))
+    out = K.run_sequence(pts, fr, th, eps, iface, parallel=parallel)[-1]
+    return _ret(out, was_1d)
+
+
+def fl_half_map(points, protocol, eps, *, interface="paper", parallel=None):
+    """The half iteration (action U alone for ``theta_z``)."""
+    check_protocol(protocol)
+    return flow(points, protocol, "U", eps, protocol.actions[0].theta, interface=interface,
+                parallel=parallel)
+
+
+def fl_inverse(points, protocol, eps, n=1, *, interface="paper", parallel=None):
+    """``f^-n``: the flow run backwards (``U^-1 o W^-1`` per iteration).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pwi_geom import Protocol
+    >>> p = Protocol(45, 45)
+    >>> x = np.array([[0.2, -0.6, -0.3]])
+    >>> bool(np.allclose(fl_inverse(fl_map(x, p, 0.15, 5), p, 0.15, 5), x))
+    True
+    """
+    check_protocol(protocol)
+    eps = check_eps(eps)
+    n = check_n(n)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    if n == 0:
+        return _ret(pts.copy(), was_1d)
+    fr, th = _frames(protocol, [1, 0] * n)
+    out = K.run_sequence(pts, fr, -th, eps, iface, parallel=parallel)[-1]
+    return _ret(out, was_1d)
+
+
+def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, interface="paper",
+                   parallel=None):
+    """The paper's fixed-step integrator for one action.
+
+    RK4 in the layer, semi-implicit (symplectic) Euler in the bulk, chosen by
+    the particle's position at the start of each step; the field at the RK4
+    stages is the piecewise field.  The step is ``duration / ceil(duration / dt)``
+    (``<= dt``) so that the total time is exact.  Default ``dt = 5e-5 * 2 pi``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pwi_geom import Protocol
+    >>> p = Protocol(57, 57)
+    >>> x = np.array([[0.1, -0.7, 0.2]])
+    >>> err = np.abs(reference_flow(x, p, "U", 0.15, 1.0) - flow(x, p, "U", 0.15, 1.0)).max()
+    >>> bool(err < 1e-3)
+    True
+    """
+    check_protocol(protocol)
+    k = check_action(action)
+    eps = check_eps(eps)
+    t = check_duration(duration)
+    iface = check_interface(interface)
+    dt = check_duration(dt, "dt")
+    if dt <= 0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    pts, was_1d = check_points(points)
+    if eps == 0.0:
+        raise ValueError("eps must be > 0 for the reference integrator (the eps = 0 layer has zero thickness)")
+    fr, _ = _frames(protocol, [k])
+    out = K.run_reference(pts, fr, np.array([t]), eps, _interface_c(eps, iface), _interface_kap(eps, iface), dt,
+                           parallel=parallel)
+    return _ret(out, was_1d)
+
+
+def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper", parallel=None):
+    """``n`` full iterations with the reference integrator."""
+    check_protocol(protocol)
+    eps = check_eps(eps)
+    n = check_n(n)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    if eps == 0.0:
+        raise ValueError("eps must be > 0 for the reference integrator")
+    fr, th = _frames(protocol, _iter_seq(n))
+    out = K.run_reference(pts, fr, th, eps, _interface_c(eps, iface), _interface_kap(eps, iface),
+                           float(dt), parallel=parallel)
+    return _ret(out, was_1d)
+
+
+def _map_p(pts, protocol, eps, p, iface, half=False):
+    """Unvalidated ``f^p`` (or ``p`` half steps if ``half``)."""
+    seq = [0, 1] * p if not half else ([0, 1] * (p // 2) + ([0] if p % 2 else []))
+    fr, th = _frames(protocol, seq)
+    return K.run_sequence(pts, fr, th, eps, iface, parallel=False)[-1]
+
+
+def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interface="paper", h=1e-6):
+    """Central-difference Jacobian (n, 3, 3) of ``f^n`` (or of one action's flow).
+
+    With ``action`` given, differentiates ``flow(., action, eps, duration)``
+    (``duration`` defaults to the action's angle); otherwise ``f^n``.
+    Meaningless where the stencil straddles the layer-bulk interface of a
+    start or end point.
+    """
+    check_protocol(protocol)
+    eps = check_eps(eps)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    m = pts.shape[0]
+    st = np.concatenate([pts[:, None, :] + h * np.eye(3)[None], pts[:, None, :] - h * np.eye(3)[None]],
+                        axis=1).reshape(-1, 3)
+    if action is not None:
+        k = check_action(action)
+        t = protocol.actions[k].theta if duration is None else check_duration(duration)
+        fr, _ = _frames(protocol, [k])
+        img = K.run_sequence(st, fr, np.array([t]), eps, iface, parallel=False)[-1]
+    else:
+        n = check_n(n)
+        fr, th = _frames(protocol, _iter_seq(n))
+        img = K.run_sequence(st, fr, th, eps, iface, parallel=False)[-1]
+    img = img.reshape(m, 6, 3)
+    J = (img[:, :3, :] - img[:, 3:, :]).transpose(0, 2, 1) / (2 * h)
+    return J[0] if was_1d else J
+
+
+def jacobian_det(points, protocol, eps, n=1, **kw):
+    """Determinant of :func:`jacobian` (area/volume scaling of the map)."""
+    return np.linalg.det(jacobian(points, protocol, eps, n, **kw))

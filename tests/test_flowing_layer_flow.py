@@ -1,0 +1,313 @@
+"""The closed-form FL action: limits, reference integrator, reversibility, volume."""
+
+import math
+
+import numpy as np
+import pytest
+
+from pwi_geom import Protocol, action_map, forward, half_map
+import flowing_layer as fl
+
+P5757 = Protocol(57, 57)
+PROTOCOLS = [Protocol(57, 57), Protocol(45, 45), Protocol(90, 90), Protocol(30, 70),
+             Protocol(40, 100, axis_angle=60), Protocol(75, 20, axis_angle=120, sense="right")]
+IFACES = ["paper", "balanced", "conservative"]
+
+
+def shell(n, seed=0):
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=(n, 3))
+    x[:, 1] = -np.abs(x[:, 1])
+    return x / np.linalg.norm(x, axis=1)[:, None]
+
+
+def ball(n, seed=0):
+    rng = np.random.default_rng(seed + 1000)
+    return shell(n, seed) * rng.uniform(0, 1, size=(n, 1)) ** (1 / 3)
+
+
+def canonical(p, action="U"):
+    """World point -> (X, Y, Z) in the frame of the action."""
+    act = P5757.actions[0 if action == "U" else 1]
+    return np.stack([p @ act.downstream, p[:, 1], p @ act.axis], axis=1)
+
+
+def world(c, action="U"):
+    act = P5757.actions[0 if action == "U" else 1]
+    return (c[:, :1] * act.downstream + c[:, 1:2] * np.array([0.0, 1.0, 0.0])
+            + c[:, 2:3] * act.axis)
+
+
+# -- eps = 0 is the PWI ---------------------------------------------------------
+@pytest.mark.parametrize("prot", PROTOCOLS, ids=repr)
+def test_eps0_is_pwi_float_map(prot):
+    x = shell(3000, 1)
+    assert np.abs(fl.fl_map(x, prot, 0.0, 4) - forward(prot, x, 4)).max() < 1e-11
+    assert np.abs(fl.fl_half_map(x, prot, 0.0) - half_map(prot, x)).max() < 1e-12
+    for k, name in enumerate("UW"):
+        got = fl.flow(x, prot, name, 0.0, prot.actions[k].theta)
+        assert np.abs(got - action_map(prot, x, name)).max() < 1e-12
+
+
+def _cut_distance(prot, x):
+    """Distance of x and U(x) to the cuts of U and W, and of the images to the rim."""
+    U, W = prot.actions
+    ux = half_map(prot, x)
+    d = np.minimum(np.abs(x @ U.cut_normal), np.abs(ux @ W.cut_normal))
+    return np.minimum(d, np.minimum(np.abs(ux[:, 1]), np.abs(forward(prot, x, 1)[:, 1])))
+
+
+@pytest.mark.parametrize("prot", PROTOCOLS[:4], ids=repr)
+def test_eps_to_zero_converges_linearly_to_pwi(prot):
+    x = shell(4000, 2)
+    x = x[_cut_distance(prot, x) > 0.05]
+    ref = forward(prot, x, 1)
+    errs = np.array([np.abs(fl.fl_map(x, prot, e, 1) - ref).max() for e in (1e-2, 1e-3, 1e-4)])
+    assert errs[-1] < 1e-3
+    assert np.all(errs < 2 * math.pi * np.array([1e-2, 1e-3, 1e-4]))
+    ratios = errs[:-1] / errs[1:]
+    assert np.all((ratios > 7) & (ratios < 13)), errs
+
+
+def test_W_is_U_with_x_and_z_interchanged():
+    x = ball(2000, 3)
+    S = np.array([[0, 0, 1], [0, 1, 0], [1, 0, 0]], float)
+    for iface in IFACES:
+        for t in (0.3, 1.7, 9.0):
+            w = fl.flow(x, P5757, "W", 0.2, t, interface=iface)
+            u = fl.flow(x @ S, P5757, "U", 0.2, t, interface=iface) @ S
+            assert np.abs(w - u).max() < 1e-12
+
+
+# -- the closed form is the flow of the stated velocity field -------------------
+@pytest.mark.parametrize("iface", IFACES)
+def test_time_derivative_is_the_velocity_field(iface):
+    eps = 0.2
+    x = ball(3000, 4)
+    c = canonical(x)
+    R0sq = 1 - c[:, 2] ** 2
+    k = {"paper": eps, "balanced": eps / math.sqrt(1 + eps ** 2), "conservative": eps}[iface]
+    kap = 1 - eps ** 2 if iface == "conservative" else 1.0
+    delta = k * np.sqrt(np.clip(R0sq - c[:, 0] ** 2, 0, None))
+    layer = c[:, 1] >= -delta
+    assert np.array_equal(layer, fl.in_layer(x, P5757, "U", eps, interface=iface))
+    # stay away from the interface, the free surface and the rim
+    ok = (np.abs(c[:, 1] + delta) > 1e-3) & (c[:, 1] < -1e-3) & (delta > 1e-2) | ~layer & (np.abs(c[:, 1] + delta) > 1e-3)
+    h = 1e-6
+    vel = (canonical(fl.flow(x, P5757, "U", eps, h, interface=iface))
+           - canonical(fl.flow(x, P5757, "U", eps, 0.0, interface=iface))) / h
+    X, Y = c[:, 0], c[:, 1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        expect = np.where(layer[:, None],
+                          np.stack([kap * (delta + Y) / eps ** 2, kap * X * Y / delta], axis=1),
+                          np.stack([Y, -X], axis=1))
+    rel = np.abs(vel[:, :2] - expect) / (1 + np.abs(expect))
+    assert np.abs(vel[:, 2]).max() < 1e-9  # planar: Z is constant
+    assert np.nanmax(rel[ok]) < 1e-4
+
+
+# -- agreement with the paper's integrator as dt -> 0 ---------------------------
+@pytest.mark.parametrize("iface", IFACES)
+def test_reference_integrator_converges_to_closed_form(iface):
+    eps = 0.15
+    x = ball(300, 5)
+    th = P5757.actions[0].theta
+    exact = fl.flow(x, P5757, "U", eps, th, interface=iface)
+    start = fl.in_layer(x, P5757, "U", eps, interface=iface)
+    end = fl.in_layer(exact, P5757, "U", eps, interface=iface)
+    crossing = start != end
+    assert crossing.sum() > 30  # the sample does cross the interface
+    dts = fl.PAPER_DT * np.array([16.0, 8.0, 4.0, 2.0])
+    errs, errs_cross = [], []
+    for dt in dts:
+        ref = fl.reference_flow(x, P5757, "U", eps, th, dt=dt, interface=iface)
+        e = np.linalg.norm(ref - exact, axis=1)
+        errs.append(e.max())
+        errs_cross.append(e[crossing].max())
+    errs = np.array(errs)
+    slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
+    assert 0.8 < slope < 1.3, (errs, slope)  # first order (the interface), as MODEL.md says
+    assert np.all(np.diff(errs_cross) < 0)
+    assert errs[-1] < 2e-3
+
+
+def test_reference_integrator_converges_over_full_iterations():
+    eps = 0.15
+    x = ball(50, 6)
+    exact = fl.fl_map(x, P5757, eps, 2)
+    e1 = np.abs(fl.reference_map(x, P5757, eps, 2, dt=8 * fl.PAPER_DT) - exact).max()
+    e2 = np.abs(fl.reference_map(x, P5757, eps, 2, dt=2 * fl.PAPER_DT) - exact).max()
+    assert e2 < e1 / 2.5 and e2 < 0.01
+
+
+# -- layer transit time ---------------------------------------------------------
+def test_paper_layer_transit_time_is_eps_pi_by_the_integrator():
+    """An independent check: integrate the field from the entry point for eps*pi."""
+    eps = 0.15
+    rng = np.random.default_rng(7)
+    z = rng.uniform(-0.9, 0.9, 40)
+    R0 = np.sqrt(1 - z ** 2)
+    a = R0 * rng.uniform(0.05, 0.999, 40)
+    dlt = eps * np.sqrt(R0 ** 2 - a ** 2)
+    entry = world(np.stack([-a, -dlt, z], axis=1))
+    target = world(np.stack([a, -dlt, z], axis=1))
+    T = eps * math.pi
+    ref = fl.reference_flow(entry, P5757, "U", eps, T, dt=T / 4000)
+    assert np.abs(ref - target).max() < 2e-4
+    # the closed form agrees to rounding, and is still in the layer just before
+    assert np.abs(fl.flow(entry, P5757, "U", eps, T) - target).max() < 1e-12
+    assert fl.in_layer(fl.flow(entry, P5757, "U", eps, 0.999 * T), P5757, "U", eps).all()
+    for zz, aa in zip(z[:5], a[:5]):
+        assert fl.layer_transit_time(aa, zz, eps) == pytest.approx(T, rel=1e-15)
+
+
+def test_balanced_transit_time_matches_its_integrator():
+    eps = 0.2
+    c = eps / math.sqrt(1 + eps ** 2)
+    for z, a in [(0.0, 0.5), (0.3, 0.9), (-0.6, 0.1)]:
+        R0 = math.sqrt(1 - z * z)
+        T = fl.layer_transit_time(a, z, eps, interface="balanced")
+        dlt = c * math.sqrt(R0 ** 2 - a ** 2)
+        entry = world(np.array([[-a, -dlt, z]]))
+        target = world(np.array([[a, -dlt, z]]))
+        ref = fl.reference_flow(entry, P5757, "U", eps, T, dt=T / 4000, interface="balanced")
+        assert np.abs(ref - target).max() < 5e-4
+        assert np.abs(fl.flow(entry, P5757, "U", eps, T, interface="balanced") - target).max() < 1e-10
+    # not constant, unlike the paper's
+    t1 = fl.layer_transit_time(0.1, 0.0, eps, interface="balanced")
+    t2 = fl.layer_transit_time(0.95, 0.0, eps, interface="balanced")
+    assert abs(t1 - t2) > 1e-3
+
+
+# -- domain, reversibility, group property -----------------------------------------
+@pytest.mark.parametrize("iface", IFACES)
+@pytest.mark.parametrize("eps", [0.05, 0.15, 0.45])
+def test_particles_never_leave_the_domain(iface, eps):
+    x = np.concatenate([ball(2000, 8), shell(500, 9)])
+    n = 40
+    if iface == "balanced":  # slower (quadrature), fewer points
+        x, n = x[::10], 20
+    for prot in (P5757, PROTOCOLS[4]):
+        y = fl.fl_map(x, prot, eps, n, interface=iface)
+        assert np.all(np.linalg.norm(y, axis=1) <= 1 + 1e-12)
+        assert np.all(y[:, 1] <= 0.0)
+
+
+@pytest.mark.parametrize("iface", IFACES)
+def test_inverse_after_forward_returns_the_start(iface):
+    x = ball(2000 if iface != "balanced" else 150, 10)
+    for prot in PROTOCOLS[:5]:
+        # chaos amplifies rounding: 6 iterations keep it below 1e-10
+        y = fl.fl_map(x, prot, 0.15, 6, interface=iface)
+        assert np.abs(fl.fl_inverse(y, prot, 0.15, 6, interface=iface) - x).max() < 1e-10
+        assert np.abs(fl.fl_map(fl.fl_inverse(x, prot, 0.15, 3, interface=iface), prot, 0.15, 3,
+                                interface=iface) - x).max() < 1e-10
+
+
+@pytest.mark.parametrize("iface", IFACES)
+def test_flow_is_a_one_parameter_group(iface):
+    x = ball(2000, 11)
+    for t1, t2 in [(0.2, 0.9), (1.5, 4.0), (0.01, 30.0)]:
+        a = fl.flow(fl.flow(x, P5757, "U", 0.15, t1, interface=iface), P5757, "U", 0.15, t2, interface=iface)
+        b = fl.flow(x, P5757, "U", 0.15, t1 + t2, interface=iface)
+        assert np.abs(a - b).max() < 1e-9
+    y = fl.flow(x, P5757, "U", 0.15, 0.0, interface=iface)
+    assert np.abs(y - x).max() < 1e-14
+
+
+def test_bulk_to_bulk_preserves_radius():
+    x = ball(3000, 12)
+    eps = 0.15
+    th = P5757.actions[0].theta
+    y = fl.flow(x, P5757, "U", eps, th)
+    bb = ~fl.in_layer(x, P5757, "U", eps) & ~fl.in_layer(y, P5757, "U", eps)
+    assert bb.sum() > 1000
+    assert np.abs(np.linalg.norm(y[bb], axis=1) - np.linalg.norm(x[bb], axis=1)).max() < 1e-13
+
+
+# -- Jacobian determinants --------------------------------------------------------
+def _det_by_region(iface, eps=0.15):
+    x = ball(3000, 13)
+    x = x[(np.linalg.norm(x, axis=1) < 1 - 1e-5) & (x[:, 1] < -1e-5)]  # stencil inside the domain
+    th = P5757.actions[0].theta
+    h = 1e-7
+    y = fl.flow(x, P5757, "U", eps, th, interface=iface)
+    l0 = fl.in_layer(x, P5757, "U", eps, interface=iface)
+    l1 = fl.in_layer(y, P5757, "U", eps, interface=iface)
+    # drop points whose stencil straddles the interface at the start or the end
+    st = np.concatenate([x + h * s * e for e in np.eye(3) for s in (1, -1)])
+    same = np.all((fl.in_layer(st, P5757, "U", eps, interface=iface).reshape(6, -1) == l0), axis=0)
+    ys = fl.flow(st, P5757, "U", eps, th, interface=iface)
+    same &= np.all((fl.in_layer(ys, P5757, "U", eps, interface=iface).reshape(6, -1) == l1), axis=0)
+    d = fl.jacobian_det(x, P5757, eps, action="U", interface=iface, h=h)
+    return d[same], l0[same], l1[same]
+
+
+def test_paper_jacobian_takes_exactly_three_values():
+    eps = 0.15
+    d, l0, l1 = _det_by_region("paper", eps)
+    bl, lb, same = ~l0 & l1, l0 & ~l1, l0 == l1
+    assert bl.sum() > 100 and lb.sum() > 100 and same.sum() > 1000
+    tol = 1e-6
+    assert np.abs(d[same] - 1).max() < tol
+    # bulk -> layer expands by 1/(1 - eps^2), layer -> bulk contracts by (1 - eps^2)
+    # (MODEL.md states the opposite assignment; the values are these)
+    assert np.abs(d[bl] - 1 / (1 - eps ** 2)).max() < tol
+    assert np.abs(d[lb] - (1 - eps ** 2)).max() < tol
+
+
+def test_conservative_jacobian_is_one_everywhere():
+    d, l0, l1 = _det_by_region("conservative")
+    assert (l0 != l1).sum() > 200
+    assert np.abs(d - 1).max() < 1e-6
+
+
+def test_balanced_jacobian_is_one_bulk_to_bulk_but_not_in_the_layer():
+    """MODEL.md claims the balanced variant is area-preserving; measured: only bulk -> bulk."""
+    eps = 0.15
+    d, l0, l1 = _det_by_region("balanced", eps)
+    bb = ~l0 & ~l1
+    assert np.abs(d[bb] - 1).max() < 1e-6
+    cross = l0 != l1
+    assert np.abs(d[cross] - 1).max() > 0.02
+    # just after entering the layer the flux jump gives 1/(1 - c^2), c = eps/sqrt(1+eps^2)
+    c2 = eps ** 2 / (1 + eps ** 2)
+    assert np.min(np.abs(d[~l0 & l1] - 1 / (1 - c2))) < 2e-3
+
+
+# -- input validation --------------------------------------------------------------
+@pytest.mark.parametrize("eps", [0.5, -0.01, float("nan"), 1.0, float("inf")])
+def test_bad_eps(eps):
+    with pytest.raises(ValueError, match=r"eps .*\[0, 0.5\)"):
+        fl.fl_map([0.0, -0.5, 0.0], P5757, eps)
+
+
+@pytest.mark.parametrize("pts, match", [
+    ([0.0, 0.5, 0.0], "lower half ball"),
+    ([0.9, -0.9, 0.0], "lower half ball"),
+    ([float("nan"), -0.5, 0.0], "NaN"),
+    ([[0.0, -0.5]], "shape"),
+    (np.zeros((2, 3, 1)), "shape"),
+])
+def test_bad_points(pts, match):
+    for fn in (lambda p: fl.fl_map(p, P5757, 0.1), lambda p: fl.flow(p, P5757, "U", 0.1, 1.0),
+               lambda p: fl.in_layer(p, P5757, "W", 0.1), lambda p: fl.fl_inverse(p, P5757, 0.1)):
+        with pytest.raises(ValueError, match=match):
+            fn(pts)
+
+
+def test_bad_other_arguments():
+    x = [0.0, -0.5, 0.0]
+    with pytest.raises(ValueError, match="action"):
+        fl.flow(x, P5757, "V", 0.1, 1.0)
+    with pytest.raises(ValueError, match="duration"):
+        fl.flow(x, P5757, "U", 0.1, -1.0)
+    with pytest.raises(ValueError, match="interface"):
+        fl.fl_map(x, P5757, 0.1, interface="exact")
+    with pytest.raises(ValueError, match="n "):
+        fl.fl_map(x, P5757, 0.1, -1)
+    with pytest.raises(TypeError, match="Protocol"):
+        fl.fl_map(x, (57, 57), 0.1)
+    with pytest.raises(TypeError, match="eps"):
+        fl.fl_map(x, P5757, "0.1")
+    assert fl.fl_map(x, P5757, 0.1).shape == (3,)
