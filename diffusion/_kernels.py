@@ -27,7 +27,7 @@ from functools import lru_cache
 import numba
 import numpy as np
 
-from ._rng import _normal
+from ._rng import _normal_pair
 
 _PI = math.pi
 
@@ -50,10 +50,12 @@ def _reflect(p):
 @numba.njit(cache=True, nogil=True)
 def _kick(p, key, ctr, rms, mode):
     """Apply one kick to position ``p`` (3,), in place; returns the new counter."""
-    g0 = _normal(key, ctr)
-    g1 = _normal(key, ctr + np.uint64(1))
-    g2 = _normal(key, ctr + np.uint64(2))
-    ctr = ctr + np.uint64(3)
+    # two Box--Muller pairs (normals ctr .. ctr+3; the fourth is unused, so
+    # ctr stays even and every kick starts a fresh pair)
+    k = ctr >> np.uint64(1)
+    g0, g1 = _normal_pair(key, k)
+    g2, _unused = _normal_pair(key, k + np.uint64(1))
+    ctr = ctr + np.uint64(4)
     if mode == 0:
         r = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
         if r == 0.0:
@@ -100,22 +102,35 @@ def _rotate(u, k, ang, out):
 
 
 @numba.njit(cache=True, nogil=True)
-def _pwi_action(p, geo, theta, sigma, key, ctr, rms, mode, tmp):
+def _pwi_action(p, geo, mats, theta, sigma, key, ctr, rms, mode, tmp):
     """One eps = 0 action on position ``p`` (in place) with a kick at each jump.
 
     ``geo`` rows: axis, D (downstream end), V = sigma E (direction of motion
-    from D, downwards).  The bulk turns about the axis by ``sigma t``; a point
-    at angle ``a`` (from D, along V) reaches the upstream end of its chord
-    after ``pi - a``, jumps to the downstream end (half-turn about the axis)
-    and is kicked there; then it goes on for the rest of the action.
-    Without kicks this is the PWI action (piece 1, which owns the cut, is
-    exactly ``a + theta >= pi``).  Returns ``(counter, number of jumps)``.
+    from D, downwards), cut normal n; ``mats``: the rotation R and the
+    flipped rotation of the action.  The bulk turns about the axis by
+    ``sigma t``; a point at angle ``a`` (from D, along V) reaches the upstream
+    end of its chord after ``pi - a``, jumps to the downstream end
+    (half-turn about the axis) and is kicked there; then it goes on for the
+    rest of the action (and may jump again).  The first jump is decided
+    exactly as in the PWI (piece 1, which owns the cut, is ``n . p <= 0``);
+    without a kick the action is the PWI's matrix.  Returns
+    ``(counter, number of jumps)``.
     """
     ax = geo[0]
     D = geo[1]
     V = geo[2]
+    n = geo[3]
+    s = p[0] * n[0] + p[1] * n[1] + p[2] * n[2]
+    M = mats[0] if s > 0.0 else mats[1]
+    if s > 0.0 or rms == 0.0:
+        t0 = M[0, 0] * p[0] + M[0, 1] * p[1] + M[0, 2] * p[2]
+        t1 = M[1, 0] * p[0] + M[1, 1] * p[1] + M[1, 2] * p[2]
+        t2 = M[2, 0] * p[0] + M[2, 1] * p[1] + M[2, 2] * p[2]
+        p[0], p[1], p[2] = t0, t1, t2
+        return ctr, (0 if s > 0.0 else 1)
     rem = theta
     jumps = 0
+    first = True
     for _ in range(64):
         r = math.sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2])
         if r == 0.0:
@@ -126,7 +141,10 @@ def _pwi_action(p, geo, theta, sigma, key, ctr, rms, mode, tmp):
         if a < 0.0:  # rounding just above the free surface
             a = 0.0 if cu > 0.0 else _PI
         ts = _PI - a
-        if ts > rem:
+        if first:  # the cut test decided: this point jumps during the action
+            ts = min(ts, rem)
+            first = False
+        elif ts > rem:
             _rotate(p, ax, sigma * rem, tmp)
             p[0], p[1], p[2] = tmp[0], tmp[1], tmp[2]
             break
@@ -139,13 +157,12 @@ def _pwi_action(p, geo, theta, sigma, key, ctr, rms, mode, tmp):
         if p[1] > 0.0:
             p[1] = -p[1]
         jumps += 1
-        if rms > 0.0:
-            ctr = _kick(p, key, ctr, rms, mode)
+        ctr = _kick(p, key, ctr, rms, mode)
         rem -= ts
     return ctr, jumps
 
 
-def _advance_pwi_impl(pos, keys, ctrs, passes, geo, thetas, sigmas, rms, mode, n_iter):
+def _advance_pwi_impl(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, mode, n_iter):
     n = pos.shape[0]
     for i in numba.prange(n):
         p = np.empty(3)
@@ -157,7 +174,7 @@ def _advance_pwi_impl(pos, keys, ctrs, passes, geo, thetas, sigmas, rms, mode, n
         for _ in range(n_iter):
             for a in range(2):
                 if thetas[a] > 0.0:
-                    c, j = _pwi_action(p, geo[a], thetas[a], sigmas[a], k, c, rms, mode, tmp)
+                    c, j = _pwi_action(p, geo[a], mats[a], thetas[a], sigmas[a], k, c, rms, mode, tmp)
                     np_ += j
         pos[i, 0], pos[i, 1], pos[i, 2] = p[0], p[1], p[2]
         ctrs[i] = c
@@ -166,7 +183,7 @@ def _advance_pwi_impl(pos, keys, ctrs, passes, geo, thetas, sigmas, rms, mode, n
 
 @lru_cache(maxsize=None)
 def make_advance_pwi(parallel: bool = False):
-    """Kernel ``advance(pos, keys, ctrs, passes, geo, thetas, sigmas, rms, mode, n_iter)``.
+    """Kernel ``advance(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, mode, n_iter)``.
 
     Advances every tracer by ``n_iter`` iterations of the eps = 0 stochastic
     map, in place.  ``parallel`` uses ``prange`` over tracers (identical
@@ -195,17 +212,8 @@ def make_kick_rows(parallel: bool = False):
 
 def _classify_discs_impl(pos, centers, cosr, out):
     n = pos.shape[0]
-    m = centers.shape[0]
     for i in numba.prange(n):
-        x, y, z = pos[i, 0], pos[i, 1], pos[i, 2]
-        r = math.sqrt(x * x + y * y + z * z)
-        lab = -1
-        if r > 0.0:
-            for j in range(m):
-                if (x * centers[j, 0] + y * centers[j, 1] + z * centers[j, 2]) >= cosr[j] * r:
-                    lab = j
-                    break
-        out[i] = lab
+        out[i] = _disc_label(pos[i], centers, cosr)
 
 
 @lru_cache(maxsize=None)
@@ -236,42 +244,84 @@ def _close(st, i, hist, sums, hcap):
 
 
 @numba.njit(cache=True, nogil=True)
+def _observe_one(i, m, counted, set_of, succ, st, time_in, visits, hist, sums, hop, trans):
+    """Record the label ``m`` of tracer ``i`` (one observation)."""
+    hcap = hist.shape[2]
+    s = set_of[m] if m >= 0 else -1
+    cur = st[i, 0]
+    cont = False
+    if s >= 0 and s == cur:
+        sc = succ[st[i, 1]]
+        cont = sc < 0 or sc == m
+    if cur >= 0 and not cont:
+        _close(st, i, hist, sums, hcap)
+    if s >= 0:
+        if cont:
+            st[i, 2] += 1
+        else:
+            if st[i, 5] >= 0:
+                hop[st[i, 5], s] += 1
+            st[i, 5] = -1
+            st[i, 0] = s
+            st[i, 2] = 1
+            st[i, 3] = 0 if counted else 1
+            st[i, 4] = 0
+        st[i, 1] = m
+        if counted:
+            time_in[i, s] += 1
+            if st[i, 4] == 0:
+                visits[i, s] += 1
+                st[i, 4] = 1
+    if counted:
+        trans[st[i, 6] + 1, s + 1] += 1
+    st[i, 6] = s
+
+
+@numba.njit(cache=True, nogil=True)
 def _observe_impl(labels, counted, set_of, succ, st, time_in, visits, hist, sums, hop, trans):
     """Record one observation (a label per tracer) into the sojourn bookkeeping."""
-    n = labels.shape[0]
-    S = time_in.shape[1]
-    hcap = hist.shape[2]
+    for i in range(labels.shape[0]):
+        _observe_one(i, labels[i], counted, set_of, succ, st, time_in, visits, hist, sums, hop, trans)
+
+
+@numba.njit(cache=True, nogil=True)
+def _disc_label(p, centers, cosr):
+    x, y, z = p[0], p[1], p[2]
+    r = math.sqrt(x * x + y * y + z * z)
+    if r > 0.0:
+        for j in range(centers.shape[0]):
+            if (x * centers[j, 0] + y * centers[j, 1] + z * centers[j, 2]) >= cosr[j] * r:
+                return j
+    return -1
+
+
+@numba.njit(cache=True, nogil=True)
+def fused_pwi_discs(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, mode, n_iter,
+                    centers, cosr, set_of, succ, st, time_in, visits, hist, sums, hop, trans,
+                    labels, record):
+    """eps = 0 model, disc membership and bookkeeping in one pass per tracer:
+    ``n_iter`` iterations, each followed by an observation (``counted``).
+    ``labels[i, t]`` (t = 1..n_iter) are written when ``record``."""
+    n = pos.shape[0]
+    p = np.empty(3)
+    tmp = np.empty(3)
     for i in range(n):
-        m = labels[i]
-        s = set_of[m] if m >= 0 else -1
-        cur = st[i, 0]
-        cont = False
-        if s >= 0 and s == cur:
-            sc = succ[st[i, 1]]
-            cont = sc < 0 or sc == m
-        if cur >= 0 and not cont:
-            _close(st, i, hist, sums, hcap)
-        if s >= 0:
-            if cont:
-                st[i, 2] += 1
-            else:
-                if st[i, 5] >= 0:
-                    hop[st[i, 5], s] += 1
-                st[i, 5] = -1
-                st[i, 0] = s
-                st[i, 2] = 1
-                st[i, 3] = 0 if counted else 1
-                st[i, 4] = 0
-            st[i, 1] = m
-            if counted:
-                time_in[i, s] += 1
-                if st[i, 4] == 0:
-                    visits[i, s] += 1
-                    st[i, 4] = 1
-        if counted:
-            trans[st[i, 6] + 1, s + 1] += 1
-        st[i, 6] = s
-    return S
+        p[0], p[1], p[2] = pos[i, 0], pos[i, 1], pos[i, 2]
+        c = ctrs[i]
+        k = keys[i]
+        np_ = 0
+        for t in range(n_iter):
+            for a in range(2):
+                if thetas[a] > 0.0:
+                    c, j = _pwi_action(p, geo[a], mats[a], thetas[a], sigmas[a], k, c, rms, mode, tmp)
+                    np_ += j
+            m = _disc_label(p, centers, cosr)
+            _observe_one(i, m, True, set_of, succ, st, time_in, visits, hist, sums, hop, trans)
+            if record:
+                labels[i, t + 1] = m
+        pos[i, 0], pos[i, 1], pos[i, 2] = p[0], p[1], p[2]
+        ctrs[i] = c
+        passes[i] += np_
 
 
 def observe(labels, counted, set_of, succ, st, time_in, visits, hist, sums, hop, trans):

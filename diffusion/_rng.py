@@ -6,8 +6,9 @@ is SplitMix64 started at that key: the ``c``-th 64-bit word is
 ``mix(key + (c + 1) * GAMMA)``, so a tracer's numbers depend only on
 ``(seed, i, c)`` -- never on how tracers are split into chunks, processes or
 threads -- and a tracer's state is its key plus a counter (cheap to
-checkpoint).  Standard normals use two words each (Box--Muller, cosine
-branch), so normal ``j`` of a tracer uses words ``2 j`` and ``2 j + 1``.
+checkpoint).  Standard normals come in Box--Muller pairs: normals ``2 k``
+and ``2 k + 1`` (cosine and sine branch) use words ``2 k`` and ``2 k + 1``.
+The counter of the kernels counts normals.
 
 Numba cannot use ``numpy.random.Generator`` inside kernels; this stream is
 generated inside the kernels instead, by plain integer arithmetic (no
@@ -53,13 +54,23 @@ def _word(key, c):
 
 
 @numba.njit(cache=True, nogil=True)
-def _normal(key, j):
-    """Standard normal number ``j`` of the stream ``key``."""
-    w1 = _word(key, _TWO * j)
-    w2 = _word(key, _TWO * j + _ONE)
+def _normal_pair(key, k):
+    """Standard normals ``2 k`` and ``2 k + 1`` of the stream ``key`` (Box--Muller
+    on words ``2 k`` and ``2 k + 1``)."""
+    w1 = _word(key, _TWO * k)
+    w2 = _word(key, _TWO * k + _ONE)
     u1 = (np.float64(w1 >> _S11) + 1.0) * _INV53  # (0, 1]
     u2 = np.float64(w2 >> _S11) * _INV53  # [0, 1)
-    return math.sqrt(-2.0 * math.log(u1)) * math.cos(_TWOPI * u2)
+    r = math.sqrt(-2.0 * math.log(u1))
+    a = _TWOPI * u2
+    return r * math.cos(a), r * math.sin(a)
+
+
+@numba.njit(cache=True, nogil=True)
+def _normal(key, j):
+    """Standard normal number ``j`` of the stream ``key``."""
+    z0, z1 = _normal_pair(key, j >> _ONE)
+    return z0 if (j & _ONE) == 0 else z1
 
 
 @numba.njit(cache=True, nogil=True)

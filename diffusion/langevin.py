@@ -226,7 +226,8 @@ class StochasticModel:
         self.parallel = bool(parallel)
         acts = protocol.actions
         self._geo = np.ascontiguousarray(np.array(
-            [[a.axis, a.downstream, a.sigma * a.E] for a in acts], dtype=float))
+            [[a.axis, a.downstream, a.sigma * a.E, a.cut_normal] for a in acts], dtype=float))
+        self._mats = np.ascontiguousarray(np.array([[a.rotation, a.flipped] for a in acts], dtype=float))
         self._thetas = np.array([0.0 if a.identity else a.theta for a in acts])
         self._sigmas = np.array([float(a.sigma) for a in acts])
 
@@ -242,7 +243,7 @@ class StochasticModel:
             return
         if self.eps == 0:
             K.make_advance_pwi(self.parallel)(state.positions, state.keys, state.counters,
-                                              state.passes, self._geo, self._thetas,
+                                              state.passes, self._geo, self._mats, self._thetas,
                                               self._sigmas, self.diameter, self.mode, int(n_iter))
         else:
             for _ in range(int(n_iter)):

@@ -203,6 +203,38 @@ def _json_clean(x):
     return x
 
 
+def advance_and_observe(model, state, regions, recorder, n_iter, labels=None, fused=True):
+    """Advance ``state`` by ``n_iter`` iterations, observing the member labels
+    after each one with ``recorder``; ``labels[:, t]`` (t = recorder time)
+    are filled if given.  eps = 0 with disc regions runs one compiled pass
+    per tracer (``fused``); otherwise iteration by iteration.  Both give
+    identical results (tested)."""
+    from . import _kernels as K
+
+    t0 = recorder.t
+    if fused and model.eps == 0 and regions._discs is not None and n_iter > 0:
+        rec = labels is not None
+        lab = labels[:, t0:] if rec else np.zeros((1, 1), np.int16)
+        if rec and not lab.flags.c_contiguous:
+            lab = np.ascontiguousarray(lab)
+        K.fused_pwi_discs(state.positions, state.keys, state.counters, state.passes, model._geo,
+                          model._mats, model._thetas, model._sigmas, model.diameter, model.mode,
+                          int(n_iter), regions._discs[0], regions._discs[1], recorder._set_of,
+                          recorder._succ, recorder.state, recorder.time_in, recorder.visits,
+                          recorder.hist, recorder.sums, recorder.hops, recorder.transitions, lab, rec)
+        if rec:
+            labels[:, t0:] = lab
+        recorder.t += int(n_iter)
+        state.iteration += int(n_iter)
+        return
+    for t in range(1, n_iter + 1):
+        model.advance(state, 1)
+        lab = regions.classify(state.positions)
+        recorder.observe(lab)
+        if labels is not None:
+            labels[:, t0 + t] = lab
+
+
 def _run_chunk(task):
     """Worker: run tracers ``start..stop`` for all iterations (top level: picklable)."""
     (protocol, model_kw, regions, start, stop, positions, seed, n_iter, record) = task
@@ -214,12 +246,7 @@ def _run_chunk(task):
     rec.observe(lab)
     if record:
         labels[:, 0] = lab
-    for t in range(1, n_iter + 1):
-        model.advance(st, 1)
-        lab = regions.classify(st.positions)
-        rec.observe(lab)
-        if record:
-            labels[:, t] = lab
+    advance_and_observe(model, st, regions, rec, n_iter, labels)
     r = rec.result()
     out = {"positions": st.positions, "passes": st.passes, "counters": st.counters,
            "time_in": r.time_in, "visits": r.visits, "hist": r.hist, "sums": r.sums,

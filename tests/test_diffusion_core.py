@@ -28,6 +28,10 @@ def test_streams_are_normal_and_independent():
     assert stats.kstest(z, "norm").pvalue > 1e-4
     w = normals(keys[1], 200_000)
     assert abs(np.corrcoef(z, w)[0, 1]) < 5 / math.sqrt(len(z))
+    # the two branches of each Box-Muller pair are independent normals too
+    assert abs(np.corrcoef(z[0::2], z[1::2])[0, 1]) < 5 / math.sqrt(len(z) / 2)
+    assert abs(np.corrcoef(z[0::2] ** 2, z[1::2] ** 2)[0, 1]) < 5 / math.sqrt(len(z) / 2)
+    assert stats.kstest(z[1::2], "norm").pvalue > 1e-4
     # a stream depends only on (seed, index, position)
     assert np.array_equal(normals(tracer_keys(7, 2, 3)[0], 10), normals(keys[2], 10))
     assert np.array_equal(normals(keys[0], 5, start=3), z[3:8])
@@ -117,7 +121,7 @@ def test_reflection_kernel_directly():
     for _ in range(2000):
         make_kick_rows(False)(pos, mask, keys, ctr, passes, 0.2, 1)
         assert np.all(np.linalg.norm(pos, axis=1) <= 1 + 1e-12) and np.all(pos[:, 1] <= 0)
-    assert passes.tolist() == [2000] * 3 and ctr.tolist() == [6000] * 3
+    assert passes.tolist() == [2000] * 3 and ctr.tolist() == [8000] * 3  # 4 normals per kick
 
 
 def test_results_do_not_depend_on_chunks_or_threads():

@@ -164,3 +164,29 @@ def test_virtual_experiment_bookkeeping():
     assert np.array_equal((setlab == 0).sum(axis=1), tin[:, 0])
     # every repeat starts at the same point but has its own stream
     assert len({tuple(r) for r in tin}) > 5
+
+
+def test_fused_kernel_equals_step_by_step():
+    from diffusion import StochasticModel, TracerState
+    from diffusion.sojourns import SojournRecorder
+    from diffusion.study import advance_and_observe, default_regions
+
+    model = StochasticModel(P, 0.0, diameter=0.05)
+    rs = RegionSet(default_regions(P, 0.0), mapper=model.map_deterministic)
+    pos = seed_positions(rs, 50, 1, where="everywhere")
+    out = []
+    for fused in (True, False):
+        st = TracerState.at(pos, seed=2)
+        rec = SojournRecorder(rs, 50, 120)
+        lab = np.empty((50, 121), np.int16)
+        lab[:, 0] = rs.classify(st.positions)
+        rec.observe(lab[:, 0])
+        advance_and_observe(model, st, rs, rec, 70, lab, fused=fused)
+        advance_and_observe(model, st, rs, rec, 50, lab, fused=fused)
+        out.append((st, rec.result(), lab))
+    (s1, r1, l1), (s2, r2, l2) = out
+    assert np.array_equal(s1.positions, s2.positions) and np.array_equal(l1, l2)
+    for name in ("time_in", "visits", "hist", "sums", "hist_censored", "sums_censored", "hops",
+                 "transitions"):
+        assert np.array_equal(getattr(r1, name), getattr(r2, name)), name
+    assert r1.hops.sum() > 0
