@@ -503,6 +503,484 @@ def _pwi_panel(name, tz, tx, caption):
                   "pwi_geom.plot_exceptional"), make, caption)
 
 
+# ---- flowing-layer (eps > 0) panels ---------------------------------------------------
+FL_NEEDS = ("flowing_layer.fl_map", "flowing_layer.flow", "flowing_layer.in_layer")
+
+
+def fl_seeds(eps, n, radius=0.9):
+    """``n`` points on the intersection of the layer boundary ``y = -delta``
+    with the shell ``|p| = radius`` (the paper's seeding curve).
+
+    With ``delta = eps sqrt(1 - s)``, ``s = x^2 + z^2``: ``s + eps^2 (1 - s) =
+    radius^2``, a horizontal circle.
+
+    >>> p = fl_seeds(0.15, 4)
+    >>> bool(np.allclose(np.linalg.norm(p, axis=1), 0.9))
+    True
+    """
+    s = (radius ** 2 - eps ** 2) / (1 - eps ** 2)
+    if s <= 0:
+        raise ValueError(f"eps = {eps} is too large for seeds on the r = {radius} shell")
+    y = -eps * math.sqrt(1 - s)
+    phi = (np.arange(n) + 0.5) * 2 * np.pi / n
+    return np.stack([math.sqrt(s) * np.cos(phi), np.full(n, y), math.sqrt(s) * np.sin(phi)], axis=1)
+
+
+def fl_section(protocol, eps, n_seeds, n_iter, radius=0.9, progress=None):
+    """Stroboscopic (Poincare) section of the FL model, the paper's way.
+
+    Blue tracers start on :func:`fl_seeds` at time 0, red ones at time 1/2
+    (they are moved by W, then by full iterations); both are recorded at
+    integer times ``1 .. n_iter``, with ``flowing_layer.fl_map`` (the closed
+    form of each action).  Returns ``(blue, red)``, arrays of shape
+    ``(n_iter, n_seeds, 3)``.
+    """
+    import flowing_layer as fl
+
+    seeds = fl_seeds(eps, n_seeds, radius)
+    blue = seeds.copy()
+    if protocol.actions[1].identity:
+        red = seeds.copy()
+    else:
+        red = fl.flow(seeds, protocol, "W", eps, protocol.actions[1].theta)
+    out_b = np.empty((n_iter, n_seeds, 3))
+    out_r = np.empty((n_iter, n_seeds, 3))
+    for k in range(n_iter):
+        blue = fl.fl_map(blue, protocol, eps, 1)
+        red = fl.fl_map(red, protocol, eps, 1)
+        out_b[k], out_r[k] = blue, red
+        if progress is not None and k % 50 == 0:
+            progress(k, n_iter)
+    return out_b, out_r
+
+
+def _hits(pts, raster, view="bed"):
+    """Boolean bottom-view image: ``bed`` projects radially to the unit
+    hemisphere, ``layer`` shows the planar layer's ``(x, z)`` directly."""
+    p = np.asarray(pts, float).reshape(-1, 3)
+    img = np.zeros((raster, raster), dtype=bool)
+    if len(p) == 0:
+        return img
+    if view == "bed":
+        p = p / np.linalg.norm(p, axis=1)[:, None]
+    j = np.clip(((p[:, 0] + 1) * 0.5 * raster).astype(int), 0, raster - 1)
+    i = np.clip(((p[:, 2] + 1) * 0.5 * raster).astype(int), 0, raster - 1)
+    img[i, j] = True
+    return img
+
+
+def _empty_fraction(hit_img, cell):
+    """Fraction of the pixels inside (the bottom view of) a PWI cell that no
+    tracer hit: near 1 while the cell is an island, near 0 once it mixes."""
+    n = hit_img.shape[0]
+    c = (np.arange(n) + 0.5) / n * 2 - 1
+    X, Z = np.meshgrid(c, c)
+    inside_disc = X ** 2 + Z ** 2 < 1
+    Y = -np.sqrt(np.clip(1 - X ** 2 - Z ** 2, 0, None))
+    pts = np.stack([X[inside_disc], Y[inside_disc], Z[inside_disc]], axis=1)
+    m = cell.contains(pts)
+    if not np.any(m):
+        return float("nan")
+    return float(1 - np.count_nonzero(hit_img[inside_disc][m]) / np.count_nonzero(m))
+
+
+VANISH_THRESHOLD = 0.05
+"""A PWI cell counts as vanished at eps when less than this share of it is
+tracer-free (see :func:`indicator_raster`)."""
+
+
+def _disc_empty(img):
+    n = img.shape[0]
+    c = (np.arange(n) + 0.5) / n * 2 - 1
+    X, Z = np.meshgrid(c, c)
+    inside = X ** 2 + Z ** 2 < 1
+    return float(1 - np.count_nonzero(img & inside) / np.count_nonzero(inside))
+
+
+def _section(ctx, tz, tx, eps):
+    key = ("fl", tz, tx, float(eps))
+    if key not in ctx.cache:
+        s = ctx.settings
+        ctx.progress(f"FL section of ({tz}, {tx}), eps = {eps:g}: {s.fl_seeds} seeds per colour, "
+                     f"{s.fl_iterations} iterations")
+        ctx.cache[key] = fl_section(ctx.protocol(tz, tx), eps, s.fl_seeds, s.fl_iterations, s.radius)
+    return ctx.cache[key]
+
+
+def indicator_raster(n_points):
+    """Resolution of the emptiness indicator: about 8 points per pixel if the
+    points were spread uniformly over the disc, so that an empty pixel means
+    avoided, not unsampled (between 24 and 300 pixels per side)."""
+    return int(min(300, max(24, math.sqrt(n_points / (8 * math.pi / 4)))))
+
+
+def _island_numbers(ctx, tz, tx, pts_or_img):
+    """Emptiness of the cells of the largest PWI orbits in a section: points
+    (rasterised at :func:`indicator_raster`) or a boolean image."""
+    p = ctx.protocol(tz, tx)
+    if isinstance(pts_or_img, np.ndarray) and pts_or_img.dtype == bool:
+        img = pts_or_img
+    else:
+        pts = np.asarray(pts_or_img, float).reshape(-1, 3)
+        img = _hits(pts, indicator_raster(len(pts)))
+    out = []
+    for letter, seq in order_orbits(p, ctx.cells(tz, tx))[:4]:
+        fr = [_empty_fraction(img, c) for c in seq]
+        out.append({"orbit": letter, "period": seq[0].period, "pwi_area_sr_each": seq[0].area_float,
+                    "empty_fraction_per_cell": [round(x, 4) for x in fr],
+                    "empty_fraction_mean": float(np.nanmean(fr)) if fr else float("nan")})
+    return out
+
+
+_EMPTY_NOTE = ("empty fraction: share of the bottom-view pixels of each exact PWI cell that no "
+               "tracer hit, on a raster with about 8 tracer points per pixel on average "
+               "(1: the whole cell is avoided, 0: it is mixed).  A sampled indicator, not the "
+               "islands themselves: FL islands shrink and drift away from the PWI cells, and the "
+               "value depends on tracer count and iterations")
+
+
+def _fl_claims(name, tz, tx, isl):
+    if not isl:
+        return []
+    fmt = lambda ds: ", ".join(f"{d['orbit']} (period {d['period']}) {d['empty_fraction_mean']:.2f}"
+                               for d in ds)
+    if (tz, tx) == (57, 57):
+        return [_claim(name, "Fig. 1c: at eps = 0.15 the FL model mixes everywhere except in two "
+                             "sets of period-3 regions (A1-A3, B1-B3)",
+                       f"tracer-free share of the PWI cells: {fmt(isl)}", None)]
+    if (tz, tx) == (90, 90):
+        return [_claim(name, "Fig. 2b: two sets of period-2 non-mixing regions (A1-A2, B1-B2), "
+                             "smaller than the PWI quarters",
+                       f"tracer-free share of the PWI period-2 quarters: {fmt(isl)}", None)]
+    if (tz, tx) == (75, 60):
+        return [_claim(name, "Fig. 3b: tracers mix throughout the domain",
+                       f"tracer-free share of the largest PWI cells: {fmt(isl)}", None)]
+    if (tz, tx) == (45, 45):
+        return [_claim(name, "Fig. 4c: two thin sets of period-3 islands separated by a mixing "
+                             "barrier (PWI cells gone at eps = 0.15)",
+                       f"tracer-free share of the largest PWI cells: {fmt(isl)}", None)]
+    return []
+
+
+def _fl_panel(name, tz, tx, caption, *, half=False):
+    def make(ctx, out_dir):
+        from .pwi_map import half_map
+
+        s = ctx.settings
+        p = ctx.protocol(tz, tx)
+        blue, red = _section(ctx, tz, tx, s.eps)
+        if half:
+            import flowing_layer as fl
+
+            th = p.actions[0].theta
+            blue = fl.flow(blue.reshape(-1, 3), p, "U", s.eps, th)
+            red = fl.flow(red.reshape(-1, 3), p, "U", s.eps, th)
+        bi, ri = _hits(blue, s.raster), _hits(red, s.raster)
+        fig, (ax,) = _new_figure()
+        _draw_raster(ax, bi, ri)
+        cells = ctx.cells(tz, tx)
+        orb = order_orbits(p, cells)[:2]
+        if not half:
+            draw_cells(ax, p, [c for _, seq in orb for c in seq], color="0.35")
+        when = f"{s.fl_iterations} + 1/2" if half else f"{s.fl_iterations}"
+        _frame(ax, f"{name}: FL model ({tz}°, {tx}°), eps = {s.eps:g}, r = {s.radius}\n"
+                   f"section after {when} iterations" + ("" if half else "; grey: PWI cells"))
+        fig.tight_layout()
+        path = save_figure(fig, out_dir / f"{name}.png")
+        img = bi | ri
+        nums = {"protocol": [tz, tx], "eps": s.eps, "iterations": s.fl_iterations,
+                "seeds_per_colour": s.fl_seeds, "half_iteration": half,
+                "sampled_coverage": _raster_coverage(bi, ri), "note": _EMPTY_NOTE}
+        claims = []
+        if not half:
+            isl = _island_numbers(ctx, tz, tx, np.concatenate([blue.reshape(-1, 3),
+                                                                 red.reshape(-1, 3)]))
+            nums["pwi_cells_in_section"] = isl
+            ctx.cache.setdefault("islands", {})[f"({tz}, {tx}), eps = {s.eps:g}"] = isl
+            claims += _fl_claims(name, tz, tx, isl)
+        elif len(orb) == 2:
+            # the half-iteration swap: U maps the A cells onto the B cells (PWI), and
+            # the tracer-free regions of the FL section follow
+            moved = {}
+            for letter, seq in orb:
+                ims = half_map(p, np.array([c.center_float for c in seq]))
+                moved[letter] = {L2: int(sum(bool(c2.contains(q[None])[0]) for q in ims for c2 in seq2))
+                                 for L2, seq2 in orb}
+            both = np.concatenate([blue.reshape(-1, 3), red.reshape(-1, 3)])
+            coarse = _hits(both, indicator_raster(len(both)))
+            empt = {letter: float(np.nanmean([_empty_fraction(coarse, c) for c in seq]))
+                    for letter, seq in orb}
+            nums["half_iteration_pwi_centres"] = moved
+            nums["empty_fraction_after_half"] = empt
+            (a, sa), (b, sb) = orb
+            ok = moved[a][b] == len(sa) and moved[b][a] == len(sb)
+            claims.append(_claim(name, "Fig. 2d: after a further half iteration the A and B "
+                                       "non-mixing regions swap",
+                                 f"PWI: U maps the {len(sa)} centres of {a} into {b} ({moved[a]}) and "
+                                 f"those of {b} into {a} ({moved[b]}); FL tracer-free share of the "
+                                 f"cells at 500 + 1/2: {a} {empt[a]:.2f}, {b} {empt[b]:.2f}", ok))
+        return {"files": [path.name], "numbers": nums, "claims": claims}
+
+    return Panel(name, f"FL Poincare section{' at + 1/2' if half else ''}, ({tz}, {tx})", (tz, tx),
+                 FL_NEEDS + ("pwi_geom.find_cells",), make, caption)
+
+
+_SERIES_CLAIMS = {
+    (57, 57): "Fig. 5a: all PWI cells are gone by eps = 0.20",
+    (90, 90): "Fig. 5b: the cells shrink but persist up to eps = 0.20",
+    (45, 45): "Fig. 5c: all PWI cells are gone by eps = 0.05; new islands appear for eps >= 0.15",
+    (45, 15): "ED Fig. 1c: non-mixing regions become prominent with increasing eps",
+}
+
+
+def _eps_series_panel(name, tz, tx, caption):
+    def make(ctx, out_dir):
+        s = ctx.settings
+        p = ctx.protocol(tz, tx)
+        eps_list = list(s.eps_series)
+        fig, axes = _new_figure(len(eps_list), size=3.0)
+        table = []
+        for ax, eps in zip(axes, eps_list):
+            if eps == 0:
+                bi, ri = ctx.exceptional(tz, tx)
+                sub = "PWI, sampled"
+                ind = bi | ri
+            else:
+                b, r = _section(ctx, tz, tx, eps)
+                bi, ri = _hits(b, s.raster), _hits(r, s.raster)
+                sub = "FL"
+                ind = np.concatenate([b.reshape(-1, 3), r.reshape(-1, 3)])
+            _draw_raster(ax, bi, ri)
+            _frame(ax, f"eps = {eps:g} ({sub})")
+            if isinstance(ind, np.ndarray) and ind.dtype == bool:
+                disc_img = ind
+            else:
+                disc_img = _hits(ind, indicator_raster(len(ind)))
+            table.append({"eps": eps, "orbits": _island_numbers(ctx, tz, tx, ind),
+                          "disc_empty_fraction": _disc_empty(disc_img),
+                          "sampled_coverage": _raster_coverage(bi, ri)})
+        fig.suptitle(f"{name}: ({tz}°, {tx}°), growing layer thickness (bottom views)", fontsize=10)
+        fig.tight_layout()
+        path = save_figure(fig, out_dir / f"{name}.png")
+        vanish = {}
+        for k, (letter, seq) in enumerate(order_orbits(p, ctx.cells(tz, tx))[:4]):
+            series = [(row["eps"], row["orbits"][k]["empty_fraction_mean"]) for row in table]
+            gone = [e for e, f in series if e > 0 and not f >= VANISH_THRESHOLD]
+            vanish[letter] = {"period": seq[0].period, "empty_fraction_by_eps": series,
+                              "vanished_at_eps": gone[0] if gone else None}
+        ctx.cache.setdefault("vanish", {})[f"({tz}, {tx})"] = vanish
+        comp = "; ".join(f"{L} (period {v['period']}): tracer-free share "
+                         + ", ".join(f"{f:.2f}" for _, f in v["empty_fraction_by_eps"])
+                         + f" -> vanished at eps = {v['vanished_at_eps']}" for L, v in vanish.items())
+        comp = f"eps = {', '.join(f'{e:g}' for e in eps_list)}: " + comp
+        comp += "; tracer-free share of the whole disc: " + ", ".join(
+            f"{row['disc_empty_fraction']:.3f}" for row in table)
+        verdict = None
+        firsts = [v["vanished_at_eps"] for v in vanish.values()]
+        if vanish and (tz, tx) == (57, 57):
+            verdict = all(f is not None and f <= 0.20 + 1e-12 for f in firsts)
+        elif vanish and (tz, tx) == (90, 90):
+            verdict = all(f is None for f in firsts)
+        elif vanish and (tz, tx) == (45, 45):
+            verdict = all(f is not None and f <= 0.05 + 1e-12 for f in firsts)
+        return {"files": [path.name],
+                "numbers": {"protocol": [tz, tx], "series": table, "vanishing": vanish,
+                            "note": _EMPTY_NOTE},
+                "claims": [_claim(name, _SERIES_CLAIMS[(tz, tx)],
+                                  (comp or "no PWI cells") + " (sampled indicator, see note)", verdict)]}
+
+    return Panel(name, f"eps series, ({tz}, {tx})", (tz, tx), FL_NEEDS + ("pwi_geom.find_cells",),
+                 make, caption)
+
+
+def _views(ctx, tz, tx, n_max):
+    """Point cloud of the paper's videos and Fig. 6: the stroboscopic points
+    of the blue and red sections (subsampled to ``n_max``), colour per point."""
+    s = ctx.settings
+    b, r = _section(ctx, tz, tx, s.eps)
+    pts = np.concatenate([b.reshape(-1, 3), r.reshape(-1, 3)])
+    col = np.concatenate([np.zeros(b.shape[0] * b.shape[1], int), np.ones(r.shape[0] * r.shape[1], int)])
+    if len(pts) > n_max:
+        idx = np.random.default_rng(s.seed).choice(len(pts), n_max, replace=False)
+        pts, col = pts[idx], col[idx]
+    return pts, col
+
+
+def _draw_views(ax_bed, ax_layer, p, pts, col, eps, action, raster):
+    import flowing_layer as fl
+
+    lay = np.asarray(fl.in_layer(pts, p, action, eps), dtype=bool)
+    bed = ~lay
+    _draw_raster(ax_bed, _hits(pts[bed & (col == 0)], raster), _hits(pts[bed & (col == 1)], raster))
+    _draw_raster(ax_layer, _hits(pts[lay & (col == 0)], raster, "layer"),
+                 _hits(pts[lay & (col == 1)], raster, "layer"))
+    return int(lay.sum())
+
+
+def _views_panel(name, tz, tx, view, caption):
+    def make(ctx, out_dir):
+        import flowing_layer as fl
+
+        s = ctx.settings
+        p = ctx.protocol(tz, tx)
+        pts, col = _views(ctx, tz, tx, 60_000 if s.quick else 400_000)
+        half = fl.flow(pts, p, "U", s.eps, p.actions[0].theta)
+        fig, axes = _new_figure(2)
+        counts = {}
+        what = "planar flowing layer (x, z)" if view == "layer" else "bed (shell, radial projection)"
+        # at an integer time the next action is U, at a half time W
+        for ax, q, when, action in ((axes[0], pts, f"{s.fl_iterations}", "U"),
+                                    (axes[1], half, f"{s.fl_iterations} + 1/2", "W")):
+            lay = np.asarray(fl.in_layer(q, p, action, s.eps), dtype=bool)
+            sel = lay if view == "layer" else ~lay
+            counts[when] = int(sel.sum())
+            _draw_raster(ax, _hits(q[sel & (col == 0)], s.raster, view),
+                         _hits(q[sel & (col == 1)], s.raster, view))
+            _frame(ax, f"{what}\nafter {when} iterations")
+        fig.suptitle(f"{name}: ({tz}°, {tx}°), eps = {s.eps:g}, bottom views", fontsize=10)
+        fig.tight_layout()
+        path = save_figure(fig, out_dir / f"{name}.png")
+        return {"files": [path.name],
+                "numbers": {"protocol": [tz, tx], "eps": s.eps, "view": view,
+                            "points_shown": counts, "points_total": int(len(pts))}, "claims": []}
+
+    return Panel(name, f"{view} views, ({tz}, {tx}), eps = 0.15", (tz, tx), FL_NEEDS, make, caption)
+
+
+def _video_panel(name, tz, tx, caption):
+    def make(ctx, out_dir):
+        import flowing_layer as fl
+        from matplotlib.animation import FuncAnimation, PillowWriter
+
+        s = ctx.settings
+        p = ctx.protocol(tz, tx)
+        pts, col = _views(ctx, tz, tx, 30_000 if s.quick else 200_000)
+        raster = min(s.raster, 500)
+        cur = pts.copy()
+        frames = [(cur.copy(), "U", "t = 0")]
+        for it in range(s.video_iterations):
+            for k, action in enumerate("UW"):
+                act = p.actions[k]
+                if act.identity:
+                    continue
+                h = act.theta / s.video_frames_per_action
+                for j in range(s.video_frames_per_action):
+                    cur = fl.flow(cur, p, action, s.eps, h)
+                    frames.append((cur.copy(), action, f"iteration {it + 1}, {action} "
+                                                       f"{j + 1}/{s.video_frames_per_action}"))
+        ctx.progress(f"  {name}: rendering {len(frames)} frames")
+        fig, (a1, a2) = _new_figure(2, size=3.6)
+
+        def draw(i):
+            a1.clear()
+            a2.clear()
+            q, action, label = frames[i]
+            _draw_views(a1, a2, p, q, col, s.eps, action, raster)
+            _frame(a1, f"({tz}°, {tx}°) bed, bottom view\n{label}")
+            _frame(a2, f"flowing layer of {action}, bottom view\neps = {s.eps:g}")
+            return []
+
+        anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
+        path = out_dir / f"{name}.gif"
+        tmp = _atomic_path(path)
+        try:
+            anim.save(tmp, writer=PillowWriter(fps=8))
+            os.replace(tmp, path)
+        finally:
+            if tmp.exists():
+                tmp.unlink()
+        return {"files": [path.name], "numbers": {"protocol": [tz, tx], "eps": s.eps,
+                                                  "frames": len(frames), "points": int(len(pts)),
+                                                  "iterations": s.video_iterations}, "claims": []}
+
+    return Panel(name, f"animation, ({tz}, {tx}), eps = 0.15", (tz, tx), FL_NEEDS, make, caption)
+
+
+# ---- simulated experiments (diffusion) -------------------------------------------------
+SIM_NEEDS = ("diffusion.StochasticModel", "diffusion.TracerState", "diffusion.RegionSet",
+             "diffusion.DEFAULT_DIAMETER")
+
+_EXPERIMENT = {
+    (57, 57, 1): "Fig. 1a (experiment): 500 of 500 iterations in A1-A3",
+    (57, 57, 2): "Fig. 1b (experiment): 326 iterations in A, 101 in B, 73 outside",
+    (90, 90, 1): "Fig. 2a (experiment): 263 iterations in A1-A2 (37.6 per visit), 46 in B1-B2 "
+                 "(11.5 per visit)",
+}
+
+
+def _sim_panel(name, tz, tx, run, caption):
+    """A simulated 500-iteration tracer itinerary replacing an experiment.
+
+    Model: the diffusion package's PWI (eps = 0) plus one Gaussian kick of
+    rms d per pass, on the r = 0.9 shell; islands: the two largest exact PWI
+    orbits; run 1 starts at the centre of A1, run 2 at that of B1."""
+
+    def make(ctx, out_dir):
+        import diffusion as D
+
+        s = ctx.settings
+        p = ctx.protocol(tz, tx)
+        orbits = order_orbits(p, ctx.cells(tz, tx))[:2]
+        big = [c for _, seq in orbits for c in seq]
+        model = D.StochasticModel(p, 0.0, D.DEFAULT_DIAMETER, radial="fixed")
+        rs = D.RegionSet(big, mapper=model.map_deterministic) if big else None
+        if orbits:
+            start = orbits[(run - 1) % len(orbits)][1][0].center_float * s.radius
+        else:
+            v = np.array([0.3, -0.8, 0.2])
+            start = v / np.linalg.norm(v) * s.radius
+        st = D.TracerState.at(start[None, :], seed=s.seed + 17 * run + 1000 * tz + tx)
+        traj = [st.positions[0].copy()]
+        for _ in range(s.experiment_iterations):
+            model.advance(st, 1)
+            traj.append(st.positions[0].copy())
+        traj = np.array(traj)
+        unit = traj / np.linalg.norm(traj, axis=1)[:, None]
+        if rs is not None:
+            lab = rs.classify(unit)
+            sets = np.where(lab >= 0, rs.set_of[np.maximum(lab, 0)], -1)
+            names = list(rs.names)
+        else:
+            sets, names = np.full(len(traj), -1), []
+        xy = bottom_view(unit)
+        fig, (ax,) = _new_figure()
+        ax.plot(xy[:, 0], xy[:, 1], color="0.75", lw=0.4)
+        colors = ["tab:blue", "tab:red"]
+        per = {names[k]: int((sets[1:] == k).sum()) for k in range(len(names))}
+        for k in range(len(names)):
+            m = sets == k
+            ax.scatter(xy[m, 0], xy[m, 1], s=9, facecolors="none", edgecolors=colors[k % 2], lw=0.6,
+                       label=f"in {names[k]}: {per[names[k]]} it.")
+        m = sets == -1
+        outside = int(m[1:].sum())
+        ax.scatter(xy[m, 0], xy[m, 1], s=9, facecolors="none", edgecolors="k", lw=0.6,
+                   label=f"outside: {outside} it.")
+        draw_cells(ax, p, big, color="0.5")
+        ax.legend(fontsize=6, loc="lower left")
+        _frame(ax, f"{name}: SIMULATED tracer, ({tz}°, {tx}°), {s.experiment_iterations} it.\n"
+                   f"PWI + collisional kicks (rms {D.DEFAULT_DIAMETER:.4f} R per pass)")
+        fig.tight_layout()
+        path = save_figure(fig, out_dir / f"{name}.png")
+        visits = {}
+        for k in range(len(names)):
+            m = np.concatenate([[0], (sets[1:] == k).astype(int)])
+            visits[names[k]] = int(np.count_nonzero(np.diff(m) == 1))
+        nums = {"protocol": [tz, tx], "simulated": True, "eps": 0.0, "diameter": D.DEFAULT_DIAMETER,
+                "iterations": s.experiment_iterations, "iterations_in": per,
+                "iterations_outside": outside, "visits": visits,
+                "mean_per_visit": {k: (per[k] / visits[k] if visits[k] else None) for k in per}}
+        claims = []
+        ref = _EXPERIMENT.get((tz, tx, run))
+        if ref:
+            claims.append(_claim(name, ref, f"one simulated run: in {per}, outside {outside}, "
+                                            f"visits {visits} (one stochastic run; the statistics "
+                                            "are in the residence-time section)", None))
+        return {"files": [path.name], "numbers": nums, "claims": claims}
+
+    return Panel(name, f"simulated tracer itinerary, ({tz}, {tx})", (tz, tx),
+                 SIM_NEEDS + ("pwi_geom.find_cells",), make, caption)
+
+
 def _pending(name, title, proto, needs, caption):
     """A panel whose drawing code waits for a model API (always reported as
     not available until that API exists and the panel is implemented)."""
@@ -515,56 +993,41 @@ _SIM = "simulated itinerary (virtual experiment of the diffusion package) replac
 def _build_panels() -> dict[str, Panel]:
     P: list[Panel] = []
     # Fig. 1 (57, 57)
-    P += [_pending("fig1a", "simulated tracer itinerary, run 1", (57, 57),
-                   ("diffusion.virtual_experiment",), "Fig. 1a: " + _SIM),
-          _pending("fig1b", "simulated tracer itinerary, run 2", (57, 57),
-                   ("diffusion.virtual_experiment",), "Fig. 1b: " + _SIM),
-          _pending("fig1c", "FL Poincare section, eps = 0.15", (57, 57),
-                   ("flowing_layer.poincare_section",), "Fig. 1c"),
+    P += [_sim_panel("fig1a", 57, 57, 1, "Fig. 1a: " + _SIM),
+          _sim_panel("fig1b", 57, 57, 2, "Fig. 1b: " + _SIM),
+          _fl_panel("fig1c", 57, 57, "Fig. 1c: FL section, eps = 0.15"),
           _pwi_panel("fig1d", 57, 57, "Fig. 1d: PWI exceptional set with its cells")]
     # Fig. 2 (90, 90)
-    P += [_pending("fig2a", "simulated tracer itinerary", (90, 90),
-                   ("diffusion.virtual_experiment",), "Fig. 2a: " + _SIM),
-          _pending("fig2b", "FL Poincare section, eps = 0.15", (90, 90),
-                   ("flowing_layer.poincare_section",), "Fig. 2b"),
+    P += [_sim_panel("fig2a", 90, 90, 1, "Fig. 2a: " + _SIM),
+          _fl_panel("fig2b", 90, 90, "Fig. 2b: FL section, eps = 0.15"),
           _pwi_panel("fig2c", 90, 90, "Fig. 2c: PWI: period-2 rearrangement of the whole domain"),
-          _pending("fig2d", "FL section after 500 + 1/2 iterations (A/B swap)", (90, 90),
-                   ("flowing_layer.poincare_section",), "Fig. 2d")]
+          _fl_panel("fig2d", 90, 90, "Fig. 2d: FL section after 500 + 1/2 iterations (A/B swap)", half=True)]
     # Fig. 3 (75, 60)
-    P += [_pending("fig3a", "simulated tracer itinerary", (75, 60),
-                   ("diffusion.virtual_experiment",), "Fig. 3a: " + _SIM),
-          _pending("fig3b", "FL Poincare section, eps = 0.15", (75, 60),
-                   ("flowing_layer.poincare_section",), "Fig. 3b"),
+    P += [_sim_panel("fig3a", 75, 60, 1, "Fig. 3a: " + _SIM),
+          _fl_panel("fig3b", 75, 60, "Fig. 3b: FL section, eps = 0.15"),
           _pwi_panel("fig3c", 75, 60, "Fig. 3c: PWI: mostly mixed, a few small cells")]
     # Fig. 4 (45, 45)
-    P += [_pending("fig4a", "simulated tracer itinerary (red fingers)", (45, 45),
-                   ("diffusion.virtual_experiment",), "Fig. 4a: " + _SIM),
-          _pending("fig4b", "simulated tracer itinerary (blue fingers)", (45, 45),
-                   ("diffusion.virtual_experiment",), "Fig. 4b: " + _SIM),
-          _pending("fig4c", "FL Poincare section with the mixing barrier, eps = 0.15", (45, 45),
-                   ("flowing_layer.poincare_section",), "Fig. 4c"),
+    P += [_sim_panel("fig4a", 45, 45, 1, "Fig. 4a: " + _SIM),
+          _sim_panel("fig4b", 45, 45, 2, "Fig. 4b: " + _SIM),
+          _fl_panel("fig4c", 45, 45, "Fig. 4c: FL section, eps = 0.15 (the mixing-barrier orbit is not extracted)"),
           _pwi_panel("fig4d", 45, 45, "Fig. 4d: PWI: arrowhead pattern of small cells")]
     # Fig. 5: eps series
     for letter, proto in zip("abc", ((57, 57), (90, 90), (45, 45))):
-        P.append(_pending(f"fig5{letter}", f"eps series 0 .. 0.20, {proto}", proto,
-                          ("flowing_layer.poincare_section",), f"Fig. 5{letter}"))
+        P.append(_eps_series_panel(f"fig5{letter}", proto[0], proto[1],
+                                   f"Fig. 5{letter}: eps series 0 .. 0.20"))
     # Fig. 6: bed and layer views
     for letter, proto, view in (("a", (57, 57), "bed"), ("b", (57, 57), "flowing layer"),
                                 ("c", (45, 45), "bed"), ("d", (45, 45), "flowing layer")):
-        P.append(_pending(f"fig6{letter}", f"bottom view of the {view}, eps = 0.15", proto,
-                          ("flowing_layer.poincare_section",), f"Fig. 6{letter}"))
+        P.append(_views_panel(f"fig6{letter}", proto[0], proto[1],
+                              "layer" if view == "flowing layer" else "bed",
+                              f"Fig. 6{letter}: bottom view of the {view}, eps = 0.15"))
     # Extended Data Fig. 1 (45, 15)
-    P += [_pending("ed1a", "simulated tracer itinerary", (45, 15),
-                   ("diffusion.virtual_experiment",), "ED Fig. 1a: " + _SIM),
-          _pending("ed1b", "simulated tracer itinerary", (45, 15),
-                   ("diffusion.virtual_experiment",), "ED Fig. 1b: " + _SIM),
-          _pending("ed1c", "FL sections with growing eps", (45, 15),
-                   ("flowing_layer.poincare_section",), "ED Fig. 1c")]
+    P += [_sim_panel("ed1a", 45, 15, 1, "ED Fig. 1a: " + _SIM),
+          _sim_panel("ed1b", 45, 15, 2, "ED Fig. 1b: " + _SIM),
+          _eps_series_panel("ed1c", 45, 15, "ED Fig. 1c: FL sections with growing eps")]
     # SI videos
-    P += [_pending("video1", "SI video 1: three iterations, bed and layer, eps = 0.15", (45, 45),
-                   ("flowing_layer.poincare_section",), "SI video 1"),
-          _pending("video2", "SI video 2: three iterations, bed and layer, eps = 0.15", (57, 57),
-                   ("flowing_layer.poincare_section",), "SI video 2")]
+    P += [_video_panel("video1", 45, 45, "SI video 1: three iterations, bed and layer views, eps = 0.15"),
+          _video_panel("video2", 57, 57, "SI video 2: three iterations, bed and layer views, eps = 0.15")]
     return {p.name: p for p in P}
 
 
@@ -716,10 +1179,10 @@ def reproduce(names=None, out_dir="paper-figures", quick=False, progress=True,
         if "orbits" in nums:
             result["cells"][f"{panel.protocol[0]}, {panel.protocol[1]}"] = nums
         say(f"    done in {dt:.1f} s: {', '.join(r['files'])}")
-    result["islands"] = _missing(("flowing_layer.find_islands",)) and \
-        f"not available: {_missing(('flowing_layer.find_islands',))}"
-    result["vanishing_eps"] = _missing(("flowing_layer.find_islands",)) and \
-        f"not available: {_missing(('flowing_layer.find_islands',))}"
+    result["islands"] = ctx.cache.get("islands") or \
+        "not computed in this run (needs the FL section panels fig1c, fig2b, fig3b, fig4c)"
+    result["vanishing_eps"] = ctx.cache.get("vanish") or \
+        "not computed in this run (needs the eps-series panels fig5a-c, ed1c)"
     result["residence"] = _missing(("diffusion.residence_times",)) and \
         f"not available: {_missing(('diffusion.residence_times',))}"
     result["seconds"] = time.perf_counter() - t_start
