@@ -1,0 +1,87 @@
+"""tumbler reproduce: FL, eps-series, views, animations and simulated panels (tiny runs)."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pwi_geom import Protocol
+from pwi_geom import _reproduce as R
+
+TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
+                  min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,
+                  eps_series=(0.0, 0.1), experiment_iterations=30, video_frames_per_action=1,
+                  video_iterations=1)
+
+FL = R._missing(R.FL_NEEDS)
+SIM = R._missing(R.SIM_NEEDS)
+
+
+def test_fl_seeds_on_layer_boundary():
+    fl = pytest.importorskip("flowing_layer")
+    if FL:
+        pytest.skip(FL)
+    for eps in (0.05, 0.15, 0.2):
+        p = R.fl_seeds(eps, 50)
+        assert np.allclose(np.linalg.norm(p, axis=1), 0.9)
+        assert np.allclose(-p[:, 1], fl.layer_thickness(p, eps))
+    with pytest.raises(ValueError):
+        R.fl_seeds(0.95, 3)
+
+
+def test_indicator_raster_bounds():
+    assert R.indicator_raster(0) == 24
+    assert R.indicator_raster(10 ** 9) == 300
+    n = 100_000
+    r = R.indicator_raster(n)
+    assert 5 < n / (r * r * math.pi / 4) < 12
+
+
+@pytest.mark.skipif(FL is not None, reason=f"FL model not available: {FL}")
+def test_fl_panels(tmp_path):
+    names = ["fig2b", "fig2d", "fig5b", "fig6a", "fig6b", "video2"]
+    res = R.reproduce(names, out_dir=tmp_path, settings=TINY, progress=False)
+    for n in names:
+        assert res["panels"][n]["status"] == "done", res["panels"][n]["status"]
+        for f in res["panels"][n]["files"]:
+            assert (tmp_path / f).stat().st_size > 1000
+    assert (tmp_path / "video2.gif").read_bytes()[:3] == b"GIF"
+    claims = {c["figure"]: c for c in res["claims"]}
+    # the half-iteration swap of (90, 90) is computed from the PWI map
+    assert claims["fig2d"]["verdict"] == "consistent"
+    van = res["vanishing_eps"]["(90, 90)"]
+    assert set(van) == {"A", "B"}
+    for v in van.values():
+        series = dict(v["empty_fraction_by_eps"])
+        assert series[0.0] > 0.9  # the sampled PWI picture leaves the quarters tracer-free
+    js = json.loads((tmp_path / "summary.json").read_text())
+    assert "(90, 90), eps = 0.15" in js["islands"]
+    views = res["panels"]["fig6b"]["numbers"]["points_shown"]
+    assert sum(views.values()) > 0
+
+
+@pytest.mark.skipif(FL is not None, reason=f"FL model not available: {FL}")
+def test_empty_fraction_detects_an_avoided_cell():
+    p = Protocol(57, 57)
+    from pwi_geom import find_cells
+    cells = find_cells(p, max_period=3, min_area=1e-3)
+    rng = np.random.default_rng(0)
+    pts = rng.normal(size=(20000, 3))
+    pts /= np.linalg.norm(pts, axis=1)[:, None]
+    pts[:, 1] = -np.abs(pts[:, 1])
+    img_all = R._hits(pts, 60)
+    keep = ~cells[0].contains(pts)
+    img_avoid = R._hits(pts[keep], 60)
+    assert R._empty_fraction(img_all, cells[0]) < 0.2
+    assert R._empty_fraction(img_avoid, cells[0]) > 0.6  # boundary pixels are shared
+
+
+@pytest.mark.skipif(SIM is not None, reason=f"diffusion model not available: {SIM}")
+def test_simulated_panel_labelled(tmp_path):
+    res = R.reproduce(["fig1b"], out_dir=tmp_path, settings=TINY, progress=False)
+    r = res["panels"]["fig1b"]
+    assert r["status"] == "done"
+    nums = r["numbers"]
+    assert nums["simulated"] is True
+    assert sum(nums["iterations_in"].values()) + nums["iterations_outside"] == TINY.experiment_iterations
