@@ -72,10 +72,10 @@ def _number(x, name):
 
 
 def check_eps(eps) -> float:
-    """Validate the layer thickness ``eps`` in ``[0, 0.5]``."""
+    """Validate the layer thickness ``eps`` in ``[0, 0.5)``."""
     e = _number(eps, "eps")
-    if not 0 <= e <= EPS_MAX:
-        raise ValueError(f"eps (flowing layer thickness) must be in [0, {EPS_MAX}], got {e!r}")
+    if not 0 <= e < EPS_MAX:
+        raise ValueError(f"eps (flowing layer thickness) must be in [0, {EPS_MAX}), got {e!r}")
     return e
 
 
@@ -190,7 +190,7 @@ class StochasticModel:
     ----------
     protocol : pwi_geom.Protocol
     eps : float
-        Flowing-layer thickness in ``[0, 0.5]``; 0 selects the PWI.
+        Flowing-layer thickness in ``[0, 0.5)``; 0 selects the PWI.
     diameter : float
         rms displacement per pass (units of R), ``[0, 0.25]``; default
         :data:`DEFAULT_DIAMETER`.  0 gives the deterministic model.
@@ -265,7 +265,8 @@ class StochasticModel:
         was = state.in_layer
         for _ in range(nsub):
             state.positions = np.ascontiguousarray(
-                fl.flow(state.positions, self.protocol, name, self.eps, h, interface=self.interface),
+                fl.flow(state.positions, self.protocol, name, self.eps, h, interface=self.interface,
+                        parallel=self.parallel),
                 dtype=float)
             now = np.asarray(fl.in_layer(state.positions, self.protocol, name, self.eps,
                                          interface=self.interface), dtype=bool)

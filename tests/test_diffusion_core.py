@@ -148,7 +148,7 @@ def test_results_do_not_depend_on_chunks_or_threads():
 
 def test_bad_input_raises():
     p = Protocol(57, 57)
-    with pytest.raises(ValueError, match=r"eps .* \[0, 0.5\]"):
+    with pytest.raises(ValueError, match=r"eps .* \[0, 0.5\)"):
         StochasticModel(p, eps=-0.1)
     with pytest.raises(ValueError, match=r"diameter .* \[0, 0.25\]"):
         StochasticModel(p, 0.0, diameter=0.3)

@@ -1,0 +1,82 @@
+"""Diffusion benchmarks (printed figures, not timed tests).
+
+1. Tracer-iterations per second of a residence study with diffusion and island
+   bookkeeping, (57, 57), eps = 0, d = 1.89/70, tracers seeded in the cells:
+   one process (one thread), then the target run of 1e5 tracers x 1e3
+   iterations on a local process pool of 2 workers (target: < 60 s, pool
+   start-up included).
+2. Scaling with the number of workers on a dask ``LocalCluster`` (processes,
+   one thread each): 1 and 2 workers, same run, identical results checked.
+
+Output lines ``RESULT <name> <value> <unit>``.  Run: ``python bench/bench_diffusion.py``
+(``--quick`` for a 10x smaller target run).
+"""
+
+import os
+import sys
+import time
+
+import numpy as np
+
+
+def main(quick: bool = False):
+    from pwi_geom import Protocol
+
+    from diffusion import SequentialExecutor, as_executor, run_study
+
+    p = Protocol(57, 57)
+    # 1a. one process, warm (compile outside the timing)
+    run_study(p, 0.0, n_tracers=50, n_iter=20, seed=0, executor=SequentialExecutor(), progress=False)
+    n, N = 20_000, 500
+    t = time.perf_counter()
+    r1 = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
+                   chunk_size=n, progress=False)
+    dt = time.perf_counter() - t
+    print(f"RESULT diffusion_serial_throughput {n * N / dt:.4g} tracer-iterations/s")
+
+    # 1b. the target: 1e5 x 1e3 on 2 local worker processes
+    n, N = (10_000, 1000) if quick else (100_000, 1000)
+    t = time.perf_counter()
+    ex = as_executor(None, workers=2)
+    try:
+        r2 = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=2, executor=ex, workers=2,
+                       chunk_size=5000, progress=False)
+    finally:
+        ex.shutdown()
+    dt = time.perf_counter() - t
+    print(f"RESULT diffusion_target_{n}x{N}_2workers_seconds {dt:.2f} s")
+    print(f"RESULT diffusion_pool2_throughput {n * N / dt:.4g} tracer-iterations/s")
+    s = r2.summary()
+    print(f"# (57,57) eps=0 d=1.89/70: mean residence A {s[0]['mean_residence']:.1f} "
+          f"[{s[0]['ci95'][0]:.1f}, {s[0]['ci95'][1]:.1f}], B {s[1]['mean_residence']:.1f}; "
+          f"passes/iteration {r2.passes.mean() / N:.3f}")
+
+    # 2. LocalCluster scaling
+    try:
+        import distributed
+    except ImportError:  # pragma: no cover
+        print("# dask.distributed not installed: no LocalCluster scaling")
+        return
+    n, N = 40_000, 500
+    times = {}
+    ref = None
+    for w in (1, 2):
+        with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
+                                      dashboard_address=None) as cl, distributed.Client(cl) as c:
+            c.run(lambda: __import__("diffusion"))  # import + load cached kernels
+            run_study(p, 0.0, n_tracers=200, n_iter=10, seed=0, executor=c, progress=False)
+            t = time.perf_counter()
+            r = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=3, executor=c, chunk_size=2500,
+                          progress=False)
+            times[w] = time.perf_counter() - t
+        if ref is None:
+            ref = r
+        else:
+            assert np.array_equal(ref.positions, r.positions), "worker count changed the result"
+        print(f"RESULT diffusion_localcluster_{w}w_throughput {n * N / times[w]:.4g} tracer-iterations/s")
+    print(f"RESULT diffusion_localcluster_speedup_2w {times[1] / times[2]:.3f} ratio")
+    print(f"# machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main(quick="--quick" in sys.argv)

@@ -1,0 +1,90 @@
+"""diffusion with the finite-eps flowing layer (flowing_layer): passes, kicks, domain, studies."""
+
+import numpy as np
+import pytest
+from scipy import stats
+
+fl = pytest.importorskip("flowing_layer")
+if not hasattr(fl, "flow") or not hasattr(fl, "in_layer"):
+    pytest.skip("flowing_layer.flow / in_layer not available", allow_module_level=True)
+
+from pwi_geom import Protocol
+
+from diffusion import DiscRegion, SequentialExecutor, StochasticModel, TracerState, run_study
+
+P = Protocol(57, 57)
+EPS = 0.15
+
+
+def _ball(n, seed, rmin=0.2, rmax=0.95):
+    rng = np.random.default_rng(seed)
+    u = rng.normal(size=(n, 3))
+    u[:, 1] = -np.abs(u[:, 1])
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    return u * rng.uniform(rmin, rmax, (n, 1))
+
+
+def test_deterministic_limit_is_the_fl_map_and_passes_are_counted():
+    x = _ball(3000, 0)
+    st = TracerState.at(x, 1)
+    StochasticModel(P, EPS, diameter=0.0).advance(st, 3)
+    assert np.abs(st.positions - fl.fl_map(x, P, EPS, n=3)).max() < 1e-10
+    # layer passes seen with 4 sub-steps per transit = passes seen with 40
+    fine = TracerState.at(x, 1)
+    StochasticModel(P, EPS, diameter=0.0, substeps=40).advance(fine, 3)
+    assert np.array_equal(fine.passes, st.passes)
+    assert 0.3 < st.passes.mean() / 3 < 1.5
+
+
+def test_rms_per_pass_at_finite_eps():
+    """Kick at the layer exit; afterwards the bulk turns rigidly, so for a
+    tracer with one pass that stays in the bulk the kicked and unkicked
+    end points differ by the kick.  A small d keeps re-entries negligible."""
+    d = 0.004
+    x = _ball(20000, 1, 0.3, 0.9)
+    a, b = TracerState.at(x, 3), TracerState.at(x, 3)
+    StochasticModel(Protocol(57, 0), EPS, diameter=d).advance(a, 1)
+    StochasticModel(Protocol(57, 0), EPS, diameter=0.0).advance(b, 1)
+    one = (a.passes == 1) & (b.passes == 1)
+    one &= ~fl.in_layer(a.positions, P, "U", EPS) & ~fl.in_layer(b.positions, P, "U", EPS)
+    n = int(one.sum())
+    assert n > 3000
+    g2 = np.sum((a.positions[one] - b.positions[one]) ** 2, axis=1) / (d * d / 3)
+    lo, hi = stats.chi2.ppf([1e-4, 1 - 1e-4], 3 * n)
+    assert lo < g2.sum() < hi, g2.mean() / 3
+    # tracers without a pass were not kicked
+    none = (a.passes == 0) & (b.passes == 0)
+    assert np.array_equal(a.positions[none], b.positions[none])
+
+
+@pytest.mark.parametrize("radial", ["free", "fixed"])
+def test_finite_eps_stays_in_domain_and_is_chunk_independent(radial):
+    x = _ball(400, 2, 0.5, 1.0)
+    m = StochasticModel(P, EPS, diameter=0.2, radial=radial)
+    st = TracerState.at(x, 9)
+    for _ in range(4):
+        m.advance(st, 2)
+        assert np.all(np.linalg.norm(st.positions, axis=1) <= 1 + 1e-12)
+        assert np.all(st.positions[:, 1] <= 0)
+    parts = []
+    for a, b in [(0, 150), (150, 400)]:
+        s = TracerState.at(x[a:b], 9, start=a)
+        m.advance(s, 3)
+        m.advance(s, 5)
+        parts.append(s.positions)
+    assert np.array_equal(np.concatenate(parts), st.positions)
+
+
+def test_finite_eps_study_with_regions():
+    from pwi_geom.cells import find_cells
+
+    # the period-3 cells shrunk: stand-ins for the FL islands
+    isl = [DiscRegion(c.center_float, 0.6 * c.radius_float, c.period, c.orbit)
+           for c in find_cells(P, max_period=3)]
+    kw = dict(n_tracers=24, n_iter=15, seed=4, progress=False, record=True)
+    r1 = run_study(P, EPS, isl, executor=SequentialExecutor(), chunk_size=24, **kw)
+    r2 = run_study(P, EPS, isl, executor=SequentialExecutor(), chunk_size=5, **kw)
+    assert np.array_equal(r1.positions, r2.positions) and np.array_equal(r1.labels, r2.labels)
+    assert np.all(r1.labels[:, 0] >= 0)
+    s = r1.summary()
+    assert len(s) == 2 and all(d["period"] == 3 for d in s)
