@@ -8,6 +8,9 @@ ensembles and sweeps through any executor with checkpoints
 (:func:`run_study`, :func:`scaling_study`, :func:`virtual_experiment`) and
 experimental tracks (:func:`read_track`).
 
+The names below are imported lazily (on first use), so that worker processes
+can pin their thread counts before numpy and numba load.
+
 Examples
 --------
 >>> from pwi_geom import Protocol
@@ -18,21 +21,32 @@ Examples
 ['A', 'B']
 """
 
-from .checkpoint import Checkpoint
-from .executor import SequentialExecutor, as_executor, default_workers
-from .langevin import (DEFAULT_DIAMETER, StochasticModel, TracerState, diffusivity_from_rms,
-                       rms_from_diffusivity)
-from .membership import DiscRegion, RegionSet, region_size
-from .sojourns import SojournRecorder, SojournStats, mean_residence, sojourns_from_labels
-from .study import (PAPER_ESTIMATE_5757, PAPER_EXPERIMENTS, StudyResult, default_regions,
-                    fit_power_law, run_study, scaling_study, seed_positions, virtual_experiment)
+import importlib
 
-__all__ = [
-    "DEFAULT_DIAMETER", "StochasticModel", "TracerState", "rms_from_diffusivity",
-    "diffusivity_from_rms",
-    "DiscRegion", "RegionSet", "region_size",
-    "SojournRecorder", "SojournStats", "mean_residence", "sojourns_from_labels",
-    "run_study", "StudyResult", "default_regions", "seed_positions", "scaling_study",
-    "fit_power_law", "virtual_experiment", "PAPER_EXPERIMENTS", "PAPER_ESTIMATE_5757",
-    "as_executor", "SequentialExecutor", "default_workers", "Checkpoint",
-]
+_EXPORTS = {
+    "checkpoint": ["Checkpoint"],
+    "executor": ["SequentialExecutor", "as_executor", "default_workers"],
+    "langevin": ["DEFAULT_DIAMETER", "StochasticModel", "TracerState", "diffusivity_from_rms",
+                 "rms_from_diffusivity"],
+    "membership": ["DiscRegion", "RegionSet", "region_size"],
+    "sojourns": ["SojournRecorder", "SojournStats", "mean_residence", "sojourns_from_labels"],
+    "study": ["PAPER_ESTIMATE_5757", "PAPER_EXPERIMENTS", "StudyResult", "default_regions",
+              "fit_power_law", "run_study", "scaling_study", "seed_positions", "virtual_experiment"],
+    "tracks": ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"],
+}
+_WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}
+
+__all__ = sorted(_WHERE)
+
+
+def __getattr__(name):
+    mod = _WHERE.get(name)
+    if mod is None:
+        raise AttributeError(f"module 'diffusion' has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return sorted(set(globals()) | set(__all__))

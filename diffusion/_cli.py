@@ -96,6 +96,8 @@ def run_residence(args) -> int:
     if args.seed < 0:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     d = DEFAULT_DIAMETER if args.diameter is None else args.diameter
+    import concurrent.futures as cf
+
     client = connect(args.scheduler) if args.scheduler else None
     try:
         res = run_study(prot, args.eps, diameter=d, n_tracers=args.tracers, n_iter=args.iterations,
@@ -103,6 +105,10 @@ def run_residence(args) -> int:
                         executor=client, workers=args.workers, checkpoint=args.checkpoint,
                         progress=not (args.no_progress or args.json) and sys.stderr.isatty(),
                         max_period=args.max_period, min_area=args.min_area)
+    except cf.BrokenExecutor as exc:
+        hint = f"; rerun the same command to resume from {args.checkpoint}" if args.checkpoint else \
+            "; use --checkpoint DIR to make runs resumable"
+        raise ValueError(f"a worker process died ({exc}){hint}") from None
     finally:
         if client is not None:
             client.close()

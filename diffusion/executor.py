@@ -71,6 +71,13 @@ def _pin_worker():
         pass
 
 
+def _worker_threads():
+    """(numba threads, thread variables) of the calling process (for tests)."""
+    import numba
+
+    return numba.get_num_threads(), {v: os.environ.get(v) for v in _THREAD_VARS}
+
+
 def _context():
     # fork is unsafe after the parent ran a threaded numba kernel (measured:
     # the child crashes); forkserver or spawn start clean interpreters.

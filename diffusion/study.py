@@ -128,7 +128,7 @@ def seed_positions(regions, n: int, seed: int, *, where="islands", shell: float 
                 k = max(64, 4 * need)
                 cand = _uniform_cap(rng, *disc, k) if disc is not None else _uniform_hemisphere(rng, 16 * k)
                 cand = cand[cand[:, 1] <= 0]
-                cand = cand[np.asarray(r.contains(cand), bool)]
+                cand = cand[np.asarray(r.contains(shell * cand), bool)]
                 got.append(cand[:need])
                 need -= len(got[-1])
                 tries += 1

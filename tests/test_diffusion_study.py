@@ -65,8 +65,17 @@ def test_dask_local_cluster(reference):
 
 
 def test_local_process_pool(reference):
+    from diffusion.executor import _worker_threads
+
     r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, workers=2, chunk_size=20, progress=False)
     _same(reference, r)
+    ex = as_executor(None, workers=2)
+    try:
+        assert ex._mp_context.get_start_method() in ("forkserver", "spawn")
+        n, env = ex.submit(_worker_threads).result()
+        assert n == 1 and all(v == "1" for v in env.values())
+    finally:
+        ex.shutdown()
 
 
 class _Failing(cf.Executor):
