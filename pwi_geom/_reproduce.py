@@ -530,9 +530,9 @@ def fl_section(protocol, eps, n_seeds, n_iter, radius=0.9, progress=None):
     """Stroboscopic (Poincare) section of the FL model, the paper's way.
 
     Blue tracers start on :func:`fl_seeds` at time 0, red ones at time 1/2
-    (they are moved by W, then by full iterations); both are recorded at
-    integer times ``1 .. n_iter``, with ``flowing_layer.fl_map`` (the closed
-    form of each action).  Returns ``(blue, red)``, arrays of shape
+    (they are moved by W, then by full iterations); both are recorded at the
+    ends of iterations ``1 .. n_iter``, with ``flowing_layer.fl_map`` (the
+    closed form of each action).  Returns ``(blue, red)``, arrays of shape
     ``(n_iter, n_seeds, 3)``.
     """
     import flowing_layer as fl
@@ -547,7 +547,8 @@ def fl_section(protocol, eps, n_seeds, n_iter, radius=0.9, progress=None):
     out_r = np.empty((n_iter, n_seeds, 3))
     for k in range(n_iter):
         blue = fl.fl_map(blue, protocol, eps, 1)
-        red = fl.fl_map(red, protocol, eps, 1)
+        if k > 0:  # red is at time 1 after W alone
+            red = fl.fl_map(red, protocol, eps, 1)
         out_b[k], out_r[k] = blue, red
         if progress is not None and k % 50 == 0:
             progress(k, n_iter)
@@ -603,8 +604,21 @@ def _section(ctx, tz, tx, eps):
         s = ctx.settings
         ctx.progress(f"FL section of ({tz}, {tx}), eps = {eps:g}: {s.fl_seeds} seeds per colour, "
                      f"{s.fl_iterations} iterations")
-        ctx.cache[key] = fl_section(ctx.protocol(tz, tx), eps, s.fl_seeds, s.fl_iterations, s.radius)
+        ctx.cache[key] = _fl_section_any(ctx.protocol(tz, tx), eps, s.fl_seeds, s.fl_iterations,
+                                         s.radius)
     return ctx.cache[key]
+
+
+def _fl_section_any(protocol, eps, n_seeds, n_iter, radius):
+    """``flowing_layer.poincare_section`` when it exists (its index 0 holds the
+    seeds, dropped here), else :func:`fl_section`; float64 ``(n_iter, n, 3)``."""
+    import flowing_layer as fl
+
+    if hasattr(fl, "poincare_section"):
+        blue, red = fl.poincare_section(protocol, eps, radius=radius, tracers=n_seeds,
+                                        iterations=n_iter)
+        return np.asarray(blue[1:], dtype=float), np.asarray(red[1:], dtype=float)
+    return fl_section(protocol, eps, n_seeds, n_iter, radius)
 
 
 def indicator_raster(n_points):
