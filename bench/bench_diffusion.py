@@ -7,6 +7,10 @@
    start-up included).
 2. Scaling with the number of workers on a dask ``LocalCluster`` (processes,
    one thread each): 1 and 2 workers, same run, identical results checked.
+3. Science figures (skip with ``--no-science``): the residence-time scaling
+   fit over (45,45), (54,54), (57,57), (60,60) and d, and the (57, 57)
+   virtual experiment (2000 repeats of 500 iterations from the centre of A1)
+   against the paper's two runs.
 
 Output lines ``RESULT <name> <value> <unit>``.  Run: ``python bench/bench_diffusion.py``
 (``--quick`` for a 10x smaller target run).
@@ -78,5 +82,33 @@ def main(quick: bool = False):
     print(f"# machine: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.2f}")
 
 
+def science():
+    from pwi_geom import Protocol
+
+    from diffusion import scaling_study, virtual_experiment
+
+    cases = [{"protocol": Protocol(a, a)} for a in (45, 54, 57, 60)]
+    cases += [{"protocol": Protocol(57, 57), "diameter": d} for d in (0.014, 0.054)]
+    out = scaling_study(cases, n_tracers=2000, n_iter=3000, seed=1, workers=2, progress=False)
+    f = out["fit"]
+    print(f"RESULT diffusion_scaling_exponent {f['exponent']:.4f} exponent")
+    print(f"RESULT diffusion_scaling_exponent_err {f['exponent_err']:.4f} exponent")
+    print(f"RESULT diffusion_scaling_prefactor {f['prefactor']:.4f} iterations")
+    for pt in out["points"]:
+        if pt["protocol"] == "Protocol(57, 57)" and abs(pt["diameter"] - 1.89 / 70) < 1e-12 and pt["name"] == "A":
+            print(f"RESULT diffusion_5757_A_mean_residence {pt['mean_residence']:.2f} iterations")
+            print(f"RESULT diffusion_5757_A_diffusive_estimate {pt['diffusive_estimate']:.2f} iterations")
+    ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=2000, n_iter=500, seed=7, workers=2,
+                            progress=False)
+    tin, outside = ve["time_in"], ve["outside"]
+    print(f"RESULT diffusion_ve5757_median_in_A {np.median(tin[:, 0]):.1f} iterations")
+    print(f"RESULT diffusion_ve5757_P_all500_in_A {np.mean(tin[:, 0] == 500):.4f} fraction")
+    print(f"RESULT diffusion_ve5757_P_A_ge_326 {np.mean(tin[:, 0] >= 326):.4f} fraction")
+    print(f"RESULT diffusion_ve5757_P_B_ge_101 {np.mean(tin[:, 1] >= 101):.4f} fraction")
+    print(f"RESULT diffusion_ve5757_P_out_le_73 {np.mean(outside <= 73):.4f} fraction")
+
+
 if __name__ == "__main__":
     main(quick="--quick" in sys.argv)
+    if "--no-science" not in sys.argv:
+        science()
