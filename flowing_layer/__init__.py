@@ -1,7 +1,40 @@
-"""Flowing-layer (finite eps) model of the biaxial spherical tumbler."""
+"""Flowing-layer (finite eps) model of the biaxial spherical tumbler.
+
+The same :class:`pwi_geom.Protocol` drives this model and the PWI.  Main entry points:
+
+* the map: :func:`flow` (one action for any time, closed form), :func:`fl_map`,
+  :func:`fl_half_map`, :func:`fl_inverse`, :func:`in_layer`, and the paper's
+  fixed-step integrator :func:`reference_flow` / :func:`reference_map`;
+* Poincare sections: :func:`poincare_section`, :func:`save_section`, :func:`load_section`;
+* islands: :func:`find_islands` (:class:`Island`), :func:`continue_islands`,
+  :func:`barrier_orbit`, :func:`find_barrier`;
+* figures: :mod:`flowing_layer.plotting`.
+
+Examples
+--------
+>>> import numpy as np
+>>> from pwi_geom import Protocol
+>>> import flowing_layer as fl
+>>> p = Protocol(57, 57)
+>>> x = np.array([[0.3, -0.8, 0.1]])
+>>> y = fl.fl_map(x, p, 0.15, 10)
+>>> bool(np.allclose(fl.fl_inverse(y, p, 0.15, 10), x, atol=1e-9))
+True
+"""
 
 from .flow import (PAPER_DT, fl_half_map, fl_inverse, fl_map, flow, in_layer, jacobian, jacobian_det,
                    layer_thickness, layer_transit_time, reference_flow, reference_map)
+from .islands import (Island, barrier_orbit, continue_islands, find_barrier, find_islands, island_boundary,
+                      periodic_orbit)
+from .section import Section, load_section, poincare_section, save_section, section_seeds
 
-__all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow", "reference_map",
-           "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det", "PAPER_DT"]
+__all__ = [
+    # the map
+    "flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow", "reference_map",
+    "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det", "PAPER_DT",
+    # Poincare sections
+    "Section", "section_seeds", "poincare_section", "save_section", "load_section",
+    # islands
+    "Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
+    "barrier_orbit", "find_barrier",
+]

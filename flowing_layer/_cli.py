@@ -1,0 +1,144 @@
+"""Subcommands ``tumbler section`` and ``tumbler islands`` (flowing-layer model)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+
+
+def _protocol_args(p):
+    p.add_argument("theta_z", metavar="THETA_Z", help="U angle in degrees (57, 57.5, 115/2)")
+    p.add_argument("theta_x", metavar="THETA_X", help="W angle in degrees")
+    p.add_argument("--axis-angle", default="90", metavar="G",
+                   help="angle of the second axis (sin G, 0, cos G) from z, degrees (default 90)")
+    p.add_argument("--sense", choices=("paper", "right"), default="paper", help="rotation senses")
+    p.add_argument("--eps", required=True, metavar="E", help="layer thickness, 0 <= E < 0.5")
+    p.add_argument("--interface", choices=("paper", "balanced", "conservative"), default="paper",
+                   help="layer interface variant (default: the paper's)")
+
+
+def _float(s, name, lo, hi, *, lo_open=False, hi_open=True):
+    try:
+        v = float(s)
+    except (TypeError, ValueError):
+        v = float("nan")
+    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if not ok:
+        lb = "(" if lo_open else "["
+        rb = ")" if hi_open else "]"
+        raise ValueError(f"{name} must be a number in {lb}{lo}, {hi}{rb}, got {s!r}")
+    return v
+
+
+def _int(s, name, lo, hi):
+    try:
+        v = int(s)
+    except (TypeError, ValueError):
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {s!r}") from None
+    if not lo <= v <= hi:
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v}")
+    return v
+
+
+def register(sub):
+    p = sub.add_parser("section", help="Poincare section of the flowing-layer model (blue/red tracers)",
+                       description="Seed tracers on the layer interface at radius R (blue at t = 0, red at "
+                                   "t = 1/2), iterate, and save/draw the stroboscopic section (bottom view).")
+    _protocol_args(p)
+    p.add_argument("--radius", default="0.9", metavar="R", help="seed sphere radius (default 0.9)")
+    p.add_argument("--tracers", default="1000", metavar="N", help="tracers of each colour (default 1000)")
+    p.add_argument("--iterations", default="500", metavar="N", help="iterations (default 500)")
+    p.add_argument("--seed", default=None, metavar="S", help="random turn of the seed circle (integer)")
+    p.add_argument("--plot", metavar="FILE", help="figure: bed and flowing-layer bottom views")
+    p.add_argument("--cells", action="store_true", help="overlay the PWI cells on --plot")
+    p.add_argument("--npz", metavar="FILE", help="save the section (float32 blue/red arrays)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: on for long runs)")
+    p.set_defaults(func=run_section)
+
+    q = sub.add_parser("islands", help="periodic orbits and islands of the flowing-layer model",
+                       description="Find periodic orbits (Newton on f^p(x) = x), classify them by the "
+                                   "eigenvalues of D f^p, and measure the islands of the elliptic ones.")
+    _protocol_args(q)
+    q.add_argument("--max-period", default="4", metavar="P", help="largest period (default 4)")
+    q.add_argument("--radius", default="0.9", metavar="R", help="section sphere radius (default 0.9)")
+    q.add_argument("--grid", default="6000", metavar="N", help="scan points on the hemisphere (default 6000)")
+    q.add_argument("--cells", action="store_true", help="also start Newton from the PWI cell centres")
+    q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.add_argument("--plot", metavar="FILE", help="figure: section with the island boundaries")
+    q.set_defaults(func=run_islands)
+
+
+def _protocol(args):
+    from pwi_geom import Protocol
+
+    return Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
+
+
+def run_section(args) -> int:
+    from flowing_layer import poincare_section, save_section
+
+    proto = _protocol(args)
+    eps = _float(args.eps, "--eps", 0.0, 0.5)
+    r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True, hi_open=False)
+    n = _int(args.tracers, "--tracers", 1, 10 ** 7)
+    it = _int(args.iterations, "--iterations", 0, 10 ** 7)
+    seed = None if args.seed is None else _int(args.seed, "--seed", 0, 2 ** 63 - 1)
+    if args.cells and not args.plot:
+        raise ValueError("--cells needs --plot")
+    sec = poincare_section(proto, eps, radius=r, tracers=n, iterations=it, seed=seed,
+                           interface=args.interface, progress=args.progress)
+    if args.npz:
+        save_section(sec, args.npz)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from flowing_layer.plotting import plot_section_figure
+
+        plot_section_figure(sec, args.plot, cells=True if args.cells else None)
+    print(f"{proto!r} eps={eps:g} interface={args.interface} radius={r:g}: {n} blue + {n} red tracers, "
+          f"{it} iterations" + (f"; saved {args.npz}" if args.npz else "")
+          + (f"; figure {args.plot}" if args.plot else ""))
+    return 0
+
+
+def run_islands(args) -> int:
+    from flowing_layer import find_islands
+
+    proto = _protocol(args)
+    eps = _float(args.eps, "--eps", 0.0, 0.5)
+    P = _int(args.max_period, "--max-period", 1, 50)
+    r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True)
+    g = _int(args.grid, "--grid", 100, 10 ** 7)
+    isl = find_islands(proto, eps, max_period=P, radius=r, interface=args.interface, grid=g,
+                       use_cells=args.cells)
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        from flowing_layer import poincare_section
+        from flowing_layer.plotting import plot_section_figure
+
+        sec = poincare_section(proto, eps, radius=r if r > eps else 0.9, tracers=500, iterations=300,
+                               interface=args.interface)
+        plot_section_figure(sec, args.plot, islands=[i for i in isl if i.kind == "elliptic"])
+    if args.json:
+        out = {"protocol": proto.to_dict(), "eps": eps, "interface": args.interface, "radius": r,
+               "max_period": P,
+               "size_measure": {"area": "solid angle (steradians) of the island cross-section on the named "
+                                        "surface (area on that sphere / its radius^2)",
+                                "radius": "angular radius (radians) of the cap of equal solid angle"},
+               "islands": [i.to_dict() for i in isl]}
+        json.dump(out, sys.stdout, indent=1)
+        sys.stdout.write("\n")
+        return 0
+    print(f"{proto!r} eps={eps:g} interface={args.interface}: {len(isl)} periodic points "
+          f"(period <= {P}, section sphere r = {r:g})")
+    print(f"{'period':>6} {'orbit':>5} {'kind':>10} {'area/sr':>9} {'radius/rad':>10}  center  [surface]")
+    for i in isl:
+        c = ", ".join(f"{v:+.4f}" for v in i.center)
+        print(f"{i.period:>6} {i.orbit:>5} {i.kind:>10} {i.area:>9.4f} {i.radius:>10.4f}  ({c})  [{i.surface}]")
+    return 0
