@@ -1,13 +1,15 @@
 """Checkpoints: a directory of finished chunks, resumable, written atomically.
 
-A run is split into chunks of tracers; each finished chunk is saved as
-``chunk-<start>-<stop>.npz`` (temporary file then ``os.replace``), next to
-``manifest.json`` describing the run.  Re-running with the same directory
-loads the finished chunks and runs only the others, so an interruption
-(Ctrl-C, a killed worker) loses at most the chunks in flight, and the result
+A run is split into chunks of tracers, each run as a chain of blocks of
+iterations; after every block the chunk's whole state (positions, random
+stream counters, bookkeeping) is saved as ``chunk-<start>-<stop>.npz``
+(temporary file then ``os.replace``), next to ``manifest.json`` describing
+the run.  Re-running with the same directory loads every chunk's latest
+state and continues from there, so an interruption (Ctrl-C, a killed
+worker) loses at most the blocks in flight (one per worker), and the result
 is identical to an uninterrupted run (each tracer's numbers depend only on
-the seed and its index).  A directory written for different parameters is
-refused.
+the seed, its index and its counter).  A directory written for different
+parameters is refused.
 
 Examples
 --------

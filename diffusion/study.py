@@ -236,25 +236,40 @@ def advance_and_observe(model, state, regions, recorder, n_iter, labels=None, fu
 
 
 def _run_chunk(task):
-    """Worker: run tracers ``start..stop`` for all iterations (top level: picklable)."""
-    (protocol, model_kw, regions, start, stop, positions, seed, n_iter, record) = task
+    """Worker: run tracers ``start..stop`` from iteration ``t0`` to ``t1``
+    (top level, picklable).  ``init`` is the initial positions (``t0 = 0``) or
+    the state returned by the previous block; returns the new state."""
+    (protocol, model_kw, regions, start, stop, init, seed, n_iter, t0, t1, record) = task
     model = StochasticModel(protocol, **model_kw)
-    st = TracerState.at(positions, seed=seed, start=start)
-    rec = SojournRecorder(regions, stop - start, n_iter)
-    labels = np.empty((stop - start, n_iter + 1), np.int16) if record else None
-    lab = regions.classify(st.positions)
-    rec.observe(lab)
-    if record:
-        labels[:, 0] = lab
-    advance_and_observe(model, st, regions, rec, n_iter, labels)
-    r = rec.result()
-    out = {"positions": st.positions, "passes": st.passes, "counters": st.counters,
-           "time_in": r.time_in, "visits": r.visits, "hist": r.hist, "sums": r.sums,
-           "hist_censored": r.hist_censored, "sums_censored": r.sums_censored, "hops": r.hops,
-           "transitions": r.transitions}
+    n = stop - start
+    rec = SojournRecorder(regions, n, n_iter)
+    if t0 == 0:
+        st = TracerState.at(init, seed=seed, start=start)
+        labels = np.empty((n, t1 + 1), np.int16) if record else None
+        lab = regions.classify(st.positions)
+        rec.observe(lab)
+        if record:
+            labels[:, 0] = lab
+    else:
+        st = TracerState.from_arrays(init)
+        rec.load_arrays(init)
+        if int(init["bk_t"]) != t0 or st.iteration != t0:
+            raise ValueError(f"chunk {start}-{stop}: state is at iteration {st.iteration}, expected {t0}")
+        labels = None
+        if record:
+            labels = np.empty((n, t1 + 1), np.int16)
+            labels[:, : t0 + 1] = init["labels"]
+    advance_and_observe(model, st, regions, rec, t1 - t0, labels)
+    out = {**st.arrays(), **rec.arrays()}
     if record:
         out["labels"] = labels
     return out
+
+
+def _chunk_stats(regions, n_iter, out):
+    rec = SojournRecorder(regions, out["positions"].shape[0], n_iter)
+    rec.load_arrays(out)
+    return rec.result()
 
 
 def _chunks(n, chunk_size):
@@ -266,7 +281,7 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
               shell: float = 0.9, radial: str | None = None, executor=None, workers: int | None = None,
               chunk_size: int | None = None, checkpoint=None, record: bool = False,
               progress: bool = True, max_period: int = 4, min_area: float = 0.01,
-              substeps: int = 4, interface: str = "paper") -> StudyResult:
+              substeps: int = 4, interface: str = "paper", iter_block: int | None = None) -> StudyResult:
     """Run an ensemble of tracers and record their sojourns in the islands.
 
     Parameters
@@ -288,6 +303,11 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
         ``workers=1`` runs in this process.
     chunk_size : int, optional
         Tracers per chunk (default: about 4 chunks per worker, at most 8192).
+    iter_block : int, optional
+        Iterations per task: a chunk runs as a chain of tasks of
+        ``iter_block`` iterations, each checkpointed (default: about 2e7
+        tracer-iterations per task), so a long run loses at most one block
+        per worker when interrupted.
     checkpoint : str or path, optional
         Directory for resumable checkpoints.
     record : bool
@@ -328,6 +348,9 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
         chunk_size = max(1, min(8192, -(-n_tracers // (4 * nw))))
     chunk_size = _posint(chunk_size, "chunk_size")
     chunks = _chunks(n_tracers, chunk_size)
+    if iter_block is None:
+        iter_block = max(1, int(2e7 // chunk_size))
+    iter_block = _posint(iter_block, "iter_block")
     params = {"protocol": repr(protocol), "protocol_dict": protocol.to_dict(), "eps": eps,
               "diameter": diameter, "seed": seed, "n_tracers": n_tracers, "n_iter": n_iter,
               "where": where if isinstance(where, str) else "positions", "shell": shell,
@@ -337,15 +360,15 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     if checkpoint is not None:
         man = {k: v for k, v in params.items()}
         man["chunk_size"] = chunk_size
+        man["iter_block"] = iter_block
         man["positions_sum"] = repr(float(np.sum(positions)))
         ck = Checkpoint(checkpoint, man)
-    results: dict = {}
-    todo = []
+    state: dict = {}
     for a, b in chunks:
         if ck is not None and ck.has(a, b):
-            results[(a, b)] = ck.load(a, b)
-        else:
-            todo.append((a, b))
+            state[(a, b)] = ck.load(a, b)
+    it_of = lambda c: int(state[c]["iteration"]) if c in state else 0
+    ready = [c for c in chunks if c not in state or it_of(c) < n_iter]
     own = False
     if executor is None and nw == 1:
         ex = SequentialExecutor()
@@ -357,29 +380,34 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
         from tqdm.auto import tqdm
 
         bar = tqdm(total=n_tracers * n_iter, unit="tr-it", unit_scale=True, desc="residence",
-                   initial=sum((b - a) * n_iter for a, b in results))
+                   initial=sum((b - a) * it_of((a, b)) for a, b in chunks))
     futs = {}
-    pending = list(todo)
-    max_inflight = max(2, 2 * nw)
+    max_inflight = max(2, nw + 1)
     try:
-        while pending or futs:
-            while pending and len(futs) < max_inflight:
-                a, b = pending.pop(0)
-                task = (protocol, model_kw, regions, a, b, positions[a:b], seed, n_iter, bool(record))
-                futs[ex.submit(_run_chunk, task)] = (a, b)
+        while ready or futs:
+            while ready and len(futs) < max_inflight:
+                c = ready.pop(0)
+                a, b = c
+                t0 = it_of(c)
+                t1 = min(n_iter, t0 + iter_block)
+                init = state[c] if c in state else positions[a:b]
+                task = (protocol, model_kw, regions, a, b, init, seed, n_iter, t0, t1, bool(record))
+                futs[ex.submit(_run_chunk, task)] = (c, t0, t1)
             done, _ = cf.wait(list(futs), return_when=cf.FIRST_COMPLETED)
             err = None
             for f in sorted(done, key=lambda f: futs[f]):
-                a, b = futs.pop(f)
+                c, t0, t1 = futs.pop(f)
                 if f.exception() is not None:
                     err = err or f.exception()
                     continue
                 out = f.result()
                 if ck is not None:
-                    ck.save(a, b, out)
-                results[(a, b)] = out
+                    ck.save(*c, out)
+                state[c] = out
                 if bar is not None:
-                    bar.update((b - a) * n_iter)
+                    bar.update((c[1] - c[0]) * (t1 - t0))
+                if t1 < n_iter:
+                    ready.insert(0, c)  # finish started chunks first
             if err is not None:
                 raise err
     except BaseException:
@@ -394,14 +422,11 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
             bar.close()
         if own:
             ex.shutdown(wait=True)
+    results = {c: state[c] for c in chunks}
+    pstats = [_chunk_stats(regions, n_iter, results[c]) for c in chunks]
     parts = [results[c] for c in chunks]
-    S = regions.n_sets
     cat = lambda k: np.concatenate([p[k] for p in parts], axis=0)
-    add = lambda k: np.sum([p[k] for p in parts], axis=0)
-    stats = SojournStats(list(regions.names), list(regions.periods), list(regions.sizes), n_iter,
-                         cat("time_in").reshape(n_tracers, S), cat("visits").reshape(n_tracers, S),
-                         add("hist"), add("sums"), add("hist_censored"), add("sums_censored"),
-                         add("hops"), add("transitions"))
+    stats = SojournStats.merge(pstats)
     labels = cat("labels") if record else None
     return StudyResult(stats, cat("positions"), cat("passes"), labels, params, regions)
 

@@ -121,6 +121,34 @@ def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
         run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **{**kw, "seed": 6})
 
 
+def test_resume_inside_long_chunks(tmp_path, reference):
+    """Chunks run as chains of iteration blocks; an interruption in the middle
+    of a chunk resumes from its last block, identically."""
+    kw = dict(n_tracers=60, n_iter=80, seed=5, chunk_size=30, iter_block=15, progress=False,
+              record=True)
+    _same(reference, run_study(P, 0.0, executor=SequentialExecutor(), **kw))
+    with pytest.raises(KeyboardInterrupt):
+        run_study(P, 0.0, executor=_Failing(4, KeyboardInterrupt()), checkpoint=tmp_path, **kw)
+    from diffusion import Checkpoint
+
+    ck = Checkpoint(tmp_path, json.load(open(tmp_path / "manifest.json")))
+    its = sorted(int(ck.load(*c)["iteration"]) for c in ck.done())
+    assert its and all(0 < it < 80 and it % 15 == 0 for it in its)  # partial chunks on disk
+    calls = []
+
+    class Counting(SequentialExecutor):
+        def submit(self, fn, *a):
+            calls.append((a[0][3], a[0][8]))
+            return super().submit(fn, *a)
+
+    r = run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+    # 2 chunks x 6 blocks (80 = 5 x 15 + 5) = 12 tasks; the saved ones are not rerun
+    assert len(calls) == 12 - sum(it // 15 for it in its)
+    assert sorted(t0 for _, t0 in calls if t0 > 0)[:1] == [min(its)]
+    _same(reference, r)
+    assert np.array_equal(reference.labels, r.labels)
+
+
 def test_study_validation():
     isl = [DiscRegion([0, -1, 0], 0.3, 1, "A")]
     with pytest.raises(ValueError, match="n_tracers"):
