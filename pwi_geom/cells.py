@@ -81,7 +81,10 @@ class Cell:
     shape : str
         ``"disc"`` or ``"polygon"``.
     radius_sin2 : FieldElement or None
-        Discs: ``sin^2`` of the angular radius (exact).
+        Discs: ``sin^2`` of the angular radius (exact; computed on first use
+        from ``radius_sin2_ratio``).
+    radius_sin2_ratio : (FieldElement, FieldElement) or None
+        Discs: numerator and denominator of ``sin^2 r``.
     radius_float : float or None
         Discs: angular radius in radians.
     polygon : SphericalPolygon or None
@@ -100,12 +103,19 @@ class Cell:
     rotation_fraction: Fraction | None
     rotation_order: int | None
     shape: str
-    radius_sin2: object = None
+    radius_sin2_ratio: object = None
     radius_float: float | None = None
     polygon: SphericalPolygon | None = None
     area_interval: tuple = (0.0, 0.0)
     radius_interval: tuple | None = None
     _sin_sign: int = field(default=1, repr=False)
+
+    @property
+    def radius_sin2(self):
+        if self.radius_sin2_ratio is None:
+            return None
+        num, den = self.radius_sin2_ratio
+        return num / den
 
     @property
     def area_float(self) -> float:
@@ -181,7 +191,8 @@ class Cell:
         import sympy
 
         if self.shape == "disc":
-            X = self.radius_sin2.to_sympy()
+            num, den = self.radius_sin2_ratio
+            X = num.to_sympy() / den.to_sympy()
             return 2 * sympy.pi * (1 - sympy.sqrt(1 - X))
         E = [e.exact for e in self.polygon.edges]
         k = len(E)
@@ -199,7 +210,8 @@ class Cell:
 
         if self.shape != "disc":
             return None
-        return sympy.asin(sympy.sqrt(self.radius_sin2.to_sympy()))
+        num, den = self.radius_sin2_ratio
+        return sympy.asin(sympy.sqrt(num.to_sympy() / den.to_sympy()))
 
     def to_dict(self) -> dict:
         """JSON-friendly description."""
@@ -235,12 +247,17 @@ def _totient(n):
 
 
 @lru_cache(maxsize=None)
-def _possible_orders(degree):
-    """Orders m of rotations whose cosine can lie in a field of this degree:
-    ``2 cos(2 pi k / m)`` has degree ``phi(m)/2`` (1 for m <= 2), which must
-    divide the field degree.  ``phi(m) >= sqrt(m / 2)`` bounds the search."""
+def _possible_orders(N, degree):
+    """Orders ``m`` a rotation with cosine in ``Q(cos 2pi/N)`` can have.
+
+    If the angle is ``2 pi k/m`` in lowest terms, ``Q(cos 2pi/m)`` is a subfield
+    of ``Q(zeta_N)``, so its conductor divides ``N``: the conductor is ``m``
+    (or ``m/2`` for ``m = 2 mod 4``) except for ``m in {1, 2, 3, 4, 6}``
+    (conductor 1).  Hence ``m`` divides ``2N`` or is 3 or 6; also the degree
+    ``phi(m)/2`` (1 for ``m <= 2``) divides the field degree."""
+    cands = {d for d in range(1, 2 * N + 1) if (2 * N) % d == 0} | {3, 4, 6}
     out = []
-    for m in range(1, 8 * (2 * degree) ** 2 + 8):
+    for m in sorted(cands):
         d = 1 if m <= 2 else _totient(m) // 2
         if degree % d == 0:
             out.append(m)
@@ -301,7 +318,7 @@ class CellSearch:
         self.cells: list[Cell] = []
         self._orbits: dict[tuple, int] = {}
         self.level = 0
-        self._orders = _possible_orders(protocol.field.degree)
+        self._orders = _possible_orders(protocol.field.N, protocol.field.degree)
         self.candidates_exact = 0
         #: coverage convergence: (period, cells so far, certified coverage upper bound)
         self.history: list[tuple[int, int, float]] = []
@@ -405,9 +422,10 @@ class CellSearch:
             for v in vals[1:]:
                 if (v - best).sign() < 0:
                     best = v
-            X = best / exact_dot(c, c)
+            den = exact_dot(c, c)
+            X = (best, den)  # sin^2 r = best / den; the division is done on demand
             with _Precision(128):
-                xb = X.accurate_ball(100)
+                xb = best.accurate_ball(100) / den.accurate_ball(100)
                 rb = xb.sqrt().asin()
                 ab = 2 * arb.pi() * (1 - (1 - xb).sqrt())
             r = float(rb.mid())
@@ -436,7 +454,7 @@ class CellSearch:
         return Cell(period=p, orbit=orbit, word=at.word, center=c,
                     center_float=np.array(cv.approx), rotation_cos=cosphi,
                     rotation_deg=math.degrees(phi), rotation_fraction=frac, rotation_order=order,
-                    shape=shape, radius_sin2=X_, radius_float=r_, polygon=polygon,
+                    shape=shape, radius_sin2_ratio=X_, radius_float=r_, polygon=polygon,
                     area_interval=area, radius_interval=rad_iv, _sin_sign=sin_sign)
 
     def _finite_order(self, R, I, cosphi, sin_sign, w):
