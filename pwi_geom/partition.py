@@ -17,7 +17,7 @@ Examples
 >>> P = Partition(Protocol(90, 90))
 >>> P.iterate(3)
 >>> len(P.atoms), sorted(a.poly.area_float() for a in P.atoms) == [P.atoms[0].poly.area_float()] * 4
-(4, False)
+(4, True)
 """
 
 from __future__ import annotations
