@@ -75,6 +75,8 @@ class Settings:
     eps: float = 0.15              #: paper: eps = 0.15
     eps_series: tuple = (0.0, 0.05, 0.10, 0.15, 0.20)
     radius: float = 0.9            #: paper: seeds on the r = 0.9 shell
+    island_max_period: int = 4     #: FL islands: periods searched
+    island_grid: int = 6000        #: FL islands: scan points
     experiment_iterations: int = 500
     experiment_runs: int = 2
     video_frames_per_action: int = 12
@@ -86,7 +88,8 @@ class Settings:
         if not quick:
             return cls(quick=False)
         return cls(quick=True, pwi_seeds=300, pwi_iterations=1000, raster=600, exact_arc_iterations=40, max_period=16,
-                   min_area=1e-4, fl_seeds=200, fl_iterations=150, video_frames_per_action=6)
+                   min_area=1e-4, fl_seeds=200, fl_iterations=150, video_frames_per_action=6,
+                   island_grid=3000)
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -604,9 +607,53 @@ def _section(ctx, tz, tx, eps):
         s = ctx.settings
         ctx.progress(f"FL section of ({tz}, {tx}), eps = {eps:g}: {s.fl_seeds} seeds per colour, "
                      f"{s.fl_iterations} iterations")
-        ctx.cache[key] = _fl_section_any(ctx.protocol(tz, tx), eps, s.fl_seeds, s.fl_iterations,
-                                         s.radius)
+        b, r, sec = _fl_section_any(ctx.protocol(tz, tx), eps, s.fl_seeds, s.fl_iterations, s.radius)
+        ctx.cache[key] = (b, r)
+        ctx.cache[("flsec",) + key[1:]] = sec
     return ctx.cache[key]
+
+
+def _islands(ctx, tz, tx, eps):
+    """``flowing_layer.find_islands`` (cached), or None if not available."""
+    if model_available("flowing_layer.find_islands") is not None:
+        return None
+    key = ("isl", tz, tx, float(eps))
+    if key not in ctx.cache:
+        import flowing_layer as fl
+
+        s = ctx.settings
+        ctx.progress(f"FL islands of ({tz}, {tx}), eps = {eps:g}: periods <= {s.island_max_period}")
+        ctx.cache[key] = fl.find_islands(ctx.protocol(tz, tx), eps, max_period=s.island_max_period,
+                                         radius=s.radius, grid=s.island_grid)
+    return ctx.cache[key]
+
+
+def _island_orbits(islands):
+    """Elliptic island orbits with a measured area, largest first."""
+    orbs: dict = {}
+    for i in islands:
+        if i.kind == "elliptic" and i.area > 0:
+            orbs.setdefault(i.orbit, []).append(i)
+    out = []
+    for k, members in orbs.items():
+        members.sort(key=lambda i: i.member)
+        out.append({"orbit": int(k), "period": int(members[0].period), "n_members": len(members),
+                    "area_sr_each": float(np.mean([m.area for m in members])),
+                    "radius_deg_each": float(np.degrees(np.mean([m.radius for m in members]))),
+                    "rotation_deg": members[0].rotation_deg,
+                    "centers_bottom_view": [[round(float(v), 5) for v in bottom_view(m.center /
+                                            np.linalg.norm(m.center))[0]] for m in members]})
+    out.sort(key=lambda o: (-o["area_sr_each"], o["period"]))
+    n_hyp = len({i.orbit for i in islands if i.kind != "elliptic"})
+    return out, n_hyp
+
+
+def _draw_islands(ax, islands, color="k"):
+    for i in islands:
+        if i.kind == "elliptic" and i.boundary is not None and len(i.boundary) >= 3:
+            u = i.boundary / np.linalg.norm(i.boundary, axis=1)[:, None]
+            xy = bottom_view(np.vstack([u, u[:1]]))
+            ax.plot(xy[:, 0], xy[:, 1], color=color, lw=0.9)
 
 
 def _fl_section_any(protocol, eps, n_seeds, n_iter, radius):
@@ -615,10 +662,10 @@ def _fl_section_any(protocol, eps, n_seeds, n_iter, radius):
     import flowing_layer as fl
 
     if hasattr(fl, "poincare_section"):
-        blue, red = fl.poincare_section(protocol, eps, radius=radius, tracers=n_seeds,
-                                        iterations=n_iter)
-        return np.asarray(blue[1:], dtype=float), np.asarray(red[1:], dtype=float)
-    return fl_section(protocol, eps, n_seeds, n_iter, radius)
+        sec = fl.poincare_section(protocol, eps, radius=radius, tracers=n_seeds, iterations=n_iter)
+        blue, red = sec
+        return np.asarray(blue[1:], dtype=float), np.asarray(red[1:], dtype=float), sec
+    return fl_section(protocol, eps, n_seeds, n_iter, radius) + (None,)
 
 
 def indicator_raster(n_points):

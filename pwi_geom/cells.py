@@ -213,6 +213,12 @@ class Cell:
         num, den = self.radius_sin2_ratio
         return sympy.asin(sympy.sqrt(num.to_sympy() / den.to_sympy()))
 
+    def to_sympy(self) -> dict:
+        """Closed forms (sympy) of the periodic point, rotation angle, radius
+        (discs) and area; see :meth:`FieldElement.to_sympy` for the form."""
+        return {"center": self.sympy_center(), "rotation_angle": self.sympy_rotation_angle(),
+                "radius": self.sympy_radius(), "area": self.sympy_area()}
+
     def to_dict(self) -> dict:
         """JSON-friendly description."""
         lo, hi = self.area_interval

@@ -362,13 +362,36 @@ class FieldElement:
     def __abs__(self):
         return -self if self.sign() < 0 else self
 
-    def to_sympy(self):
-        """The element as a sympy expression in ``cos(2 pi / N)``."""
+    def to_sympy(self, form: str = "auto"):
+        """The element as a sympy expression.
+
+        ``form="auto"``: rationals stay rational, and for ``N <= 12`` (angles
+        that are multiples of 30 or 45 degrees) sympy's closed radicals are
+        used; otherwise a polynomial in the unevaluated ``cos(2 pi / N)``.
+        ``form="cos"`` always gives the polynomial, ``form="radicals"`` asks
+        sympy to rewrite the cosine (can be very long).
+
+        >>> K = RealCyclotomicField(12)
+        >>> K.cos_deg(30).to_sympy()
+        sqrt(3)/2
+        """
         import sympy
 
-        c = 2 * sympy.cos(2 * sympy.pi / self.K.N)
+        if form not in ("auto", "cos", "radicals"):
+            raise ValueError(f"form must be 'auto', 'cos' or 'radicals', got {form!r}")
+        coeffs = self.coeffs()
+        if len(coeffs) <= 1:
+            a = coeffs[0] if coeffs else Fraction(0)
+            return sympy.Rational(a.numerator, a.denominator)
+        arg = sympy.Rational(2, self.K.N) * sympy.pi
+        if form == "radicals" or (form == "auto" and self.K.N <= 12):
+            c = 2 * sympy.cos(arg)
+        else:
+            c = 2 * sympy.cos(arg, evaluate=False)
         expr = sum((sympy.Rational(a.numerator, a.denominator) * c ** i
-                    for i, a in enumerate(self.coeffs())), sympy.Integer(0))
+                    for i, a in enumerate(coeffs)), sympy.Integer(0))
+        if form == "radicals" or (form == "auto" and self.K.N <= 12):
+            expr = sympy.nsimplify(sympy.simplify(expr))
         return expr
 
     def __repr__(self):
