@@ -50,8 +50,13 @@ def main(argv=None) -> int:
     try:
         rc = args.func(args)
     except KeyboardInterrupt:
-        print("tumbler: interrupted", file=sys.stderr)
+        print("tumbler: interrupted (no partial result file was left)", file=sys.stderr)
         return 130
+    except BrokenPipeError:  # output piped into e.g. `head`
+        import os
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 0
     except (UserError, ValueError, TypeError, OSError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
