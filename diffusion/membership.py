@@ -12,8 +12,10 @@ eps > 0 models share all the bookkeeping:
 * the members of one orbit form one *island set* (index ``0..S-1``): a
   period-``p`` island set is one region for residence times;
 * ``successor[m]`` is the member that the deterministic map sends member
-  ``m`` to (found by mapping the member's centre), or ``-1`` when unknown
-  (then any member of the same set continues the sojourn).
+  ``m`` to: from the regions' ``member`` attribute when they have one
+  (``flowing_layer`` islands), else found by mapping the member's centre
+  with ``mapper``; ``-1`` when unknown (then any member of the same set
+  continues the sojourn).
 
 Disc regions (those exposing a centre and an angular radius) are classified
 by a compiled kernel; others by calling their ``contains``.
@@ -200,8 +202,12 @@ class RegionSet:
                 getattr(r, "disc_fast_path", True) for r in regions):
             self._discs = (np.array([d[0] for d in discs]), np.array([math.cos(d[1]) for d in discs]))
         self.successor = np.full(len(regions), -1, dtype=np.int64)
-        if mapper is not None and regions:
-            self.successor = self._successors(mapper)
+        if regions:
+            by_member = self._successors_from_members()
+            if by_member is not None:
+                self.successor = by_member
+            elif mapper is not None:
+                self.successor = self._successors(mapper)
 
     @property
     def n_members(self) -> int:
@@ -210,6 +216,24 @@ class RegionSet:
     @property
     def n_sets(self) -> int:
         return len(self.orbits)
+
+    def _successors_from_members(self):
+        """Successors from a ``member`` attribute (member ``k + 1`` is the image
+        of member ``k``, as for ``flowing_layer`` islands), if every region has one
+        and each orbit's members are ``0 .. p - 1``."""
+        mem = [getattr(r, "member", None) for r in self.regions]
+        if any(m is None for m in mem):
+            return None
+        succ = np.full(len(self.regions), -1, dtype=np.int64)
+        for s in range(self.n_sets):
+            idx = self.members_of[s]
+            ks = [int(mem[i]) for i in idx]
+            if sorted(ks) != list(range(len(idx))):
+                return None
+            where = {k: i for k, i in zip(ks, idx)}
+            for k, i in zip(ks, idx):
+                succ[i] = where[(k + 1) % len(idx)]
+        return succ
 
     def _successors(self, mapper):
         succ = np.full(len(self.regions), -1, dtype=np.int64)

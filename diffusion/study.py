@@ -54,8 +54,10 @@ def _posint(x, name, lo=1):
 
 
 def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: float = 0.01):
-    """Islands of a protocol: ``pwi_geom`` cells (eps = 0) or ``flowing_layer``
-    islands (eps > 0) of period ``<= max_period`` and area ``>= min_area``."""
+    """Islands of a protocol: ``pwi_geom`` cells (eps = 0) or the elliptic
+    ``flowing_layer`` islands (eps > 0, ``find_islands`` with its defaults:
+    section sphere r = 0.9) of period ``<= max_period`` and area
+    ``>= min_area`` steradians."""
     eps = check_eps(eps)
     _posint(max_period, "max_period")
     if eps == 0:
@@ -64,14 +66,13 @@ def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: floa
         cells = find_cells(protocol, max_period=max_period, min_area=min_area)
         return [c for c in cells if c.area_float >= min_area]
     try:
-        import flowing_layer as fl
-
-        find = fl.find_islands
-    except (ImportError, AttributeError) as exc:
+        from flowing_layer.islands import find_islands as find
+    except ImportError as exc:
         raise ValueError("islands for eps > 0 need flowing_layer.find_islands, which is not "
-                         "available yet; pass regions explicitly") from exc
+                         "available; pass regions explicitly") from exc
     isl = find(protocol, eps, max_period=max_period)
-    return [i for i in isl if getattr(i, "area", min_area) >= min_area]
+    return [i for i in isl if getattr(i, "kind", "elliptic") == "elliptic"
+            and getattr(i, "area", min_area) >= min_area]
 
 
 def _seed_rng(seed):

@@ -88,3 +88,38 @@ def test_finite_eps_study_with_regions():
     assert np.all(r1.labels[:, 0] >= 0)
     s = r1.summary()
     assert len(s) == 2 and all(d["period"] == 3 for d in s)
+
+
+def test_successors_from_member_attribute():
+    from diffusion import RegionSet
+
+    class Isl(DiscRegion):
+        pass
+
+    regs = []
+    for k, c in enumerate(([1, -1, 0], [0, -1, 1], [-1, -1, 0])):
+        r = Isl(c, 0.1, 3, 7)
+        object.__setattr__(r, "member", (2 * k) % 3)  # members listed out of order: 0, 2, 1
+        regs.append(r)
+    rs = RegionSet(regs)
+    # member 0 -> 1 -> 2 -> 0: listed indices 0 (m0) -> 2 (m1) -> 1 (m2) -> 0
+    assert rs.successor.tolist() == [2, 0, 1]
+
+
+def test_study_with_flowing_layer_islands():
+    """The default eps > 0 provider: elliptic islands of flowing_layer.find_islands."""
+    pytest.importorskip("flowing_layer.islands")
+    from diffusion import default_regions, virtual_experiment
+
+    p = Protocol(90, 90)
+    regs = default_regions(p, EPS, max_period=2)
+    assert len(regs) == 4 and all(r.period == 2 for r in regs)
+    ve = virtual_experiment(p, EPS, regs, n_repeats=16, n_iter=60, seed=1,
+                            executor=SequentialExecutor(), progress=False)
+    rs = ve["result"].regions
+    assert sorted(rs.successor.tolist()) == [0, 1, 2, 3] and np.all(rs.successor != np.arange(4))
+    assert np.all(ve["result"].labels[:, 0] == 0)
+    # the deterministic model keeps a tracer started at the centre in its island set
+    r0 = run_study(p, EPS, rs, diameter=0.0, n_tracers=4, n_iter=20, seed=0, where=rs.regions[0].center,
+                   executor=SequentialExecutor(), progress=False)
+    assert r0.stats.time_in[:, 0].tolist() == [20] * 4
