@@ -2,7 +2,8 @@
 
 1. Tracer-iterations per second of a residence study with diffusion and island
    bookkeeping, (57, 57), eps = 0, d = 1.89/70, tracers seeded in the cells:
-   one process (one thread), then the target run of 1e5 tracers x 1e3
+   one process (one thread); the same at eps = 0.15 with the flowing_layer
+   islands; then the target run of 1e5 tracers x 1e3
    iterations on a local process pool of 2 workers (target: < 60 s, pool
    start-up included).
 2. Scaling with the number of workers on a dask ``LocalCluster`` (processes,
@@ -37,6 +38,22 @@ def main(quick: bool = False):
                    chunk_size=n, progress=False)
     dt = time.perf_counter() - t
     print(f"RESULT diffusion_serial_throughput {n * N / dt:.4g} tracer-iterations/s")
+
+    # 1c. eps = 0.15 (flowing_layer flow, kick at the layer exit), FL islands
+    try:
+        from diffusion import default_regions
+
+        regs = default_regions(p, 0.15, max_period=3)
+        run_study(p, 0.15, regs, n_tracers=20, n_iter=2, seed=0, executor=SequentialExecutor(),
+                  progress=False)
+        n, N = 2000, 50
+        t = time.perf_counter()
+        run_study(p, 0.15, regs, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
+                  chunk_size=n, progress=False)
+        dt = time.perf_counter() - t
+        print(f"RESULT diffusion_fl_eps015_serial_throughput {n * N / dt:.4g} tracer-iterations/s")
+    except ValueError as exc:  # flowing_layer islands not available
+        print(f"# eps > 0 skipped: {exc}")
 
     # 1b. the target: 1e5 x 1e3 on 2 local worker processes
     n, N = (10_000, 1000) if quick else (100_000, 1000)

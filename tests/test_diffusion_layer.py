@@ -123,3 +123,17 @@ def test_study_with_flowing_layer_islands():
     r0 = run_study(p, EPS, rs, diameter=0.0, n_tracers=4, n_iter=20, seed=0, where=rs.regions[0].center,
                    executor=SequentialExecutor(), progress=False)
     assert r0.stats.time_in[:, 0].tolist() == [20] * 4
+
+
+def test_cli_residence_finite_eps(capsys):
+    pytest.importorskip("flowing_layer.islands")
+    import json
+
+    from pwi_geom._cli import main
+
+    assert main(["residence", "90", "90", "--eps", "0.15", "--tracers", "8", "--iterations", "10",
+                 "--workers", "1", "--json", "--max-period", "2"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["eps"] == 0.15 and out["radial"] == "free"
+    assert [i["period"] for i in out["islands"]] == [2, 2]
+    assert all(i["size"] > 0 for i in out["islands"])
