@@ -700,6 +700,29 @@ _EMPTY_NOTE = ("empty fraction: share of the bottom-view pixels of each exact PW
                "value depends on tracer count and iterations")
 
 
+_FL_STATEMENTS = {
+    (57, 57): ("Fig. 1c: at eps = 0.15 the FL model mixes everywhere except in two sets of period-3 "
+               "regions (A1-A3, B1-B3)", lambda o: len(o) >= 2 and o[0]["period"] == o[1]["period"] == 3
+               and all(x["period"] != 3 or x in o[:2] for x in o) and all(x["n_members"] == 3 for x in o[:2])),
+    (90, 90): ("Fig. 2b: two sets of period-2 non-mixing regions (A1-A2, B1-B2)",
+               lambda o: len(o) >= 2 and o[0]["period"] == o[1]["period"] == 2),
+    (75, 60): ("Fig. 3b: tracers are mixed throughout the domain (no non-mixing region)",
+               lambda o: all(x["area_sr_each"] < 1e-3 for x in o)),
+    (45, 45): ("Fig. 4c: two thin sets of period-3 islands (red and blue fingers)",
+               lambda o: len(o) >= 2 and o[0]["period"] == o[1]["period"] == 3),
+}
+
+
+def _fl_island_claims(name, tz, tx, eps, orbits, n_hyp):
+    st = _FL_STATEMENTS.get((tz, tx))
+    if st is None:
+        return []
+    desc = "; ".join(f"period {o['period']} x {o['n_members']}, {o['area_sr_each']:.4f} sr each"
+                     for o in orbits) or "none"
+    return [_claim(name, st[0], f"flowing_layer.find_islands at eps = {eps:g}: elliptic islands "
+                                f"(largest first): {desc}; {n_hyp} hyperbolic orbits", bool(st[1](orbits)))]
+
+
 def _fl_claims(name, tz, tx, isl):
     if not isl:
         return []
@@ -741,11 +764,26 @@ def _fl_panel(name, tz, tx, caption, *, half=False):
         _draw_raster(ax, bi, ri)
         cells = ctx.cells(tz, tx)
         orb = order_orbits(p, cells)[:2]
+        islands = _islands(ctx, tz, tx, s.eps)
+        barrier = None
         if not half:
-            draw_cells(ax, p, [c for _, seq in orb for c in seq], color="0.35")
+            draw_cells(ax, p, [c for _, seq in orb for c in seq], color="0.6", label_orbits=0)
+            if islands is not None:
+                _draw_islands(ax, islands)
+            sec = ctx.cache.get(("flsec", tz, tx, float(s.eps)))
+            if (tz, tx) == (45, 45) and sec is not None and \
+                    model_available("flowing_layer.find_barrier") is None:
+                import flowing_layer as fl
+
+                seed, barrier = fl.find_barrier(sec, iterations=s.fl_iterations)
+                if barrier is not None:
+                    xy = bottom_view(barrier / np.linalg.norm(barrier, axis=1)[:, None])
+                    ax.scatter(xy[:, 0], xy[:, 1], s=1.5, color="0.45", zorder=3)
         when = f"{s.fl_iterations} + 1/2" if half else f"{s.fl_iterations}"
+        extra = "" if half else ("\ngrey: PWI cells" + ("; black: FL islands" if islands else "")
+                                 + ("; grey dots: barrier orbit" if barrier is not None else ""))
         _frame(ax, f"{name}: FL model ({tz}°, {tx}°), eps = {s.eps:g}, r = {s.radius}\n"
-                   f"section after {when} iterations" + ("" if half else "; grey: PWI cells"))
+                   f"section after {when} iterations" + extra)
         fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
         img = bi | ri
@@ -757,8 +795,23 @@ def _fl_panel(name, tz, tx, caption, *, half=False):
             isl = _island_numbers(ctx, tz, tx, np.concatenate([blue.reshape(-1, 3),
                                                                  red.reshape(-1, 3)]))
             nums["pwi_cells_in_section"] = isl
-            ctx.cache.setdefault("islands", {})[f"({tz}, {tx}), eps = {s.eps:g}"] = isl
-            claims += _fl_claims(name, tz, tx, isl)
+            if islands is not None:
+                orbits, n_hyp = _island_orbits(islands)
+                nums["fl_islands"] = {"elliptic_orbits": orbits, "hyperbolic_orbits": n_hyp,
+                                      "max_period": s.island_max_period,
+                                      "method": "flowing_layer.find_islands"}
+                ctx.cache.setdefault("islands", {})[f"({tz}, {tx}), eps = {s.eps:g}"] = nums["fl_islands"]
+                claims += _fl_island_claims(name, tz, tx, s.eps, orbits, n_hyp)
+            else:
+                ctx.cache.setdefault("islands", {})[f"({tz}, {tx}), eps = {s.eps:g}"] = {
+                    "indicator": isl, "note": _EMPTY_NOTE}
+                claims += _fl_claims(name, tz, tx, isl)
+            if barrier is not None:
+                nums["barrier_orbit_points"] = int(len(barrier))
+                claims.append(_claim(name, "Fig. 4c: a mixing barrier separates the red- and "
+                                           "blue-dominated halves", "flowing_layer.find_barrier found "
+                                           f"a seed between them; its orbit ({len(barrier)} points) is "
+                                           "drawn in grey", None))
         elif len(orb) == 2:
             # the half-iteration swap: U maps the A cells onto the B cells (PWI), and
             # the tracer-free regions of the FL section follow
@@ -775,6 +828,25 @@ def _fl_panel(name, tz, tx, caption, *, half=False):
             nums["empty_fraction_after_half"] = empt
             (a, sa), (b, sb) = orb
             ok = moved[a][b] == len(sa) and moved[b][a] == len(sb)
+            if islands is not None:
+                import flowing_layer as fl
+
+                io, _ = _island_orbits(islands)
+                if len(io) >= 2:
+                    by = {o["orbit"]: [i for i in islands if i.orbit == o["orbit"]] for o in io[:2]}
+                    (k1, m1), (k2, m2) = by.items()
+                    th = p.actions[0].theta
+                    ok_fl = True
+                    for src, dst in ((m1, m2), (m2, m1)):
+                        img_c = fl.flow(np.array([i.center for i in src]), p, "U", s.eps, th)
+                        hit = [any(bool(d.contains(q[None])[0]) for d in dst) for q in img_c]
+                        ok_fl &= all(hit)
+                    nums["fl_half_iteration_swap"] = bool(ok_fl)
+                    claims.append(_claim(name, "Fig. 2d (FL): the B islands are the half-period "
+                                               "offset of the A islands",
+                                         f"U maps every FL island centre of each of the two largest "
+                                         f"island orbits into an island of the other: {bool(ok_fl)}",
+                                         bool(ok_fl)))
             claims.append(_claim(name, "Fig. 2d: after a further half iteration the A and B "
                                        "non-mixing regions swap",
                                  f"PWI: U maps the {len(sa)} centres of {a} into {b} ({moved[a]}) and "
@@ -792,6 +864,59 @@ _SERIES_CLAIMS = {
     (45, 45): "Fig. 5c: all PWI cells are gone by eps = 0.05; new islands appear for eps >= 0.15",
     (45, 15): "ED Fig. 1c: non-mixing regions become prominent with increasing eps",
 }
+
+
+def _continuation(ctx, tz, tx, eps_list):
+    if model_available("flowing_layer.continue_islands") is not None:
+        return None
+    key = ("cont", tz, tx, tuple(eps_list))
+    if key not in ctx.cache:
+        import flowing_layer as fl
+
+        s = ctx.settings
+        ctx.progress(f"FL island continuation of ({tz}, {tx}) over eps = {eps_list}")
+        br = fl.continue_islands(ctx.protocol(tz, tx), list(eps_list), max_period=s.island_max_period,
+                                 radius=s.radius, grid=s.island_grid)
+        ctx.cache[key] = [{"orbit": int(b["orbit"]), "period": int(b["period"]),
+                           "last_alive": b["last_alive"], "vanishes_at": b["vanishes_at"],
+                           "vanish_bracket": None if b["vanish_bracket"] is None else
+                           [float(x) for x in b["vanish_bracket"]],
+                           "area_by_eps": [(pt["eps"], pt["area"]) for pt in b["points"]]}
+                          for b in br]
+    return ctx.cache[key]
+
+
+def _series_claims(ctx, name, tz, tx, comp, method, verdict, eps_list, cont):
+    out = [_claim(name, _SERIES_CLAIMS[(tz, tx)], (comp or "no PWI cells") + f" ({method})", verdict)]
+    if (tz, tx) == (45, 45) and model_available("flowing_layer.find_islands") is None:
+        late = [e for e in eps_list if e >= 0.15 - 1e-12]
+        found = {}
+        for e in late:
+            orbits, _ = _island_orbits(_islands(ctx, tz, tx, e))
+            found[e] = [(o["period"], round(o["area_sr_each"], 4)) for o in orbits]
+        gone = bool(cont) and all(b["vanishes_at"] is not None and b["vanishes_at"] <= 0.05 + 1e-12
+                                  for b in cont)
+        ok = gone and all(found[e] for e in late)
+        out.append(_claim(name, "Fig. 5c: new non-mixing regions appear for eps >= 0.15 (after the "
+                                "PWI cells vanished)",
+                          f"elliptic FL islands (period, sr each) at eps {late}: {found}; all eps = 0 "
+                          f"branches gone by 0.05: {gone}", ok))
+    if (tz, tx) == (45, 15) and model_available("flowing_layer.find_islands") is None:
+        tot = {}
+        per = {}
+        for e in [e for e in eps_list if e > 0]:
+            orbits, _ = _island_orbits(_islands(ctx, tz, tx, e))
+            tot[e] = sum(o["area_sr_each"] * o["n_members"] for o in orbits)
+            per[e] = sorted({o["period"] for o in orbits})
+        es = sorted(tot)
+        ok = bool(es) and tot[es[-1]] > tot[es[0]] and any(4 in v for v in per.values())
+        if ok and any(tot[b] < tot[a] for a, b in zip(es, es[1:])):
+            ok = None  # grows overall but not monotonically: the reader judges
+        out.append(_claim(name, "ED Fig. 1: period-4 non-mixing regions, more prominent with "
+                                "increasing eps",
+                          "total area of the elliptic FL islands (sr) by eps: "
+                          + ", ".join(f"{e:g}: {tot[e]:.4f} (periods {per[e]})" for e in es), ok))
+    return out
 
 
 def _eps_series_panel(name, tz, tx, caption):
@@ -829,7 +954,16 @@ def _eps_series_panel(name, tz, tx, caption):
             gone = [e for e, f in series if e > 0 and not f >= VANISH_THRESHOLD]
             vanish[letter] = {"period": seq[0].period, "empty_fraction_by_eps": series,
                               "vanished_at_eps": gone[0] if gone else None}
-        ctx.cache.setdefault("vanish", {})[f"({tz}, {tx})"] = vanish
+        cont = _continuation(ctx, tz, tx, eps_list)
+        if cont is not None:
+            ctx.cache.setdefault("vanish", {})[f"({tz}, {tx})"] = {
+                "method": "flowing_layer.continue_islands (Newton continuation of the elliptic "
+                          "orbits found at eps = 0, island re-measured at each eps; vanishing eps "
+                          "bracketed by bisection)",
+                "branches": cont, "indicator": vanish, "indicator_note": _EMPTY_NOTE}
+        else:
+            ctx.cache.setdefault("vanish", {})[f"({tz}, {tx})"] = {"indicator": vanish,
+                                                                  "indicator_note": _EMPTY_NOTE}
         comp = "; ".join(f"{L} (period {v['period']}): tracer-free share "
                          + ", ".join(f"{f:.2f}" for _, f in v["empty_fraction_by_eps"])
                          + f" -> vanished at eps = {v['vanished_at_eps']}" for L, v in vanish.items())
@@ -838,6 +972,19 @@ def _eps_series_panel(name, tz, tx, caption):
             f"{row['disc_empty_fraction']:.3f}" for row in table)
         verdict = None
         firsts = [v["vanished_at_eps"] for v in vanish.values()]
+        method = "sampled indicator, see note"
+        if cont:
+            # the continuation is the sharper measure: use it for the verdict
+            def at(b):
+                return None if b["vanishes_at"] is None else (b["vanish_bracket"] or
+                                                              (b["last_alive"], b["vanishes_at"]))[1]
+            firsts = [at(b) for b in cont]
+            comp = "continuation of the eps = 0 elliptic orbits: " + "; ".join(
+                f"period {b['period']} orbit {b['orbit']}: alive up to {b['last_alive']}, "
+                + ("persists" if b["vanishes_at"] is None else
+                   f"vanishes in {tuple(round(x, 4) for x in (b['vanish_bracket'] or (b['last_alive'], b['vanishes_at'])))}")
+                for b in cont) + "; indicator: " + comp
+            method = "flowing_layer.continue_islands"
         if vanish and (tz, tx) == (57, 57):
             verdict = all(f is not None and f <= 0.20 + 1e-12 for f in firsts)
         elif vanish and (tz, tx) == (90, 90):
@@ -847,8 +994,7 @@ def _eps_series_panel(name, tz, tx, caption):
         return {"files": [path.name],
                 "numbers": {"protocol": [tz, tx], "series": table, "vanishing": vanish,
                             "note": _EMPTY_NOTE},
-                "claims": [_claim(name, _SERIES_CLAIMS[(tz, tx)],
-                                  (comp or "no PWI cells") + " (sampled indicator, see note)", verdict)]}
+                "claims": _series_claims(ctx, name, tz, tx, comp, method, verdict, eps_list, cont)}
 
     return Panel(name, f"eps series, ({tz}, {tx})", (tz, tx), FL_NEEDS + ("pwi_geom.find_cells",),
                  make, caption)

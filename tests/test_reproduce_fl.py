@@ -12,7 +12,7 @@ from pwi_geom import _reproduce as R
 TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
                   min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,
                   eps_series=(0.0, 0.1), experiment_iterations=30, video_frames_per_action=1,
-                  video_iterations=1)
+                  video_iterations=1, island_grid=800, island_max_period=2)
 
 FL = R._missing(R.FL_NEEDS)
 SIM = R._missing(R.SIM_NEEDS)
@@ -51,12 +51,19 @@ def test_fl_panels(tmp_path):
     # the half-iteration swap of (90, 90) is computed from the PWI map
     assert claims["fig2d"]["verdict"] == "consistent"
     van = res["vanishing_eps"]["(90, 90)"]
-    assert set(van) == {"A", "B"}
-    for v in van.values():
+    assert set(van["indicator"]) == {"A", "B"}
+    for v in van["indicator"].values():
         series = dict(v["empty_fraction_by_eps"])
         assert series[0.0] > 0.9  # the sampled PWI picture leaves the quarters tracer-free
+    if "branches" in van:  # flowing_layer.continue_islands: the quarters' islands persist
+        assert van["branches"] and all(b["vanishes_at"] is None for b in van["branches"])
+        assert claims["fig5b"]["verdict"] == "consistent"
     js = json.loads((tmp_path / "summary.json").read_text())
     assert "(90, 90), eps = 0.15" in js["islands"]
+    if "fl_islands" in res["panels"]["fig2b"]["numbers"]:
+        orbits = res["panels"]["fig2b"]["numbers"]["fl_islands"]["elliptic_orbits"]
+        assert [o["period"] for o in orbits[:2]] == [2, 2]
+        assert claims["fig2b"]["verdict"] == "consistent"
     views = res["panels"]["fig6b"]["numbers"]["points_shown"]
     assert sum(views.values()) > 0
 
