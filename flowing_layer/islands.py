@@ -363,7 +363,7 @@ def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iteration
 
 
 def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=48, n_dist=40,
-                    d_max=0.6, iterations=300, refine=6, radial_tol=0.1):
+                    d_max=1.0, iterations=300, refine=6, radial_tol=0.1):
     """Boundary of the island about an elliptic periodic point (see module docstring).
 
     Returns a dict with ``boundary`` (n_rays, 3), ``area`` (sr), ``radius`` (rad),
@@ -409,7 +409,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
 # ---------------------------------------------------------------------------
 def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", grid=6000, seeds=None,
                  use_cells=False, boundary=True, n_rays=48, n_dist=40, iterations=300, refine=6,
-                 d_max=0.6, progress=None):
+                 d_max=1.0, progress=None):
     """Find the periodic orbits (island centres) of the FL map and their islands.
 
     Parameters
@@ -443,8 +443,8 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
     --------
     >>> from pwi_geom import Protocol
     >>> isl = find_islands(Protocol(57, 57), 0.15, max_period=3, grid=3000, boundary=False)
-    >>> sorted({(i.period, i.kind) for i in isl})[:1]
-    [(3, 'elliptic')]
+    >>> sorted({(i.period, i.orbit) for i in isl if i.kind == "elliptic"})
+    [(3, 3), (3, 4)]
     """
     check_protocol(protocol)
     eps = check_eps(eps)
@@ -519,19 +519,29 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
 # eps continuation
 # ---------------------------------------------------------------------------
 def continue_islands(protocol, eps_values, *, max_period=4, radius=0.9, interface="paper", grid=6000,
-                     n_rays=32, n_dist=30, iterations=200, refine=5, d_max=0.6, progress=None):
+                     n_rays=32, n_dist=30, iterations=200, refine=5, d_max=1.0, bisect_vanishing=4,
+                     progress=None):
     """Follow the elliptic orbits found at ``eps_values[0]`` through increasing eps.
 
     At each eps the centre is re-solved by Newton from the previous one, the
     orbit re-classified and its island (member 0) re-measured.  A branch
     *vanishes* at the first eps where Newton fails, the orbit turns
-    hyperbolic, or the island's area is below the resolution.
+    hyperbolic, or the island's area is below the resolution; the vanishing
+    eps is then bracketed by ``bisect_vanishing`` bisection steps
+    (``vanish_bracket = (last eps alive, first eps gone)``).
 
     Returns
     -------
     list of dict
         ``{"orbit", "period", "points": [{"eps", "center", "kind", "area", "radius"}],
-        "vanishes_at", "last_alive"}``.
+        "vanishes_at", "last_alive", "vanish_bracket"}``.
+
+    Examples
+    --------
+    >>> from pwi_geom import Protocol
+    >>> br = continue_islands(Protocol(57, 57), [0.0, 0.1, 0.2], max_period=3, grid=3000)
+    >>> [(b["period"], b["last_alive"], b["vanishes_at"]) for b in br]
+    [(3, 0.1, 0.2), (3, 0.1, 0.2)]
     """
     check_protocol(protocol)
     iface_i = check_interface(interface)
@@ -547,38 +557,51 @@ def continue_islands(protocol, eps_values, *, max_period=4, radius=0.9, interfac
         from tqdm.auto import tqdm
 
         bar = tqdm(total=len(start) * len(eps_values), desc="continuation")
+    def measure(x, e, p):
+        """(alive, x, kind, area, radius) at eps e, Newton from x."""
+        xs, ok, fam = _solve(x[None, :], protocol, e, p, iface_i, float(radius))
+        if not ok[0]:
+            return False, x, None, 0.0, 0.0
+        x = xs[0]
+        _, J = _jac_fp(x[None, :], protocol, e, p, iface_i, h=1e-6)
+        kind = _classify(J[0], bool(fam[0]))[0]
+        if kind != "elliptic":
+            return False, x, kind, 0.0, 0.0
+        _, pts = _least_period(x, protocol, e, p, iface_i)
+        dm = d_max
+        if len(pts) > 1:
+            u = x / np.linalg.norm(x)
+            v = pts[1:] / np.linalg.norm(pts[1:], axis=1)[:, None]
+            dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
+        b = island_boundary(protocol, e, x, p, interface=interface, n_rays=n_rays, n_dist=n_dist,
+                            d_max=dm, iterations=iterations, refine=refine)
+        return b["area"] > 0.0, x, kind, b["area"], b["radius"]
+
     for isl in start:
-        br = {"orbit": isl.orbit, "period": isl.period, "points": [], "vanishes_at": None, "last_alive": None}
+        br = {"orbit": isl.orbit, "period": isl.period, "points": [], "vanishes_at": None,
+              "last_alive": None, "vanish_bracket": None}
         x = isl.center.copy()
         for e in eps_values:
-            xs, ok, fam = _solve(x[None, :], protocol, e, isl.period, iface_i, float(radius))
-            gone = not ok[0]
-            kind, area, rad = None, 0.0, 0.0
-            if not gone:
-                x = xs[0]
-                _, J = _jac_fp(x[None, :], protocol, e, isl.period, iface_i, h=1e-6)
-                kind = _classify(J[0], bool(fam[0]))[0]
-                if kind == "elliptic":
-                    _, pts = _least_period(x, protocol, e, isl.period, iface_i)
-                    dm = d_max
-                    if len(pts) > 1:
-                        u = x / np.linalg.norm(x)
-                        v = pts[1:] / np.linalg.norm(pts[1:], axis=1)[:, None]
-                        dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
-                    b = island_boundary(protocol, e, x, isl.period, interface=interface, n_rays=n_rays,
-                                        n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
-                    area, rad = b["area"], b["radius"]
-                    gone = area <= 0.0
-                else:
-                    gone = True
-            br["points"].append({"eps": e, "center": [float(v) for v in x], "kind": kind,
+            alive, xn, kind, area, rad = measure(x, e, isl.period)
+            br["points"].append({"eps": e, "center": [float(v) for v in xn], "kind": kind,
                                  "area": float(area), "radius": float(rad)})
             if bar is not None:
                 bar.update(1)
-            if gone:
+            if not alive:
                 br["vanishes_at"] = e
                 break
+            x = xn
             br["last_alive"] = e
+        if br["vanishes_at"] is not None and br["last_alive"] is not None and bisect_vanishing > 0:
+            lo, hi, xl = br["last_alive"], br["vanishes_at"], x
+            for _ in range(bisect_vanishing):
+                mid = 0.5 * (lo + hi)
+                alive, xm, *_ = measure(xl, mid, isl.period)
+                if alive:
+                    lo, xl = mid, xm
+                else:
+                    hi = mid
+            br["vanish_bracket"] = (lo, hi)
         branches.append(br)
     if bar is not None:
         bar.close()
