@@ -77,6 +77,9 @@ class Settings:
     radius: float = 0.9            #: paper: seeds on the r = 0.9 shell
     island_max_period: int = 4     #: FL islands: periods searched
     island_grid: int = 6000        #: FL islands: scan points
+    residence_tracers: int = 2000  #: residence study: tracers per protocol
+    residence_iterations: int = 5000
+    virtual_repeats: int = 500     #: repeats of each of the paper's experiments
     experiment_iterations: int = 500
     experiment_runs: int = 2
     video_frames_per_action: int = 12
@@ -89,7 +92,8 @@ class Settings:
             return cls(quick=False)
         return cls(quick=True, pwi_seeds=300, pwi_iterations=1000, raster=600, exact_arc_iterations=40, max_period=16,
                    min_area=1e-4, fl_seeds=200, fl_iterations=150, video_frames_per_action=6,
-                   island_grid=3000)
+                   island_grid=3000, residence_tracers=300, residence_iterations=1500,
+                   virtual_repeats=100)
 
     def to_dict(self) -> dict:
         d = dataclasses.asdict(self)
@@ -1188,6 +1192,87 @@ def _sim_panel(name, tz, tx, run, caption):
                  SIM_NEEDS + ("pwi_geom.find_cells",), make, caption)
 
 
+RES_NEEDS = ("diffusion.run_study", "diffusion.virtual_experiment", "diffusion.SequentialExecutor",
+             "diffusion.PAPER_EXPERIMENTS", "diffusion.PAPER_ESTIMATE_5757")
+
+
+def _residence_panel(name, caption):
+    """Residence times in the islands (eps = 0: PWI cells + collisional kicks):
+    an ensemble study per protocol, and the paper's experiments repeated."""
+
+    def make(ctx, out_dir):
+        import diffusion as D
+
+        s = ctx.settings
+        n_tr = s.residence_tracers
+        n_it = s.residence_iterations
+        fig, axes = _new_figure(2, size=3.8)
+        numbers = {"eps": 0.0, "diameter": D.DEFAULT_DIAMETER, "tracers": n_tr, "iterations": n_it,
+                   "studies": {}, "virtual_experiments": {}}
+        claims = []
+        for ax, (tz, tx) in zip(axes, ((57, 57), (90, 90))):
+            p = ctx.protocol(tz, tx)
+            ctx.progress(f"residence study ({tz}, {tx}): {n_tr} tracers x {n_it} iterations")
+            res = D.run_study(p, eps=0.0, n_tracers=n_tr, n_iter=n_it, seed=s.seed,
+                              executor=D.SequentialExecutor(), progress=False)
+            summ = res.summary()
+            numbers["studies"][f"({tz}, {tx})"] = [
+                {k: d.get(k) for k in ("name", "period", "size", "mean_residence", "ci95", "n_sojourns",
+                                       "n_censored", "mean_per_visit", "diffusive_estimate", "hops")}
+                for d in summ]
+            for d in summ:
+                ax.bar(d["name"], d["mean_residence"], color="tab:blue" if d["name"] == "A" else "tab:red")
+                lo, hi = d["ci95"]
+                ax.plot([d["name"]] * 2, [lo, hi], color="k")
+                ax.plot(d["name"], d["diffusive_estimate"], "k*", ms=8)
+            ax.set_title(f"({tz}°, {tx}°): mean residence (95% CI)\n* (size/d)^2; "
+                         f"{n_tr} simulated tracers", fontsize=8)
+            ax.set_ylabel("iterations")
+        fig.suptitle(f"{name}: SIMULATED residence times, PWI + collisional kicks", fontsize=9)
+        fig.tight_layout()
+        path = save_figure(fig, out_dir / f"{name}.png")
+        st57 = numbers["studies"]["(57, 57)"]
+        if st57:
+            txt = "; ".join(f"{d['name']}: mean {d['mean_residence']:.0f} it. (95% CI "
+                            f"{d['ci95'][0]:.0f}-{d['ci95'][1]:.0f}), (size/d)^2 = "
+                            f"{d['diffusive_estimate']:.0f}" for d in st57)
+            lo = min(d["ci95"][0] for d in st57)
+            hi = max(d["ci95"][1] for d in st57)
+            est = D.PAPER_ESTIMATE_5757
+            ok = None if not all(np.isfinite([lo, hi])) else bool(est / 3 <= 0.5 * (lo + hi) <= 3 * est)
+            claims.append(_claim(name, f"p. 4: a mean residence time of about {est:.0f} iterations is "
+                                       "expected in the (57, 57) islands (diffusive estimate)",
+                                 txt + " (verdict: within a factor 3)", ok))
+        for key, exp in D.PAPER_EXPERIMENTS.items():
+            p = ctx.protocol(*exp["protocol"])
+            ctx.progress(f"virtual experiment '{key}': {s.virtual_repeats} repeats")
+            sim = D.virtual_experiment(p, 0.0, n_repeats=s.virtual_repeats, n_iter=exp["n_iter"],
+                                       seed=s.seed + 1, executor=D.SequentialExecutor(),
+                                       progress=False)
+            names = list(sim["names"])
+            q = {n: [round(v, 1) for v in sim["quantiles"][n]] for n in names}
+            q["outside"] = [round(v, 1) for v in sim["quantiles"]["outside"]]
+            pct = {}
+            for j, n in enumerate(names):
+                e = exp["in"].get(n)
+                if e is not None:
+                    pct[n] = float(np.mean(sim["time_in"][:, j] <= e))
+            numbers["virtual_experiments"][key] = {"experiment": exp, "quantiles_5_50_95": q,
+                                                   "share_of_repeats_at_or_below_experiment": pct}
+            claims.append(_claim(name, f"experiment {key}: {exp['in']} iterations in the island sets"
+                                       + (f", {exp['outside']} outside" if "outside" in exp else "")
+                                       + (f", per visit {exp['mean_per_visit']}" if "mean_per_visit" in exp
+                                          else ""),
+                                 f"{s.virtual_repeats} simulated repeats, 5/50/95% quantiles of the "
+                                 f"iterations: {q}; share of repeats at or below the experiment: "
+                                 + ", ".join(f"{n} {v:.2f}" for n, v in pct.items()), None))
+        ctx.cache["residence"] = numbers
+        return {"files": [path.name], "numbers": numbers, "claims": claims}
+
+    return Panel(name, "residence times in the islands (simulated)", (57, 57),
+                 RES_NEEDS + ("pwi_geom.find_cells",), make, caption)
+
+
 def _pending(name, title, proto, needs, caption):
     """A panel whose drawing code waits for a model API (always reported as
     not available until that API exists and the panel is implemented)."""
@@ -1232,6 +1317,8 @@ def _build_panels() -> dict[str, Panel]:
     P += [_sim_panel("ed1a", 45, 15, 1, "ED Fig. 1a: " + _SIM),
           _sim_panel("ed1b", 45, 15, 2, "ED Fig. 1b: " + _SIM),
           _eps_series_panel("ed1c", 45, 15, "ED Fig. 1c: FL sections with growing eps")]
+    P += [_residence_panel("residence", "Residence times (p. 4 and Figs. 1a-b, 2a): simulated "
+                                        "ensembles and the experiments repeated")]
     # SI videos
     P += [_video_panel("video1", 45, 45, "SI video 1: three iterations, bed and layer views, eps = 0.15"),
           _video_panel("video2", 57, 57, "SI video 2: three iterations, bed and layer views, eps = 0.15")]
@@ -1390,8 +1477,8 @@ def reproduce(names=None, out_dir="paper-figures", quick=False, progress=True,
         "not computed in this run (needs the FL section panels fig1c, fig2b, fig3b, fig4c)"
     result["vanishing_eps"] = ctx.cache.get("vanish") or \
         "not computed in this run (needs the eps-series panels fig5a-c, ed1c)"
-    result["residence"] = _missing(("diffusion.residence_times",)) and \
-        f"not available: {_missing(('diffusion.residence_times',))}"
+    result["residence"] = ctx.cache.get("residence") or \
+        "not computed in this run (needs the panel 'residence')"
     result["seconds"] = time.perf_counter() - t_start
     write_text(out / "summary.json", json.dumps(result, indent=1, default=str) + "\n")
     write_text(out / "summary.md", _summary_md(result))

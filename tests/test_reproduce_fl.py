@@ -12,7 +12,8 @@ from pwi_geom import _reproduce as R
 TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
                   min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,
                   eps_series=(0.0, 0.1), experiment_iterations=30, video_frames_per_action=1,
-                  video_iterations=1, island_grid=800, island_max_period=2)
+                  video_iterations=1, island_grid=800, island_max_period=2,
+                  residence_tracers=20, residence_iterations=60, virtual_repeats=4)
 
 FL = R._missing(R.FL_NEEDS)
 SIM = R._missing(R.SIM_NEEDS)
@@ -92,3 +93,20 @@ def test_simulated_panel_labelled(tmp_path):
     nums = r["numbers"]
     assert nums["simulated"] is True
     assert sum(nums["iterations_in"].values()) + nums["iterations_outside"] == TINY.experiment_iterations
+
+
+RES = R._missing(R.RES_NEEDS)
+
+
+@pytest.mark.skipif(RES is not None, reason=f"diffusion study not available: {RES}")
+def test_residence_panel(tmp_path):
+    res = R.reproduce(["residence"], out_dir=tmp_path, settings=TINY, progress=False)
+    assert res["panels"]["residence"]["status"] == "done"
+    st = res["residence"]["studies"]["(57, 57)"]
+    assert [d["name"] for d in st] == ["A", "B"]
+    for d in st:
+        lo, hi = d["ci95"]
+        assert lo <= d["mean_residence"] <= hi
+    import diffusion
+    assert set(res["residence"]["virtual_experiments"]) == set(diffusion.PAPER_EXPERIMENTS)
+    assert any("350" in c["paper"] for c in res["claims"])
