@@ -384,16 +384,172 @@ def _balanced_transit_time(a, R0sq, eps, glx, glw):
 # one action in world coordinates
 # ---------------------------------------------------------------------------
 @nb.njit(cache=True, error_model="numpy")
-def _act(px, py, pz, Dx, Dz, ax, az, eps, iface, t, glx, glw):
+def _in_bulk(X, Y, R0sq, c):
+    """``Y < -c sqrt(R0^2 - X^2)`` without the square root."""
+    if not Y < 0.0:
+        return False
+    sX = R0sq - X * X
+    if sX < 0.0:
+        sX = 0.0
+    return Y * Y > c * c * sX
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bulk_fast(X, Y, R0sq, c, t, ct, st):
+    """Fast path: a bulk particle that stays in the bulk for the whole time t.
+
+    For |t| <= pi and a start in the bulk, the rigidly rotated point lies in the
+    bulk exactly when the particle never reached the interface (the arc of
+    the bulk circle between the interface crossings is at most a half circle),
+    so the rotation itself is the answer.  Returns (ok, X', Y').
+    """
+    if abs(t) > _PI:
+        return False, X, Y
+    if not _in_bulk(X, Y, R0sq, c):
+        return False, X, Y
+    Xn = X * ct + Y * st
+    Yn = Y * ct - X * st
+    if _in_bulk(Xn, Yn, R0sq, c):
+        return True, Xn, Yn
+    return False, X, Y
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _bulk_one_transit(X, Y, R0sq, c, t, ct2, st2):
+    """Fast path: a bulk particle that makes exactly one layer transit and ends in the bulk.
+
+    On the bulk circle (angle alpha, decreasing at unit rate), the transit jumps
+    alpha from -beta to +beta after the layer time Tl, so the end point is the
+    start rotated by the time ``t - sgn(t) Tl`` (``ct2``, ``st2`` are its cos and
+    sin, the same for every particle when Tl is) and then by ``2 beta`` against
+    the motion, with ``cos(2 beta)``, ``sin(2 beta)`` from ``a`` and
+    ``delta(a)`` (no trigonometric call).  The rotated point lies in the bulk
+    exactly when this is the true motion (the alternatives put it on the
+    circle above the interface).  Requires a start in the bulk that does not
+    stay in the bulk (the caller tried :func:`_bulk_fast` first).
+    """
+    if abs(t) > _PI:
+        return False, X, Y
+    if not _in_bulk(X, Y, R0sq, c):
+        return False, X, Y
+    c2 = c * c
+    r2 = X * X + Y * Y
+    a2 = (r2 - c2 * R0sq) / (1.0 - c2)
+    if a2 < 0.0:
+        a2 = 0.0
+    if a2 > R0sq:
+        a2 = R0sq
+    da2 = c2 * (R0sq - a2)
+    rr = a2 + da2
+    if rr <= 0.0:
+        return False, X, Y
+    cb = (da2 - a2) / rr
+    sb = 2.0 * math.sqrt(a2 * da2) / rr
+    if t < 0.0:
+        sb = -sb
+    Xr = X * ct2 + Y * st2
+    Yr = Y * ct2 - X * st2
+    Xn = Xr * cb - Yr * sb
+    Yn = Yr * cb + Xr * sb
+    if _in_bulk(Xn, Yn, R0sq, c):
+        return True, Xn, Yn
+    return False, X, Y
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _one_event(X, Y, R0sq, eps, c, kap, t):
+    """Fast path (paper / conservative, 0 < t <= pi) with at most one interface crossing.
+
+    * bulk start, reaches the layer and ends there: the time to the entry
+      point is one ``atan2`` (angle addition of the particle's angle and
+      ``beta``), the layer phase follows;
+    * layer start, leaves the layer and ends in the bulk (or stays in the
+      layer): the exit time from the layer phase, then a bulk rotation from
+      the exit point ``(a, -delta(a))``.
+
+    Returns (ok, X', Y'); ``ok`` is False when neither applies.
+    """
+    if not (0.0 < t <= _PI) or eps <= 0.0:
+        return False, X, Y
+    Tl = eps * _PI / kap
+    if _in_bulk(X, Y, R0sq, c):
+        c2 = c * c
+        r2 = X * X + Y * Y
+        a2 = (r2 - c2 * R0sq) / (1.0 - c2)
+        if a2 < 0.0:
+            a2 = 0.0
+        if a2 > R0sq:
+            a2 = R0sq
+        sa2 = R0sq - a2
+        a = math.sqrt(a2)
+        da = c * math.sqrt(sa2)
+        s1 = math.atan2(X * da - Y * a, -Y * da - X * a)  # alpha0 + beta: time to the entry
+        if not (0.0 <= s1 <= t):
+            return False, X, Y
+        rem = t - s1
+        if rem >= Tl:
+            return False, X, Y
+        phi = rem * kap / eps
+        Xn = -a * math.cos(phi)
+        sn = R0sq - Xn * Xn
+        if sn < 0.0:
+            sn = 0.0
+        den = math.sqrt(sn) + a * math.sin(phi)
+        Yn = -c * sa2 / den if den > 0.0 else 0.0
+        return True, Xn, Yn
+    sX = R0sq - X * X
+    if sX < 0.0:
+        sX = 0.0
+    delta = c * math.sqrt(sX)
+    w = (Y + delta) / eps
+    if w < 0.0:
+        w = 0.0
+    a2 = X * X + w * w
+    if a2 > R0sq:
+        a2 = R0sq
+    phi0 = math.atan2(w, -X)
+    s_exit = (_PI - phi0) * eps / kap
+    a = math.sqrt(a2)
+    sa2 = R0sq - a2
+    if t < s_exit:
+        phi = phi0 + t * kap / eps
+        Xn = -a * math.cos(phi)
+        sn = R0sq - Xn * Xn
+        if sn < 0.0:
+            sn = 0.0
+        den = math.sqrt(sn) + a * math.sin(phi)
+        Yn = -c * sa2 / den if den > 0.0 else 0.0
+        return True, Xn, Yn
+    u = t - s_exit
+    da = c * math.sqrt(sa2)
+    cu = math.cos(u)
+    su = math.sin(u)
+    Xn = a * cu - da * su
+    Yn = -(da * cu + a * su)
+    if _in_bulk(Xn, Yn, R0sq, c):
+        return True, Xn, Yn
+    return False, X, Y
+
+
+@nb.njit(cache=True, error_model="numpy")
+def _act(px, py, pz, Dx, Dz, ax, az, eps, iface, t, ct, st, ct2, st2, glx, glw):
     X = px * Dx + pz * Dz
     Z = px * ax + pz * az
     R0sq = 1.0 - Z * Z
-    if iface == PAPER:
-        Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0)
-    elif iface == CONSERVATIVE:
-        Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0 - eps * eps)
-    else:
-        Xn, Yn = _balanced_phase_shift(X, py, R0sq, eps, t, glx, glw)
+    c = eps / math.sqrt(1.0 + eps * eps) if iface == BALANCED else eps
+    ok, Xn, Yn = _bulk_fast(X, py, R0sq, c, t, ct, st)
+    if not ok and iface != BALANCED and eps > 0.0:
+        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, c, t, ct2, st2)
+        if not ok:
+            kap = 1.0 - eps * eps if iface == CONSERVATIVE else 1.0
+            ok, Xn, Yn = _one_event(X, py, R0sq, eps, c, kap, t)
+    if not ok:
+        if iface == PAPER:
+            Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0)
+        elif iface == CONSERVATIVE:
+            Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0 - eps * eps)
+        else:
+            Xn, Yn = _balanced_phase_shift(X, py, R0sq, eps, t, glx, glw)
     return Xn * Dx + Z * ax, Yn, Xn * Dz + Z * az
 
 
@@ -409,6 +565,13 @@ def _make_seq_kernel(parallel):
     def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw):
         n = pts.shape[0]
         m = dur.shape[0]
+        cdur = np.cos(dur)
+        sdur = np.sin(dur)
+        # time left after one layer transit (constant Tl: paper and conservative interfaces)
+        Tl = eps * _PI / (1.0 - eps * eps if iface == CONSERVATIVE else 1.0)
+        rem = dur - np.sign(dur) * Tl
+        cdur2 = np.cos(rem)
+        sdur2 = np.sin(rem)
         for i in nb.prange(n):
             px = pts[i, 0]
             py = pts[i, 1]
@@ -419,7 +582,8 @@ def _make_seq_kernel(parallel):
             j = 1
             for kk in range(m):
                 px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
-                                  frames[kk, 3], eps, iface, dur[kk], glx, glw)
+                                  frames[kk, 3], eps, iface, dur[kk], cdur[kk], sdur[kk], cdur2[kk],
+                                  sdur2[kk], glx, glw)
                 if (kk + 1) % stride == 0:
                     out[j, i, 0] = px
                     out[j, i, 1] = py

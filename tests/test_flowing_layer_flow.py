@@ -311,3 +311,17 @@ def test_bad_other_arguments():
     with pytest.raises(TypeError, match="eps"):
         fl.fl_map(x, P5757, "0.1")
     assert fl.fl_map(x, P5757, 0.1).shape == (3,)
+
+
+def test_fast_paths_agree_with_the_general_phase_shift():
+    """The kernel's shortcuts (pure rotation, one transit, one crossing) against the
+    general streamline-phase formula, point by point."""
+    from flowing_layer import _kernels as K
+
+    rng = np.random.default_rng(14)
+    c = canonical(ball(3000, 14))
+    for eps, kap, iface in [(0.15, 1.0, "paper"), (0.3, 1 - 0.3 ** 2, "conservative"), (0.02, 1.0, "paper")]:
+        for t in (0.05, 0.7, 1.4, 3.0):
+            got = canonical(fl.flow(world(c), P5757, "U", eps, t, interface=iface))
+            ref = np.array([K._paper_phase_shift(X, Y, 1 - Z * Z, eps, t, kap) for X, Y, Z in c])
+            assert np.abs(got[:, :2] - ref).max() < 1e-12, (eps, t, iface)

@@ -1,0 +1,173 @@
+"""Benchmark of the flowing-layer package (printed figures, not a timed test).
+
+Run:  /work/venv/bin/python bench/bench_flowing_layer.py [--quick]
+
+1. Throughput (particle-actions per second) of the closed-form action (numba,
+   2 threads and 1 thread) and of the paper's fixed-step reference integrator
+   (RK4 in the layer, semi-implicit Euler in the bulk, dt/T = 5e-5), at the
+   same points, with the max error of each against a converged reference: an
+   independent adaptive integration (scipy DOP853, rtol = atol = 1e-13) that
+   locates every layer-bulk interface crossing as an event.
+2. Wall time of the paper's section (2 x 1000 tracers, 500 iterations) and of
+   an island search for (57, 57) at eps = 0.15.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import platform
+import sys
+import time
+
+import numpy as np
+
+
+def converged_reference(x, protocol, eps, T, iface="paper"):
+    """Adaptive piecewise integration of one U action with exact interface events."""
+    from scipy.integrate import solve_ivp
+
+    c = eps if iface == "paper" else eps / math.sqrt(1 + eps * eps)
+    U = protocol.actions[0]
+    D, a = U.downstream, U.axis
+    out = np.empty_like(x)
+    for i, p in enumerate(x):
+        X, Y, Z = p @ D, p[1], p @ a
+        R0sq = 1 - Z * Z
+
+        def delta(X):
+            return c * math.sqrt(max(R0sq - X * X, 0.0))
+
+        def layer(t, s):
+            d = delta(s[0])
+            return [(d + s[1]) / eps ** 2, s[0] * s[1] / d]
+
+        def bulk(t, s):
+            return [s[1], -s[0]]
+
+        def gap(t, s):
+            return s[1] + delta(s[0])
+
+        t, s = 0.0, np.array([X, Y])
+        in_layer = gap(0, s) >= 0
+        while t < T - 1e-15:
+            gap.terminal = True
+            gap.direction = -1 if in_layer else 1
+            sol = solve_ivp(layer if in_layer else bulk, (t, T), s, method="DOP853", rtol=1e-13,
+                            atol=1e-13, events=gap)
+            s = sol.y[:, -1]
+            if sol.status == 1 and sol.t_events[0].size:
+                t = float(sol.t_events[0][0])
+                s = sol.y_events[0][0]
+                if t <= 1e-15 and in_layer == (gap(0, s) >= 0):
+                    # leaving the starting point: step off the interface
+                    pass
+                in_layer = not in_layer
+            else:
+                t = T
+        out[i] = s[0] * D + np.array([0.0, s[1], 0.0]) + Z * a
+    return out
+
+
+def ball(n, seed):
+    rng = np.random.default_rng(seed)
+    v = rng.normal(size=(n, 3))
+    v[:, 1] = -np.abs(v[:, 1])
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    return v * rng.uniform(0, 0.995, size=(n, 1)) ** (1 / 3)
+
+
+def rate(fn, work, repeat=3):
+    best = float("inf")
+    for _ in range(repeat):
+        t = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t)
+    return work / best, best
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--quick", action="store_true", help="smaller sizes")
+    args = ap.parse_args(argv)
+
+    import numba
+
+    from pwi_geom import Protocol
+    import flowing_layer as fl
+
+    P = Protocol(57, 57)
+    eps = 0.15
+    th = P.actions[0].theta
+    print(f"python {platform.python_version()}, numba {numba.__version__}, cpus {os.cpu_count()}, "
+          f"load average {os.getloadavg()[0]:.2f}")
+    print(f"protocol {P!r}, eps {eps}, one U action of {math.degrees(th):g} deg")
+
+    n_fast = 200_000 if args.quick else 1_000_000
+    n_ref = 500 if args.quick else 2000
+    n_conv = 100 if args.quick else 300
+    x = ball(n_fast, 0)
+    xs = x[:n_ref]
+    xc = x[:n_conv]
+
+    # warm up (compile) every kernel used
+    fl.flow(x[:10], P, "U", eps, th, parallel=True)
+    fl.flow(x[:10], P, "U", eps, th, parallel=False)
+    fl.reference_flow(x[:10], P, "U", eps, th, parallel=True)
+
+    print("\n1. throughput (particle-actions / s)")
+    res = {}
+    for threads in (2, 1):
+        numba.set_num_threads(threads)
+        r, t = rate(lambda: fl.flow(x, P, "U", eps, th, parallel=True), n_fast)
+        res[f"closed form, {threads} thread(s)"] = r
+        print(f"   closed form   {threads} thread(s): {r:12.4g}   ({n_fast} particles, {t:.3f} s)")
+    numba.set_num_threads(2)
+    r_ref, t_ref = rate(lambda: fl.reference_flow(xs, P, "U", eps, th, parallel=True), n_ref, repeat=1)
+    print(f"   reference RK4/Euler dt/T=5e-5, 2 threads: {r_ref:10.4g}   ({n_ref} particles, {t_ref:.3f} s, "
+          f"{math.ceil(th / fl.PAPER_DT)} steps)")
+    for iface in ("balanced", "conservative"):
+        nb_ = 2000 if iface == "balanced" else n_fast
+        r, t = rate(lambda: fl.flow(x[:nb_], P, "U", eps, th, interface=iface, parallel=True), nb_, repeat=1)
+        print(f"   closed form ({iface}), 2 threads: {r:12.4g}")
+    ratio = res["closed form, 2 thread(s)"] / r_ref
+    print(f"   speed-up closed form / reference (2 threads each): {ratio:.4g}  (target >= 1000)")
+    print(f"   closed form 2 threads >= 2e7 / s: {res['closed form, 2 thread(s)'] >= 2e7}")
+
+    print("\n   accuracy against a converged adaptive reference (DOP853 + interface events, "
+          f"{n_conv} points)")
+    t0 = time.perf_counter()
+    conv = converged_reference(xc, P, eps, th)
+    tc = time.perf_counter() - t0
+    e_cf = np.abs(fl.flow(xc, P, "U", eps, th) - conv).max()
+    e_ref = np.abs(fl.reference_flow(xc, P, "U", eps, th) - conv).max()
+    cross = fl.in_layer(xc, P, "U", eps) != fl.in_layer(conv, P, "U", eps)
+    print(f"   max error closed form: {e_cf:.3g}   reference integrator (paper's dt): {e_ref:.3g}   "
+          f"({cross.sum()} of {n_conv} points cross the interface; scipy took {tc:.1f} s)")
+
+    print("\n2. wall times")
+    numba.set_num_threads(2)
+    fl.poincare_section(P, eps, tracers=10, iterations=2)
+    t = time.perf_counter()
+    sec = fl.poincare_section(P, eps, tracers=1000, iterations=500, progress=False)
+    ts = time.perf_counter() - t
+    print(f"   paper's section (2 x 1000 tracers, 500 iterations): {ts:.2f} s  "
+          f"({sec.blue.nbytes + sec.red.nbytes} bytes of float32)")
+    t = time.perf_counter()
+    isl = fl.find_islands(P, eps, max_period=4)
+    ti = time.perf_counter() - t
+    ell = [i for i in isl if i.kind == "elliptic"]
+    print(f"   island search (57, 57) eps 0.15, max_period 4, default resolution: {ti:.2f} s; "
+          f"{len(isl)} periodic points, {len(ell)} elliptic, areas "
+          f"{sorted(round(i.area, 4) for i in ell)} sr")
+    t = time.perf_counter()
+    br = fl.continue_islands(P, [0.0, 0.05, 0.1, 0.15, 0.2], max_period=3)
+    tb = time.perf_counter() - t
+    print(f"   eps continuation (57, 57), 5 eps values: {tb:.2f} s; vanishing brackets "
+          f"{[b['vanish_bracket'] for b in br]}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
