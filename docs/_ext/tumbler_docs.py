@@ -36,7 +36,7 @@ class PackageNotes(Directive):
             from docutils.statemachine import StringList
 
             self.state_machine.insert_input(
-                StringList([f".. include:: {rel}", "   :parser: myst_parser.sphinx_"], source=path),
+                StringList([f".. include:: /{rel}", "   :parser: myst_parser.sphinx_"], source=path),
                 path)
             return []
         block = nodes.literal_block(text, text)
