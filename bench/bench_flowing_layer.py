@@ -79,12 +79,19 @@ def ball(n, seed):
 
 
 def rate(fn, work, repeat=3):
-    best = float("inf")
+    """(wall-clock rate, wall time, CPU-time rate): best of ``repeat`` runs.
+
+    The CPU-time rate (work per CPU-second summed over threads) is the figure
+    that survives a busy machine; wall-clock rates are what a user sees.
+    """
+    best, best_cpu = float("inf"), float("inf")
     for _ in range(repeat):
+        c = time.process_time()
         t = time.perf_counter()
         fn()
         best = min(best, time.perf_counter() - t)
-    return work / best, best
+        best_cpu = min(best_cpu, time.process_time() - c)
+    return work / best, best, work / best_cpu
 
 
 def main(argv=None):
@@ -117,23 +124,31 @@ def main(argv=None):
     fl.reference_flow(x[:10], P, "U", eps, th, parallel=True)
 
     print("\n1. throughput (particle-actions / s)")
+    print("   (wall-clock rate | rate per CPU-second; on an idle machine with 2 threads the")
+    print("    wall rate approaches 2 x the per-CPU-second rate)")
     res = {}
     for threads in (2, 1):
         numba.set_num_threads(threads)
-        r, t = rate(lambda: fl.flow(x, P, "U", eps, th, parallel=True), n_fast)
-        res[f"closed form, {threads} thread(s)"] = r
-        print(f"   closed form   {threads} thread(s): {r:12.4g}   ({n_fast} particles, {t:.3f} s)")
+        r, t, rc = rate(lambda: fl.flow(x, P, "U", eps, th, parallel=True), n_fast)
+        rm, tm, rcm = rate(lambda: fl.fl_map(x[: n_fast // 10], P, eps, 5, parallel=True), n_fast)
+        res[("map", threads)] = (rm, rcm)
+        print(f"   fl_map (paper), 5 iterations, {threads} thread(s): {rm:10.4g} | {rcm:10.4g}")
+        res[threads] = (r, rc)
+        print(f"   closed form (paper)  {threads} thread(s): {r:10.4g} | {rc:10.4g}   ({n_fast} particles, "
+              f"{t:.3f} s)")
     numba.set_num_threads(2)
-    r_ref, t_ref = rate(lambda: fl.reference_flow(xs, P, "U", eps, th, parallel=True), n_ref, repeat=1)
-    print(f"   reference RK4/Euler dt/T=5e-5, 2 threads: {r_ref:10.4g}   ({n_ref} particles, {t_ref:.3f} s, "
-          f"{math.ceil(th / fl.PAPER_DT)} steps)")
+    r_ref, t_ref, rc_ref = rate(lambda: fl.reference_flow(xs, P, "U", eps, th, parallel=True), n_ref, repeat=1)
+    print(f"   reference RK4/Euler dt/T=5e-5, 2 threads: {r_ref:10.4g} | {rc_ref:10.4g}   ({n_ref} particles, "
+          f"{t_ref:.3f} s, {math.ceil(th / fl.PAPER_DT)} steps)")
     for iface in ("balanced", "conservative"):
         nb_ = 2000 if iface == "balanced" else n_fast
-        r, t = rate(lambda: fl.flow(x[:nb_], P, "U", eps, th, interface=iface, parallel=True), nb_, repeat=1)
-        print(f"   closed form ({iface}), 2 threads: {r:12.4g}")
-    ratio = res["closed form, 2 thread(s)"] / r_ref
-    print(f"   speed-up closed form / reference (2 threads each): {ratio:.4g}  (target >= 1000)")
-    print(f"   closed form 2 threads >= 2e7 / s: {res['closed form, 2 thread(s)'] >= 2e7}")
+        r, t, rc = rate(lambda: fl.flow(x[:nb_], P, "U", eps, th, interface=iface, parallel=True), nb_, repeat=1)
+        print(f"   closed form ({iface}), 2 threads: {r:10.4g} | {rc:10.4g}")
+    print(f"   speed-up closed form / reference, 2 threads each: one flow() call: wall {res[2][0] / r_ref:.4g}, "
+          f"CPU time {res[2][1] / rc_ref:.4g}; fl_map: wall {res[('map', 2)][0] / r_ref:.4g}, "
+          f"CPU time {res[('map', 2)][1] / rc_ref:.4g}  (target >= 1000)")
+    print(f"   closed form, 2 threads: {res[2][0]:.4g} / s wall (target >= 2e7); "
+          f"{res[2][1]:.4g} per CPU-second")
 
     print("\n   accuracy against a converged adaptive reference (DOP853 + interface events, "
           f"{n_conv} points)")

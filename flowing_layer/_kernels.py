@@ -562,7 +562,7 @@ def _make_seq_kernel(parallel):
     """
 
     @nb.njit(parallel=parallel, cache=True, error_model="numpy")
-    def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw):
+    def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw, store0):
         n = pts.shape[0]
         m = dur.shape[0]
         cdur = np.cos(dur)
@@ -576,15 +576,19 @@ def _make_seq_kernel(parallel):
             px = pts[i, 0]
             py = pts[i, 1]
             pz = pts[i, 2]
-            out[0, i, 0] = px
-            out[0, i, 1] = py
-            out[0, i, 2] = pz
+            if store0:
+                out[0, i, 0] = px
+                out[0, i, 1] = py
+                out[0, i, 2] = pz
             j = 1
+            cnt = 0
             for kk in range(m):
                 px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
                                   frames[kk, 3], eps, iface, dur[kk], cdur[kk], sdur[kk], cdur2[kk],
                                   sdur2[kk], glx, glw)
-                if (kk + 1) % stride == 0:
+                cnt += 1
+                if cnt == stride:
+                    cnt = 0
                     out[j, i, 0] = px
                     out[j, i, 1] = py
                     out[j, i, 2] = pz
@@ -602,18 +606,27 @@ def seq_kernel(parallel: bool):
 
 
 def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
-    """Apply the action sequence; returns out of shape (m // stride + 1, n, 3)."""
+    """Apply the action sequence; returns out of shape (m // stride + 1, n, 3).
+
+    ``out[0]`` holds the input only when ``stride`` is given (otherwise only
+    ``out[-1]``, the result, is meaningful).
+    """
     pts = np.ascontiguousarray(pts, dtype=np.float64)
     frames = np.ascontiguousarray(frames, dtype=np.float64)
     dur = np.ascontiguousarray(dur, dtype=np.float64)
     m = dur.shape[0]
+    store0 = stride is not None
     if stride is None or stride <= 0:
         stride = max(m, 1)
     nrec = m // stride
     out = np.empty((nrec + 1, pts.shape[0], 3))
     if parallel is None:
         parallel = pts.shape[0] * max(m, 1) >= 200_000
-    seq_kernel(bool(parallel))(pts, frames, dur, float(eps), int(iface), int(stride), out, _GL_X, _GL_W)
+    # out[0] (the input) is only filled when records are asked for (stride given)
+    seq_kernel(bool(parallel))(pts, frames, dur, float(eps), int(iface), int(stride), out, _GL_X, _GL_W,
+                               store0)
+    if m == 0:
+        out[0] = pts
     return out
 
 
