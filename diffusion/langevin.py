@@ -252,6 +252,22 @@ class StochasticModel:
                         self._fl_action(state, name, self._thetas[a])
         state.iteration += int(n_iter)
 
+    def in_layer(self, points, action: str = "U") -> np.ndarray:
+        """Whether points are in the flowing layer (``flowing_layer.in_layer``;
+        for the known interfaces by a compiled test of the same lens, checked
+        against it in the tests)."""
+        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
+        c = {"paper": self.eps, "conservative": self.eps,
+             "balanced": self.eps / math.sqrt(1 + self.eps * self.eps)}.get(self.interface)
+        if c is None:
+            import flowing_layer as fl
+
+            return np.asarray(fl.in_layer(pts, self.protocol, action, self.eps,
+                                          interface=self.interface), dtype=bool)
+        out = np.empty(pts.shape[0], dtype=np.bool_)
+        K.in_layer_rows(pts, c, out)
+        return out
+
     def _fl_action(self, state, name, theta):
         import flowing_layer as fl
 
@@ -260,23 +276,19 @@ class StochasticModel:
         h = theta / nsub
         kick = K.make_kick_rows(False)
         if state.in_layer is None:
-            state.in_layer = np.asarray(fl.in_layer(state.positions, self.protocol, name, self.eps,
-                                                    interface=self.interface), dtype=bool)
+            state.in_layer = self.in_layer(state.positions, name)
         was = state.in_layer
         for _ in range(nsub):
             state.positions = np.ascontiguousarray(
                 fl.flow(state.positions, self.protocol, name, self.eps, h, interface=self.interface,
                         parallel=self.parallel),
                 dtype=float)
-            now = np.asarray(fl.in_layer(state.positions, self.protocol, name, self.eps,
-                                         interface=self.interface), dtype=bool)
+            now = self.in_layer(state.positions, name)
             exited = was & ~now
             if np.any(exited):
                 kick(state.positions, exited, state.keys, state.counters, state.passes,
                      self.diameter, self.mode)
-                now = now.copy()
-                now[exited] = np.asarray(fl.in_layer(state.positions[exited], self.protocol, name,
-                                                     self.eps, interface=self.interface), dtype=bool)
+                now[exited] = self.in_layer(state.positions[exited], name)
             was = now
         state.in_layer = was
 

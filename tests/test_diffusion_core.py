@@ -169,3 +169,21 @@ def test_bad_input_raises():
     with pytest.raises(ValueError, match="n_iter"):
         StochasticModel(p).advance(TracerState.at([[0.0, -0.5, 0.0]], seed=1), -1)
     assert DEFAULT_DIAMETER == pytest.approx(0.027)
+
+
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(tz=st.integers(1, 179), tx=st.integers(0, 179), G=st.sampled_from([90, 60, 120]),
+       sense=st.sampled_from(["paper", "right"]), seed=st.integers(0, 2**31))
+def test_any_protocol_deterministic_limit_and_domain(tz, tx, G, sense, seed):
+    p = Protocol(tz, tx, axis_angle=G, sense=sense)
+    u = _hemisphere(300, seed % 1000)
+    st0 = TracerState.at(u, seed=seed)
+    StochasticModel(p, 0.0, diameter=0.0).advance(st0, 3)
+    ref = pwi_geom.forward(p, u, 3)
+    assert np.quantile(np.linalg.norm(st0.positions - ref, axis=1), 0.99) < 1e-12
+    s = TracerState.at(0.95 * u, seed=seed)
+    StochasticModel(p, 0.0, diameter=0.1, radial="free").advance(s, 5)
+    assert np.all(np.linalg.norm(s.positions, axis=1) <= 1 + 1e-12) and np.all(s.positions[:, 1] <= 0)

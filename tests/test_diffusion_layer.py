@@ -137,3 +137,12 @@ def test_cli_residence_finite_eps(capsys):
     assert out["eps"] == 0.15 and out["radial"] == "free"
     assert [i["period"] for i in out["islands"]] == [2, 2]
     assert all(i["size"] > 0 for i in out["islands"])
+
+
+@pytest.mark.parametrize("interface", ["paper", "balanced", "conservative"])
+@pytest.mark.parametrize("prot", [Protocol(57, 57), Protocol(30, 70, axis_angle=60)])
+def test_own_layer_test_equals_flowing_layer(interface, prot):
+    x = _ball(20000, 5, 0.0, 1.0)
+    m = StochasticModel(prot, 0.2, interface=interface)
+    for a in "UW":
+        assert np.array_equal(m.in_layer(x, a), fl.in_layer(x, prot, a, 0.2, interface=interface))
