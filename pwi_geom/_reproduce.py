@@ -1091,6 +1091,8 @@ def _video_panel(name, tz, tx, caption):
             _frame(a2, f"flowing layer of {action}, bottom view\neps = {s.eps:g}")
             return []
 
+        draw(0)
+        fig.tight_layout()
         anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
         path = out_dir / f"{name}.gif"
         tmp = _atomic_path(path)
