@@ -113,8 +113,6 @@ def _newton(x0, protocol, eps, p, iface, radius=None, iters=40, maxstep=0.05):
         ok = _inside(xn)
         x[idx[ok]] = xn[ok]
         alive[idx[~ok]] = False
-        done = step < 1e-14
-        res[idx[done & ok]] = np.minimum(res[idx[done & ok]], res[idx[done & ok]])
     # final residual
     F = _fp(x, protocol, eps, p, iface) - x
     res = np.linalg.norm(F, axis=1)
