@@ -949,6 +949,15 @@ def _eps_series_panel(name, tz, tx, caption):
             table.append({"eps": eps, "orbits": _island_numbers(ctx, tz, tx, ind),
                           "disc_empty_fraction": _disc_empty(disc_img),
                           "sampled_coverage": _raster_coverage(bi, ri)})
+            if eps > 0:
+                isl = _islands(ctx, tz, tx, eps)
+                if isl is not None:
+                    orbits, n_hyp = _island_orbits(isl)
+                    _draw_islands(ax, isl)
+                    ctx.cache.setdefault("islands", {})[f"({tz}, {tx}), eps = {eps:g}"] = {
+                        "elliptic_orbits": orbits, "hyperbolic_orbits": n_hyp,
+                        "max_period": ctx.settings.island_max_period,
+                        "method": "flowing_layer.find_islands"}
         fig.suptitle(f"{name}: ({tz}°, {tx}°), growing layer thickness (bottom views)", fontsize=10)
         fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
@@ -1403,13 +1412,65 @@ def _summary_md(result) -> str:
             L += ["", f"Sampled coverage (paper's metric): {nums['sampled_coverage']['value']:.4f} "
                       f"({nums['sampled_coverage']['note']})."]
         L.append("")
-    for title, key in (("Islands per protocol and eps (FL model)", "islands"),
-                       ("eps at which each PWI cell vanishes", "vanishing_eps"),
-                       ("Residence times (diffusion model)", "residence")):
-        L += [f"## {title}", ""]
-        sec = result.get(key)
-        L.append(sec if isinstance(sec, str) else "```\n" + json.dumps(sec, indent=1) + "\n```")
+    L += ["## Islands per protocol and eps (FL model)", ""]
+    isl = result.get("islands")
+    if isinstance(isl, dict):
+        L += ["| protocol, eps | elliptic island orbits: period x members, area each (sr) | "
+              "hyperbolic orbits |", "|---|---|---|"]
+        for k in sorted(isl):
+            v = isl[k]
+            if "elliptic_orbits" in v:
+                desc = "; ".join(f"{o['period']} x {o['n_members']}, {o['area_sr_each']:.4f}"
+                                 for o in v["elliptic_orbits"]) or "none"
+                L.append(f"| {k} | {desc} | {v['hyperbolic_orbits']} |")
+            else:
+                L.append(f"| {k} | (indicator only, see summary.json) | |")
+        L += ["", f"Periods searched: <= {next(iter(isl.values())).get('max_period', '?')}; "
+                  "areas are cross-sections on the r = 0.9 sphere.", ""]
+    else:
+        L += [str(isl), ""]
+    L += ["## eps at which each PWI cell vanishes", ""]
+    van = result.get("vanishing_eps")
+    if isinstance(van, dict):
+        L += ["| protocol | orbit (period) | alive up to eps | vanishes between | area by eps (sr) |",
+              "|---|---|---|---|---|"]
+        for k in sorted(van):
+            for b in van[k].get("branches", []):
+                br = b["vanish_bracket"] or ([b["last_alive"], b["vanishes_at"]]
+                                             if b["vanishes_at"] is not None else None)
+                L.append(f"| {k} | {b['orbit']} ({b['period']}) | {b['last_alive']} | "
+                         f"{'persists' if br is None else f'{br[0]:.4f} and {br[1]:.4f}'} | "
+                         + ", ".join(f"{e:g}: {a:.4f}" for e, a in b["area_by_eps"]) + " |")
+            if not van[k].get("branches"):
+                L.append(f"| {k} | no elliptic orbit of period <= 4 at eps = 0 (indicator in "
+                         "summary.json) | | | |")
         L.append("")
+    else:
+        L += [str(van), ""]
+    L += ["## Residence times (diffusion model)", ""]
+    res = result.get("residence")
+    if isinstance(res, dict):
+        L += [f"Simulated: eps = {res['eps']:g}, rms kick {res['diameter']:.4f} R per pass, "
+              f"{res['tracers']} tracers x {res['iterations']} iterations per protocol, started in "
+              "the islands.", "",
+              "| protocol | island set (period) | mean residence (it.) | 95% CI | sojourns (censored) | "
+              "mean per visit | (size/d)^2 | hops |", "|---|---|---|---|---|---|---|---|"]
+        for k, rows in res["studies"].items():
+            for d in rows:
+                ci = d["ci95"]
+                L.append(f"| {k} | {d['name']} ({d['period']}) | {d['mean_residence']:.1f} | "
+                         f"{ci[0]:.1f} - {ci[1]:.1f} | {d['n_sojourns']} ({d['n_censored']}) | "
+                         f"{d['mean_per_visit']:.1f} | {d['diffusive_estimate']:.0f} | {d['hops']} |")
+        L += ["", "The paper's experiments, repeated (5 / 50 / 95 % quantiles of the iterations "
+                  "spent in each set):", "",
+              "| experiment | measured | simulated quantiles | share of repeats <= measured |",
+              "|---|---|---|---|"]
+        for k, v in res["virtual_experiments"].items():
+            L.append(f"| {k} | {v['experiment']['in']} | {v['quantiles_5_50_95']} | "
+                     f"{ {n: round(x, 2) for n, x in v['share_of_repeats_at_or_below_experiment'].items()} } |")
+        L.append("")
+    else:
+        L += [str(res), ""]
     return "\n".join(L) + "\n"
 
 
