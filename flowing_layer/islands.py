@@ -348,16 +348,18 @@ def _least_period(x, protocol, eps, p, iface):
 # boundaries
 # ---------------------------------------------------------------------------
 def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iterations):
+    """(confined flags, largest angular distance from c reached by a confined orbit)."""
     ok = _inside(pts, 0.0)
     res = np.zeros(pts.shape[0], dtype=bool)
     if not np.any(ok):
-        return res
+        return res, 0.0
     stack = _orbit_stack(pts[ok], protocol, eps, iterations, iface, every=p)
     r = np.linalg.norm(stack, axis=2)
     cosang = np.einsum("kij,j->ki", stack, c) / np.maximum(r, 1e-300)
     good = np.all((cosang >= math.cos(d_cap)) & (np.abs(r - rho) <= radial_tol), axis=0)
     res[np.nonzero(ok)[0]] = good
-    return res
+    reach = float(np.arccos(np.clip(np.min(cosang[:, good]), -1, 1))) if np.any(good) else 0.0
+    return res, reach
 
 
 def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=48, n_dist=40,
@@ -365,8 +367,10 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     """Boundary of the island about an elliptic periodic point (see module docstring).
 
     Returns a dict with ``boundary`` (n_rays, 3), ``area`` (sr), ``radius`` (rad),
-    ``resolution`` (rad), ``capped`` (the boundary reached ``d_max`` on some ray),
-    ``surface`` and ``method``.
+    ``resolution`` (rad), ``capped`` (the cap ``d_max`` limited the result: a
+    ray never escaped, or a confined orbit came within 5% of the cap -- then the
+    island may be larger than reported; raise ``d_max``), ``surface`` and
+    ``method``.
     """
     check_protocol(protocol)
     eps = check_eps(eps)
@@ -378,17 +382,20 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     theta = 2 * math.pi * np.arange(n_rays) / n_rays
     d = d_max * (np.arange(n_dist) + 1) / n_dist
     seeds = rho * cap_points(c, e1, e2, d[None, :], theta[:, None])
-    conf = _confined(seeds.reshape(-1, 3), c, rho, d_max, radial_tol, protocol, eps, period, iface,
-                     iterations).reshape(n_rays, n_dist)
+    conf, reach = _confined(seeds.reshape(-1, 3), c, rho, d_max, radial_tol, protocol, eps, period, iface,
+                            iterations)
+    conf = conf.reshape(n_rays, n_dist)
     first_esc = np.where(np.any(~conf, axis=1), np.argmax(~conf, axis=1), n_dist)
-    capped = bool(np.any(first_esc == n_dist))
+    # the cap limited the result if a ray never escaped or a confined orbit came close to the cap
+    capped = bool(np.any(first_esc == n_dist)) or reach > 0.95 * d_max
     lo = np.where(first_esc > 0, d[np.maximum(first_esc - 1, 0)], 0.0)
     hi = np.where(first_esc < n_dist, d[np.minimum(first_esc, n_dist - 1)], d_max)
     for _ in range(refine):
         mid = 0.5 * (lo + hi)
         act = hi - lo > 0
         pts = rho * cap_points(c, e1, e2, mid, theta)
-        cm = _confined(pts, c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations)
+        cm, rch = _confined(pts, c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations)
+        capped = capped or rch > 0.95 * d_max
         lo = np.where(act & cm, mid, lo)
         hi = np.where(act & ~cm, mid, hi)
     resolution = float(np.max(hi - lo)) if not capped else float(d_max / n_dist / 2 ** refine)
