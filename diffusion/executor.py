@@ -126,10 +126,13 @@ def as_executor(executor=None, workers: int | None = None) -> cf.Executor:
                     f"distributed.Client, got {type(executor).__name__}")
 
 
-def connect(address: str):
+def connect(address: str, timeout: float = 20.0):
     """A dask ``distributed.Client`` for a scheduler address (needs the ``dask`` extra)."""
     try:
         from distributed import Client
     except ImportError as exc:  # pragma: no cover
         raise ValueError("--scheduler needs dask.distributed: pip install 'tumbler[dask]'") from exc
-    return Client(address)
+    try:
+        return Client(address, timeout=timeout)
+    except (OSError, ValueError, TypeError) as exc:
+        raise ValueError(f"--scheduler: cannot connect to {address!r}: {exc}") from None

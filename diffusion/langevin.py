@@ -122,6 +122,14 @@ class TracerState:
     ``index`` holds the global tracer indices (they select the streams),
     ``counters`` how many stream words each tracer has used, ``passes`` the
     number of kicks (layer passes) so far, ``iteration`` the iterations done.
+
+    Examples
+    --------
+    >>> st = TracerState.at([[0.0, -0.9, 0.0], [0.5, -0.5, 0.0]], seed=4, start=10)
+    >>> st.index.tolist(), st.counters.tolist()
+    ([10, 11], [0, 0])
+    >>> TracerState.from_arrays(st.arrays()).index.tolist()
+    [10, 11]
     """
 
     positions: np.ndarray
@@ -203,6 +211,18 @@ class StochasticModel:
         Sub-steps per layer transit time (eps > 0), >= 2.
     parallel : bool
         Use the threaded (prange) eps = 0 kernel; identical results.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pwi_geom import Protocol, forward
+    >>> x = np.array([[0.6, -0.6, 0.2]]) / np.linalg.norm([0.6, -0.6, 0.2])
+    >>> st = TracerState.at(x, seed=0)
+    >>> StochasticModel(Protocol(57, 57), 0.0, diameter=0.0).advance(st, 2)
+    >>> bool(np.allclose(st.positions, forward(Protocol(57, 57), x, 2)))
+    True
+    >>> StochasticModel(Protocol(57, 57), eps=0.15).radial
+    'free'
     """
 
     def __init__(self, protocol, eps: float = 0.0, diameter: float = DEFAULT_DIAMETER,

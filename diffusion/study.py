@@ -502,6 +502,15 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
         ``mean_residence``, ``ci95``, ``diffusive_estimate``; ``fit``: the
         power law ``T = C (size/d)^b`` (:func:`fit_power_law`, weights from
         the CIs); ``diffusive_exponent`` 2; ``paper_estimate_5757``.
+
+    Examples
+    --------
+    >>> from pwi_geom import Protocol
+    >>> from diffusion import SequentialExecutor
+    >>> out = scaling_study([{"protocol": Protocol(57, 57), "diameter": d} for d in (0.05, 0.1)],
+    ...                     n_tracers=40, n_iter=300, executor=SequentialExecutor(), progress=False)
+    >>> len(out["points"]), out["fit"]["n"]
+    (4, 4)
     """
     from .executor import SequentialExecutor, as_executor, default_workers
 
@@ -557,6 +566,17 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
         ``visits``, ``mean_per_visit`` (NaN without visits), ``quantiles`` of
         the times (5, 50, 95 %), ``result`` (the :class:`StudyResult`,
         labels recorded).
+
+    Examples
+    --------
+    >>> from pwi_geom import Protocol
+    >>> from diffusion import SequentialExecutor
+    >>> ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=5, n_iter=50, seed=1,
+    ...                         executor=SequentialExecutor(), progress=False)
+    >>> ve["names"], ve["time_in"].shape
+    (['A', 'B'], (5, 2))
+    >>> bool((ve["time_in"].sum(axis=1) + ve["outside"] == 50).all())
+    True
     """
     from .membership import region_center
 

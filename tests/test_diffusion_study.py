@@ -227,3 +227,19 @@ def test_fused_kernel_equals_step_by_step():
                  "transitions"):
         assert np.array_equal(getattr(r1, name), getattr(r2, name)), name
     assert r1.hops.sum() > 0
+
+
+def test_cli_scheduler_option(capsys):
+    distributed = pytest.importorskip("distributed")
+    from pwi_geom._cli import main
+
+    args = ["residence", "57", "57", "--eps", "0", "--tracers", "30", "--iterations", "40", "--seed", "2",
+            "--json"]
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
+                                  dashboard_address=None) as cluster:
+        assert main(args + ["--scheduler", cluster.scheduler_address]) == 0
+        remote = json.loads(capsys.readouterr().out)
+    assert main(args + ["--workers", "1"]) == 0
+    assert json.loads(capsys.readouterr().out) == remote
+    assert main(args + ["--scheduler", "nonsense://nowhere"]) == 2
+    assert "--scheduler" in capsys.readouterr().err
