@@ -348,17 +348,19 @@ def _least_period(x, protocol, eps, p, iface):
 # boundaries
 # ---------------------------------------------------------------------------
 def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iterations):
-    """(confined flags, largest angular distance from c reached by a confined orbit)."""
+    """(confined flags, per seed the largest angular distance from c its orbit reached)."""
     ok = _inside(pts, 0.0)
     res = np.zeros(pts.shape[0], dtype=bool)
+    reach = np.full(pts.shape[0], np.pi)
     if not np.any(ok):
-        return res, 0.0
+        return res, reach
     stack = _orbit_stack(pts[ok], protocol, eps, iterations, iface, every=p)
     r = np.linalg.norm(stack, axis=2)
     cosang = np.einsum("kij,j->ki", stack, c) / np.maximum(r, 1e-300)
     good = np.all((cosang >= math.cos(d_cap)) & (np.abs(r - rho) <= radial_tol), axis=0)
-    res[np.nonzero(ok)[0]] = good
-    reach = float(np.arccos(np.clip(np.min(cosang[:, good]), -1, 1))) if np.any(good) else 0.0
+    idx = np.nonzero(ok)[0]
+    res[idx] = good
+    reach[idx] = np.arccos(np.clip(np.min(cosang, axis=0), -1, 1))
     return res, reach
 
 
@@ -385,9 +387,12 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     conf, reach = _confined(seeds.reshape(-1, 3), c, rho, d_max, radial_tol, protocol, eps, period, iface,
                             iterations)
     conf = conf.reshape(n_rays, n_dist)
+    reach = reach.reshape(n_rays, n_dist)
     first_esc = np.where(np.any(~conf, axis=1), np.argmax(~conf, axis=1), n_dist)
-    # the cap limited the result if a ray never escaped or a confined orbit came close to the cap
-    capped = bool(np.any(first_esc == n_dist)) or reach > 0.95 * d_max
+    # the cap limited the result if a ray never escaped, or an orbit inside the boundary
+    # (a seed before the first escape on its ray) came close to the cap
+    inner = np.arange(n_dist)[None, :] < first_esc[:, None]
+    capped = bool(np.any(first_esc == n_dist)) or bool(np.any(reach[inner] > 0.95 * d_max))
     lo = np.where(first_esc > 0, d[np.maximum(first_esc - 1, 0)], 0.0)
     hi = np.where(first_esc < n_dist, d[np.minimum(first_esc, n_dist - 1)], d_max)
     for _ in range(refine):
@@ -395,7 +400,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
         act = hi - lo > 0
         pts = rho * cap_points(c, e1, e2, mid, theta)
         cm, rch = _confined(pts, c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations)
-        capped = capped or rch > 0.95 * d_max
+        capped = capped or bool(np.any(rch[act & cm] > 0.95 * d_max))
         lo = np.where(act & cm, mid, lo)
         hi = np.where(act & ~cm, mid, hi)
     resolution = float(np.max(hi - lo)) if not capped else float(d_max / n_dist / 2 ** refine)

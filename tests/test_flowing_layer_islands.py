@@ -246,3 +246,22 @@ def test_cli_errors(argv, match, capsys):
     assert main(argv) == 2
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1
+
+
+def test_cap_limited_boundaries_are_flagged():
+    """(45, 45) at eps = 0.15 has long finger islands: a 0.6 rad confinement cap cuts them
+    (flagged), a 1 rad cap does not, and then the area no longer depends on the cap."""
+    p = Protocol(45, 45)
+
+    def ell(dm):
+        return sorted((i for i in fl.find_islands(p, 0.15, max_period=3, grid=3000, d_max=dm, n_rays=24,
+                                                  n_dist=24, iterations=150, refine=4)
+                       if i.kind == "elliptic" and abs(np.linalg.norm(i.center) - 0.9) < 1e-9),
+                      key=lambda i: (i.orbit, i.member))
+
+    small, big, bigger = ell(0.6), ell(1.0), ell(1.3)
+    assert len(small) == len(big) == len(bigger) >= 4
+    assert all(i.capped for i in small) and not any(i.capped for i in big)
+    for a, b, c in zip(small, big, bigger):
+        assert b.area > 1.3 * a.area
+        assert abs(c.area - b.area) < 0.05 * b.area
