@@ -122,6 +122,8 @@ def seed_positions(regions, n: int, seed: int, *, where="islands", shell: float 
         for m, r in enumerate(regs):
             idx = np.arange(m, n, len(regs))
             need = len(idx)
+            if need == 0:
+                continue
             got = []
             disc = region_disc(r)
             tries = 0

@@ -243,3 +243,15 @@ def test_cli_scheduler_option(capsys):
     assert json.loads(capsys.readouterr().out) == remote
     assert main(args + ["--scheduler", "nonsense://nowhere"]) == 2
     assert "--scheduler" in capsys.readouterr().err
+
+
+def test_edge_cases_few_tracers_no_iterations_no_regions():
+    r = run_study(P, 0.0, n_tracers=5, n_iter=0, seed=1, executor=SequentialExecutor(),
+                  progress=False, record=True)
+    assert r.labels[:, 0].tolist() == [0, 1, 2, 3, 4]  # one tracer per member, 5 < 6 members
+    assert r.stats.time_in.sum() == 0 and sum(d["n_censored"] for d in r.summary()) == 5
+    r = run_study(P, 0.0, [], n_tracers=5, n_iter=3, seed=1, where="everywhere",
+                  executor=SequentialExecutor(), progress=False)
+    assert r.summary() == [] and r.stats.transitions.tolist() == [[15]]
+    with pytest.raises(ValueError, match="at least one region"):
+        run_study(P, 0.0, [], n_tracers=5, n_iter=3, progress=False)
