@@ -60,6 +60,7 @@ DEFAULT_DIAMETER = 1.89 / 70
 
 MAX_RMS = 0.25
 EPS_MAX = 0.5
+INTERFACES = ("paper", "balanced", "conservative")
 
 
 def _number(x, name):
@@ -205,8 +206,8 @@ class StochasticModel:
     radial : {"fixed", "free", None}
         Kick in the tangent plane keeping the radius, or in 3-D; ``None``:
         "fixed" for eps = 0, "free" for eps > 0.
-    interface : str
-        Passed to ``flowing_layer`` (eps > 0).
+    interface : {"paper", "balanced", "conservative"}
+        Layer interface of ``flowing_layer`` (eps > 0).
     substeps : int
         Sub-steps per layer transit time (eps > 0), >= 2.
     parallel : bool
@@ -239,6 +240,8 @@ class StochasticModel:
             raise ValueError(f"radial must be 'fixed' or 'free', got {radial!r}")
         self.radial = radial
         self.mode = 0 if radial == "fixed" else 1
+        if interface not in INTERFACES:
+            raise ValueError(f"interface must be one of {INTERFACES}, got {interface!r}")
         self.interface = interface
         if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 2:
             raise ValueError(f"substeps must be an integer >= 2, got {substeps!r}")

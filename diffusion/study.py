@@ -60,6 +60,9 @@ def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: floa
     ``>= min_area`` steradians."""
     eps = check_eps(eps)
     _posint(max_period, "max_period")
+    if isinstance(min_area, bool) or not isinstance(min_area, (int, float)) or not (
+            math.isfinite(min_area) and min_area >= 0):
+        raise ValueError(f"min_area must be a finite number >= 0 (steradians), got {min_area!r}")
     if eps == 0:
         from pwi_geom.cells import find_cells
 

@@ -161,6 +161,16 @@ def test_study_validation():
         as_executor(42)
     with pytest.raises(ValueError, match="workers"):
         as_executor(None, workers=0)
+    with pytest.raises(ValueError, match="min_area"):
+        run_study(P, 0.0, n_tracers=2, min_area=-1.0, progress=False)
+    with pytest.raises(ValueError, match="max_period"):
+        run_study(P, 0.0, n_tracers=2, max_period=0, progress=False)
+    with pytest.raises(ValueError, match="iter_block"):
+        run_study(P, 0.0, isl, n_tracers=2, iter_block=0, progress=False)
+    with pytest.raises(ValueError, match="n_iter"):
+        run_study(P, 0.0, isl, n_tracers=2, n_iter=-3, progress=False)
+    with pytest.raises(ValueError, match="interface"):
+        run_study(P, 0.0, isl, n_tracers=2, interface="thin", progress=False)
     # seeding is inside the regions and deterministic
     pos = seed_positions(isl, 500, 3)
     assert np.all(isl[0].contains(pos)) and np.allclose(np.linalg.norm(pos, axis=1), 0.9)
@@ -255,3 +265,29 @@ def test_edge_cases_few_tracers_no_iterations_no_regions():
     assert r.summary() == [] and r.stats.transitions.tolist() == [[15]]
     with pytest.raises(ValueError, match="at least one region"):
         run_study(P, 0.0, [], n_tracers=5, n_iter=3, progress=False)
+
+
+def test_plots(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from diffusion.plotting import plot_itinerary, plot_residence_distribution, plot_scaling, save_figure
+
+    pts = [{"size": s, "diameter": 0.03, "mean_residence": 0.5 * (s / 0.03) ** 2,
+            "ci95": [0.4 * (s / 0.03) ** 2, 0.6 * (s / 0.03) ** 2], "n_sojourns": 100} for s in (0.1, 0.2, 0.4)]
+    sc = {"points": pts, "fit": fit_power_law([p["size"] / 0.03 for p in pts],
+                                              [p["mean_residence"] for p in pts]),
+          "paper_estimate_5757": 350.0}
+    ax = plot_scaling(sc)
+    assert len(ax.get_lines()) >= 3
+    save_figure(ax, tmp_path / "s.png")
+    assert (tmp_path / "s.png").stat().st_size > 1000 and not list(tmp_path.glob(".tmp-*"))
+    r = run_study(P, 0.0, n_tracers=12, n_iter=30, seed=1, executor=SequentialExecutor(),
+                  progress=False, record=True)
+    save_figure(plot_residence_distribution(r.stats), tmp_path / "d.pdf")
+    from diffusion.plotting import itinerary
+
+    start = seed_positions(r.regions, 12, 1)[0]  # tracer 0's initial position in the run
+    pos, lab = itinerary(P, 0.0, start, 30, seed=1, index=0, regions=r.regions)
+    assert np.array_equal(lab, r.labels[0])  # the same stream as tracer 0 of the run
+    save_figure(plot_itinerary(pos, lab, r.regions), tmp_path / "i.png")
