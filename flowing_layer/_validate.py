@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import numbers
 
+import numba as nb
 import numpy as np
 
 INTERFACES = ("paper", "balanced", "conservative")
@@ -57,6 +58,20 @@ def check_n(n, name: str = "n") -> int:
     return int(n)
 
 
+@nb.njit(cache=True)
+def _first_bad(a, tol):
+    """Index of the first point that is not finite or outside the half ball, or -1."""
+    lim = (1.0 + tol) ** 2
+    for i in range(a.shape[0]):
+        x = a[i, 0]
+        y = a[i, 1]
+        z = a[i, 2]
+        r2 = x * x + y * y + z * z
+        if not (r2 <= lim and y <= tol):  # also catches NaN
+            return i
+    return -1
+
+
 def check_points(points, name: str = "points"):
     """Float64 (n, 3) array of points of the lower half ball.
 
@@ -72,6 +87,9 @@ def check_points(points, name: str = "points"):
         a = a[None, :]
     if a.ndim != 2 or a.shape[1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
+    a = np.ascontiguousarray(a)
+    if a.shape[0] >= 4096 and _first_bad(a, DOMAIN_TOL) < 0:
+        return a, was_1d  # one compiled pass for large inputs; the messages below otherwise
     if not np.all(np.isfinite(a)):
         i = int(np.argmax(~np.all(np.isfinite(a), axis=1)))
         raise ValueError(f"{name} contains NaN or infinite coordinates (point {i})")
@@ -84,5 +102,5 @@ def check_points(points, name: str = "points"):
     if np.any(a[:, 1] > DOMAIN_TOL):
         i = int(np.argmax(a[:, 1]))
         raise ValueError(f"{name} must lie in the lower half ball |p| <= 1, y <= 0 "
-                         f"(tolerance {DOMAIN_TOL}); point {i} has y = {a[i, 1]!r}")
+                         f"(tolerance {DOMAIN_TOL}); point {i} has y = {float(a[i, 1])!r}")
     return np.ascontiguousarray(a), was_1d

@@ -325,3 +325,16 @@ def test_fast_paths_agree_with_the_general_phase_shift():
             got = canonical(fl.flow(world(c), P5757, "U", eps, t, interface=iface))
             ref = np.array([K._paper_phase_shift(X, Y, 1 - Z * Z, eps, t, kap) for X, Y, Z in c])
             assert np.abs(got[:, :2] - ref).max() < 1e-12, (eps, t, iface)
+
+
+@pytest.mark.parametrize("bad, match", [(float("nan"), "NaN"), (float("inf"), "NaN"), (0.5, "lower half ball"),
+                                        (-1.2, "lower half ball")])
+def test_bad_points_in_large_arrays(bad, match):
+    x = np.zeros((10_000, 3))
+    x[:, 1] = -0.5
+    x[7777, 1] = bad
+    with pytest.raises(ValueError) as exc:
+        fl.fl_map(x, P5757, 0.1)
+    assert match in str(exc.value) and "point 7777" in str(exc.value)
+    x[7777, 1] = -0.5
+    assert fl.fl_map(x, P5757, 0.1).shape == (10_000, 3)
