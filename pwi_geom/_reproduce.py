@@ -1133,21 +1133,35 @@ _EXPERIMENT = {
 def _sim_panel(name, tz, tx, run, caption):
     """A simulated 500-iteration tracer itinerary replacing an experiment.
 
-    Model: the diffusion package's PWI (eps = 0) plus one Gaussian kick of
-    rms d per pass, on the r = 0.9 shell; islands: the two largest exact PWI
-    orbits; run 1 starts at the centre of A1, run 2 at that of B1."""
+    Model: the diffusion package's stochastic model, one Gaussian kick of
+    rms d per layer pass on the r = 0.9 shell, at the paper's eps = 0.15 with
+    the two largest FL island orbits (``flowing_layer.find_islands``) as A and
+    B; without the island finder, at eps = 0 with the two largest exact PWI
+    orbits.  Run 1 starts at the centre of A1, run 2 at that of B1."""
 
     def make(ctx, out_dir):
         import diffusion as D
 
         s = ctx.settings
         p = ctx.protocol(tz, tx)
-        orbits = order_orbits(p, ctx.cells(tz, tx))[:2]
-        big = [c for _, seq in orbits for c in seq]
-        model = D.StochasticModel(p, 0.0, D.DEFAULT_DIAMETER, radial="fixed")
+        islands = _islands(ctx, tz, tx, s.eps)
+        if islands is not None:
+            eps = s.eps
+            io, _ = _island_orbits(islands)
+            rank = {o["orbit"]: k for k, o in enumerate(io[:2])}
+            big = sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area > 0],
+                         key=lambda i: (rank[i.orbit], i.member))
+            centres = [[i.center / np.linalg.norm(i.center) for i in big if rank[i.orbit] == k]
+                       for k in range(len(rank))]
+        else:
+            eps = 0.0
+            orbits = order_orbits(p, ctx.cells(tz, tx))[:2]
+            big = [c for _, seq in orbits for c in seq]
+            centres = [[c.center_float for c in seq] for _, seq in orbits]
+        model = D.StochasticModel(p, eps, D.DEFAULT_DIAMETER, radial="fixed")
         rs = D.RegionSet(big, mapper=model.map_deterministic) if big else None
-        if orbits:
-            start = orbits[(run - 1) % len(orbits)][1][0].center_float * s.radius
+        if centres:
+            start = centres[(run - 1) % len(centres)][0] * s.radius
         else:
             v = np.array([0.3, -0.8, 0.2])
             start = v / np.linalg.norm(v) * s.radius
@@ -1177,17 +1191,22 @@ def _sim_panel(name, tz, tx, run, caption):
         outside = int(m[1:].sum())
         ax.scatter(xy[m, 0], xy[m, 1], s=9, facecolors="none", edgecolors="k", lw=0.6,
                    label=f"outside: {outside} it.")
-        draw_cells(ax, p, big, color="0.5")
+        if eps > 0:
+            _draw_islands(ax, big, color="0.5")
+        else:
+            draw_cells(ax, p, big, color="0.5")
         ax.legend(fontsize=6, loc="lower left")
+        what = f"FL model, eps = {eps:g}" if eps > 0 else "PWI (eps = 0)"
         _frame(ax, f"{name}: SIMULATED tracer, ({tz}°, {tx}°), {s.experiment_iterations} it.\n"
-                   f"PWI + collisional kicks (rms {D.DEFAULT_DIAMETER:.4f} R per pass)")
+                   f"{what} + collisional kicks (rms {D.DEFAULT_DIAMETER:.4f} R per pass)")
         fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
         visits = {}
         for k in range(len(names)):
             m = np.concatenate([[0], (sets[1:] == k).astype(int)])
             visits[names[k]] = int(np.count_nonzero(np.diff(m) == 1))
-        nums = {"protocol": [tz, tx], "simulated": True, "eps": 0.0, "diameter": D.DEFAULT_DIAMETER,
+        nums = {"protocol": [tz, tx], "simulated": True, "eps": eps, "diameter": D.DEFAULT_DIAMETER,
+                "islands": "flowing_layer.find_islands" if eps > 0 else "pwi_geom.find_cells",
                 "iterations": s.experiment_iterations, "iterations_in": per,
                 "iterations_outside": outside, "visits": visits,
                 "mean_per_visit": {k: (per[k] / visits[k] if visits[k] else None) for k in per}}
@@ -1207,9 +1226,25 @@ RES_NEEDS = ("diffusion.run_study", "diffusion.virtual_experiment", "diffusion.S
              "diffusion.PAPER_EXPERIMENTS", "diffusion.PAPER_ESTIMATE_5757")
 
 
+def _sim_regions(ctx, tz, tx, eps):
+    """Islands A and B for the stochastic model: the two largest elliptic FL
+    island orbits (eps > 0) or None (eps = 0: the diffusion package's default,
+    the PWI cells)."""
+    if eps == 0:
+        return None
+    islands = _islands(ctx, tz, tx, eps)
+    if islands is None:
+        return None
+    io, _ = _island_orbits(islands)
+    rank = {o["orbit"]: k for k, o in enumerate(io[:2])}
+    return sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area > 0],
+                  key=lambda i: (rank[i.orbit], i.member))
+
+
 def _residence_panel(name, caption):
-    """Residence times in the islands (eps = 0: PWI cells + collisional kicks):
-    an ensemble study per protocol, and the paper's experiments repeated."""
+    """Residence times in the islands: an ensemble study per protocol and the
+    paper's experiments repeated, at eps = 0 (PWI cells) and, when the FL
+    island finder exists, at the paper's eps = 0.15 (FL islands)."""
 
     def make(ctx, out_dir):
         import diffusion as D
@@ -1217,66 +1252,87 @@ def _residence_panel(name, caption):
         s = ctx.settings
         n_tr = s.residence_tracers
         n_it = s.residence_iterations
+        eps_list = [0.0] + ([s.eps] if model_available("flowing_layer.find_islands") is None else [])
         fig, axes = _new_figure(2, size=3.8)
-        numbers = {"eps": 0.0, "diameter": D.DEFAULT_DIAMETER, "tracers": n_tr, "iterations": n_it,
-                   "studies": {}, "virtual_experiments": {}}
+        numbers = {"eps": eps_list, "diameter": D.DEFAULT_DIAMETER, "tracers": n_tr,
+                   "iterations": n_it, "studies": {}, "virtual_experiments": {}}
         claims = []
+        est = D.PAPER_ESTIMATE_5757
         for ax, (tz, tx) in zip(axes, ((57, 57), (90, 90))):
             p = ctx.protocol(tz, tx)
-            ctx.progress(f"residence study ({tz}, {tx}): {n_tr} tracers x {n_it} iterations")
-            res = D.run_study(p, eps=0.0, n_tracers=n_tr, n_iter=n_it, seed=s.seed,
-                              executor=D.SequentialExecutor(), progress=False)
-            summ = res.summary()
-            numbers["studies"][f"({tz}, {tx})"] = [
-                {k: d.get(k) for k in ("name", "period", "size", "mean_residence", "ci95", "n_sojourns",
-                                       "n_censored", "mean_per_visit", "diffusive_estimate", "hops")}
-                for d in summ]
-            for d in summ:
-                ax.bar(d["name"], d["mean_residence"], color="tab:blue" if d["name"] == "A" else "tab:red")
-                lo, hi = d["ci95"]
-                ax.plot([d["name"]] * 2, [lo, hi], color="k")
-                ax.plot(d["name"], d["diffusive_estimate"], "k*", ms=8)
+            xt, xl = [], []
+            for k, eps in enumerate(eps_list):
+                key = f"({tz}, {tx}), eps = {eps:g}"
+                regions = _sim_regions(ctx, tz, tx, eps)
+                if eps > 0 and not regions:
+                    numbers["studies"][key] = (f"no elliptic FL island of period <= "
+                                               f"{s.island_max_period} found")
+                    continue
+                ctx.progress(f"residence study ({tz}, {tx}), eps = {eps:g}: {n_tr} tracers x {n_it} it.")
+                res = D.run_study(p, eps=eps, regions=regions, n_tracers=n_tr,
+                                  n_iter=n_it, seed=s.seed, executor=D.SequentialExecutor(),
+                                  progress=False)
+                summ = res.summary()
+                numbers["studies"][key] = [
+                    {kk: d.get(kk) for kk in ("name", "period", "size", "mean_residence", "ci95",
+                                              "n_sojourns", "n_censored", "mean_per_visit",
+                                              "diffusive_estimate", "hops")} for d in summ]
+                for j, d in enumerate(summ):
+                    x = 3 * k + j
+                    ax.bar(x, d["mean_residence"], color="tab:blue" if j == 0 else "tab:red")
+                    lo, hi = d["ci95"]
+                    ax.plot([x, x], [lo, hi], color="k")
+                    ax.plot(x, d["diffusive_estimate"], "k*", ms=7)
+                    xt.append(x)
+                    xl.append(f"{d['name']}\neps={eps:g}")
+                if (tz, tx) == (57, 57) and summ:
+                    txt = "; ".join(f"{d['name']}: mean {d['mean_residence']:.0f} it. (95% CI "
+                                    f"{d['ci95'][0]:.0f}-{d['ci95'][1]:.0f}), (size/d)^2 = "
+                                    f"{d['diffusive_estimate']:.0f}" for d in summ)
+                    mid = float(np.mean([d["mean_residence"] for d in summ]))
+                    ok = bool(est / 3 <= mid <= 3 * est) if np.isfinite(mid) else None
+                    claims.append(_claim(name, f"p. 4: a mean residence time of about {est:.0f} "
+                                               "iterations is expected in the (57, 57) islands",
+                                         f"eps = {eps:g}: {txt} (verdict: within a factor 3)", ok))
+            ax.set_xticks(xt, xl, fontsize=6)
             ax.set_title(f"({tz}°, {tx}°): mean residence (95% CI)\n* (size/d)^2; "
                          f"{n_tr} simulated tracers", fontsize=8)
             ax.set_ylabel("iterations")
-        fig.suptitle(f"{name}: SIMULATED residence times, PWI + collisional kicks", fontsize=9)
+        fig.suptitle(f"{name}: SIMULATED residence times, deterministic model + collisional kicks",
+                     fontsize=9)
         fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
-        st57 = numbers["studies"]["(57, 57)"]
-        if st57:
-            txt = "; ".join(f"{d['name']}: mean {d['mean_residence']:.0f} it. (95% CI "
-                            f"{d['ci95'][0]:.0f}-{d['ci95'][1]:.0f}), (size/d)^2 = "
-                            f"{d['diffusive_estimate']:.0f}" for d in st57)
-            lo = min(d["ci95"][0] for d in st57)
-            hi = max(d["ci95"][1] for d in st57)
-            est = D.PAPER_ESTIMATE_5757
-            ok = None if not all(np.isfinite([lo, hi])) else bool(est / 3 <= 0.5 * (lo + hi) <= 3 * est)
-            claims.append(_claim(name, f"p. 4: a mean residence time of about {est:.0f} iterations is "
-                                       "expected in the (57, 57) islands (diffusive estimate)",
-                                 txt + " (verdict: within a factor 3)", ok))
         for key, exp in D.PAPER_EXPERIMENTS.items():
             p = ctx.protocol(*exp["protocol"])
-            ctx.progress(f"virtual experiment '{key}': {s.virtual_repeats} repeats")
-            sim = D.virtual_experiment(p, 0.0, n_repeats=s.virtual_repeats, n_iter=exp["n_iter"],
-                                       seed=s.seed + 1, executor=D.SequentialExecutor(),
-                                       progress=False)
-            names = list(sim["names"])
-            q = {n: [round(v, 1) for v in sim["quantiles"][n]] for n in names}
-            q["outside"] = [round(v, 1) for v in sim["quantiles"]["outside"]]
-            pct = {}
-            for j, n in enumerate(names):
-                e = exp["in"].get(n)
-                if e is not None:
-                    pct[n] = float(np.mean(sim["time_in"][:, j] <= e))
-            numbers["virtual_experiments"][key] = {"experiment": exp, "quantiles_5_50_95": q,
-                                                   "share_of_repeats_at_or_below_experiment": pct}
-            claims.append(_claim(name, f"experiment {key}: {exp['in']} iterations in the island sets"
-                                       + (f", {exp['outside']} outside" if "outside" in exp else "")
-                                       + (f", per visit {exp['mean_per_visit']}" if "mean_per_visit" in exp
-                                          else ""),
-                                 f"{s.virtual_repeats} simulated repeats, 5/50/95% quantiles of the "
-                                 f"iterations: {q}; share of repeats at or below the experiment: "
-                                 + ", ".join(f"{n} {v:.2f}" for n, v in pct.items()), None))
+            for eps in eps_list:
+                regions = _sim_regions(ctx, *exp["protocol"], eps)
+                if eps > 0 and not regions:
+                    continue
+                ctx.progress(f"virtual experiment '{key}', eps = {eps:g}: {s.virtual_repeats} repeats")
+                sim = D.virtual_experiment(p, eps, regions,
+                                           n_repeats=s.virtual_repeats, n_iter=exp["n_iter"],
+                                           seed=s.seed + 1, executor=D.SequentialExecutor(),
+                                           progress=False)
+                names = list(sim["names"])
+                q = {n: [round(v, 1) for v in sim["quantiles"][n]] for n in names}
+                q["outside"] = [round(v, 1) for v in sim["quantiles"]["outside"]]
+                pct = {}
+                for j, n in enumerate(names):
+                    e = exp["in"].get(n)
+                    if e is not None:
+                        pct[n] = float(np.mean(sim["time_in"][:, j] <= e))
+                numbers["virtual_experiments"][f"{key}, eps = {eps:g}"] = {
+                    "experiment": exp, "quantiles_5_50_95": q,
+                    "share_of_repeats_at_or_below_experiment": pct}
+                claims.append(_claim(name, f"experiment {key}: {exp['in']} iterations in the island "
+                                           "sets" + (f", {exp['outside']} outside" if "outside" in exp
+                                                     else "")
+                                     + (f", per visit {exp['mean_per_visit']}" if "mean_per_visit" in exp
+                                        else ""),
+                                     f"eps = {eps:g}, {s.virtual_repeats} simulated repeats, 5/50/95% "
+                                     f"quantiles of the iterations: {q}; share of repeats at or below "
+                                     "the experiment: " + ", ".join(f"{n} {v:.2f}" for n, v in pct.items()),
+                                     None))
         ctx.cache["residence"] = numbers
         return {"files": [path.name], "numbers": numbers, "claims": claims}
 
@@ -1450,12 +1506,16 @@ def _summary_md(result) -> str:
     L += ["## Residence times (diffusion model)", ""]
     res = result.get("residence")
     if isinstance(res, dict):
-        L += [f"Simulated: eps = {res['eps']:g}, rms kick {res['diameter']:.4f} R per pass, "
+        L += [f"Simulated: eps = {', '.join(f'{e:g}' for e in res['eps'])}, rms kick "
+              f"{res['diameter']:.4f} R per pass, "
               f"{res['tracers']} tracers x {res['iterations']} iterations per protocol, started in "
               "the islands.", "",
               "| protocol | island set (period) | mean residence (it.) | 95% CI | sojourns (censored) | "
               "mean per visit | (size/d)^2 | hops |", "|---|---|---|---|---|---|---|---|"]
         for k, rows in res["studies"].items():
+            if isinstance(rows, str):
+                L.append(f"| {k} | {rows} | | | | | | |")
+                continue
             for d in rows:
                 ci = d["ci95"]
                 L.append(f"| {k} | {d['name']} ({d['period']}) | {d['mean_residence']:.1f} | "

@@ -102,11 +102,12 @@ RES = R._missing(R.RES_NEEDS)
 def test_residence_panel(tmp_path):
     res = R.reproduce(["residence"], out_dir=tmp_path, settings=TINY, progress=False)
     assert res["panels"]["residence"]["status"] == "done"
-    st = res["residence"]["studies"]["(57, 57)"]
+    st = res["residence"]["studies"]["(57, 57), eps = 0"]
     assert [d["name"] for d in st] == ["A", "B"]
     for d in st:
         lo, hi = d["ci95"]
         assert lo <= d["mean_residence"] <= hi
     import diffusion
-    assert set(res["residence"]["virtual_experiments"]) == set(diffusion.PAPER_EXPERIMENTS)
+    keys = {k.split(", eps = ")[0] for k in res["residence"]["virtual_experiments"]}
+    assert keys == set(diffusion.PAPER_EXPERIMENTS)
     assert any("350" in c["paper"] for c in res["claims"])
