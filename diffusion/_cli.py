@@ -138,6 +138,9 @@ def run_residence(args) -> int:
         print(f"{isl['name']:>4} {isl['period']:>6} {isl['size']:>7.4f} {fmt(isl['mean_residence']):>9} "
               f"{'[' + fmt(ci[0]) + ', ' + fmt(ci[1]) + ']':>21} {isl['n_sojourns']:>6} "
               f"{isl['n_censored']:>6} {fmt(isl['escape_rate']):>9} {fmt(isl['diffusive_estimate']):>10}")
+    for isl in out["islands"]:
+        hops = ", ".join(f"{k}: {v}" for k, v in isl["hops"].items())
+        print(f"  after leaving {isl['name']}, next island entered: {hops}")
     return 0
 
 

@@ -278,6 +278,21 @@ def _chunk_stats(regions, n_iter, out):
     return rec.result()
 
 
+def _n_workers(executor) -> int:
+    """How many tasks an executor runs at once (for the default chunking)."""
+    from .executor import default_workers
+
+    if executor is None:
+        return default_workers()
+    nthreads = getattr(executor, "nthreads", None)  # distributed.Client
+    if callable(nthreads) and type(executor).__name__ == "Client":
+        try:
+            return max(1, int(sum(nthreads().values())))
+        except Exception:  # noqa: BLE001 - fall back to one
+            return 1
+    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
+
+
 def _chunks(n, chunk_size):
     return [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
 
@@ -349,7 +364,7 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     from .langevin import check_positions
 
     check_positions(positions)
-    nw = workers or (default_workers() if executor is None else 1)
+    nw = workers or _n_workers(executor)
     if chunk_size is None:
         chunk_size = max(1, min(8192, -(-n_tracers // (4 * nw))))
     chunk_size = _posint(chunk_size, "chunk_size")
@@ -519,7 +534,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     """
     from .executor import SequentialExecutor, as_executor, default_workers
 
-    nw = workers or (default_workers() if executor is None else 1)
+    nw = workers or _n_workers(executor)
     own = executor is None and nw > 1
     ex = as_executor(executor, workers) if (executor is not None or nw > 1) else SequentialExecutor()
     points = []
