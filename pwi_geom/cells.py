@@ -47,7 +47,7 @@ from flint import arb
 from .field import _Precision
 from .partition import Partition, _exact_mul
 from .polygon import SphericalPolygon
-from .predicates import LazyVec, exact_cross, exact_dot
+from .predicates import LazyVec, exact_cross, exact_dot, exact_sign
 
 __all__ = ["Cell", "CellSearch", "find_cells", "coverage_upper"]
 
@@ -392,13 +392,15 @@ class CellSearch:
         else:
             c = w
         if identity:
-            poly = at.poly
-            V = [LazyVec.from_exact(v) for v in poly.vertices_exact()] if poly.n_edges > 1 else []
-            if not V:
-                return None
-            ex = tuple(sum((v[i] for v in poly.vertices_exact()), K.zero) for i in range(3))
-            c = ex
-        sy = c[1].sign()
+            # f^p is the identity on the atom: any interior point serves as centre
+            E = [m.exact for m in at.poly.edges]
+            if len(E) == 1:      # the whole hemisphere
+                c = (K.zero, -K.one, K.zero)
+            elif len(E) == 2:    # a lune: the sum of the inward normals is interior
+                c = tuple(E[0][i] + E[1][i] for i in range(3))
+            else:                # a polygon in an open hemisphere: sum of its vertices
+                c = tuple(sum((v[i] for v in at.poly.vertices_exact()), K.zero) for i in range(3))
+        sy = exact_sign(c[1])
         if sy == 0:
             return None  # fixed points on the rim: never interior to an atom
         sin_sign = 1
@@ -423,12 +425,15 @@ class CellSearch:
             phi = math.atan2(sin_sign * s, float(cosphi))
         # -- shape --------------------------------------------------------------
         if order is None:
-            vals = [(exact_dot(m.exact, c) ** 2) for m in at.poly.edges]
-            best = vals[0]
-            for v in vals[1:]:
-                if (v - best).sign() < 0:
-                    best = v
-            den = exact_dot(c, c)
+            # sin^2 r = min over edges of (m.c)^2 / ((m.m)(c.c)); compared exactly
+            # by cross-multiplication (no field division)
+            vals = [(exact_dot(m.exact, c) ** 2, exact_dot(m.exact, m.exact)) for m in at.poly.edges]
+            best_n, best_d = vals[0]
+            for vn, vd in vals[1:]:
+                if exact_sign(vn * best_d - best_n * vd) < 0:
+                    best_n, best_d = vn, vd
+            best = best_n
+            den = exact_dot(c, c) * best_d
             X = (best, den)  # sin^2 r = best / den; the division is done on demand
             with _Precision(128):
                 xb = best.accurate_ball(100) / den.accurate_ball(100)

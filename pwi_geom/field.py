@@ -36,7 +36,23 @@ from functools import lru_cache
 
 from flint import arb, arb_poly, ctx, fmpq, fmpq_poly, fmpz_poly
 
-__all__ = ["RealCyclotomicField", "FieldElement", "field_for_angles"]
+__all__ = ["RealCyclotomicField", "FieldElement", "field_for_angles", "MAX_DEGREE"]
+
+#: largest field degree accepted (exact arithmetic cost grows about as its square)
+MAX_DEGREE = 1200
+
+
+def _euler_phi(n: int) -> int:
+    result, m, p = n, n, 2
+    while p * p <= m:
+        if m % p == 0:
+            while m % p == 0:
+                m //= p
+            result -= result // p
+        p += 1
+    if m > 1:
+        result -= result // m
+    return result
 
 _prec_lock = threading.RLock()
 
@@ -90,6 +106,11 @@ class RealCyclotomicField:
             pass
         self = super().__new__(cls)
         self.N = N
+        deg = 1 if N <= 2 else _euler_phi(N) // 2
+        if deg > MAX_DEGREE:
+            raise ValueError(
+                f"the angles need the field Q(cos 2pi/{N}) of degree {deg}; tumbler supports degree "
+                f"<= {MAX_DEGREE} (angles to about 0.1 degree, e.g. 57.3); give coarser angles")
         if N <= 2:
             self.minpoly = fmpq_poly([-2 if N == 1 else 2, 1])  # c = 2 or -2
         else:
@@ -128,17 +149,17 @@ class RealCyclotomicField:
         k %= self.N
         e = self._cos_cache.get(k)
         if e is None:
-            # Dickson polynomials: D_0 = 2, D_1 = c, D_{j+1} = c D_j - D_{j-1};
-            # D_k(c) = 2 cos(k * 2 pi / N).
-            x = fmpq_poly([0, 1])
-            d0, d1 = fmpq_poly([2]), x
-            if k == 0:
-                dk = d0
-            else:
-                for _ in range(k - 1):
-                    d0, d1 = d1, (x * d1 - d0) % self.minpoly
-                dk = d1
-            e = FieldElement(self, (dk % self.minpoly) / 2)
+            # Dickson polynomials D_j(c) = 2 cos(j * 2 pi / N): D_0 = 2, D_1 = c,
+            # D_{2j} = D_j^2 - 2, D_{2j+1} = D_j D_{j+1} - c (binary ladder).
+            M = self.minpoly
+            c = fmpq_poly([0, 1]) % M
+            a, b = fmpq_poly([2]), c  # (D_j, D_{j+1}) with j = 0
+            for bit in bin(k)[2:]:
+                if bit == "1":
+                    a, b = (a * b - c) % M, (b * b - 2) % M
+                else:
+                    a, b = (a * a - 2) % M, (a * b - c) % M
+            e = FieldElement(self, a / 2)
             self._cos_cache[k] = e
         return e
 
@@ -287,6 +308,9 @@ class FieldElement:
         return self.p == q
 
     def __hash__(self):
+        if self.p.degree() <= 0:  # rationals hash like Fractions (K(1) == 1)
+            c = self.coeffs()
+            return hash(c[0] if c else Fraction(0))
         return hash((self.K.N, tuple(str(a) for a in self.p.coeffs())))
 
     def is_zero(self) -> bool:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 from .polygon import SphericalPolygon, lower_hemisphere
-from .predicates import LazyVec
+from .predicates import LazyVec, side
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
 
@@ -138,7 +138,7 @@ class Partition:
         v = (R[0] * n[0] + R[3] * n[1] + R[6] * n[2],
              R[1] * n[0] + R[4] * n[1] + R[7] * n[2],
              R[2] * n[0] + R[5] * n[1] + R[8] * n[2])
-        err = atom.eR + 1e-16 + _ROUND
+        err = atom.eR + 2.3e-16 + _ROUND  # float cut normal error <= 2 ulp(1)
         word = atom.word
         rot = self.exact_rotations
         ne = self._cut_exact[k % 2]
@@ -217,9 +217,36 @@ class Partition:
     def exact_rotation(self, atom: Atom):
         return self.exact_rotations(atom.word)
 
-    def locate(self, p: LazyVec) -> Atom | None:
-        """The atom containing point ``p`` (exact, honouring ownership)."""
+    def locate(self, p) -> Atom | None:
+        """The atom containing the point ``p`` (a ray: LazyVec or exact 3-tuple), exactly.
+
+        A point interior to an atom's polygon is owned by it.  A point on the
+        boundary of the polygons is owned by the atom whose word is the
+        point's exact itinerary (its pieces decided by the map's ownership
+        rule); if no 2-D atom has that word (the point lies on a dropped
+        lower-dimensional piece), the result is None.
+        """
+        from .pwi_map import exact_action
+
+        if not isinstance(p, LazyVec):
+            K = self.protocol.field
+            p = LazyVec.from_exact(tuple(K(x) for x in p))
+        on_boundary = []
         for at in self.atoms:
-            if at.poly.contains(p):
+            signs = [side(m, p) for m in at.poly.edges]
+            if min(signs) < 0:
+                continue
+            if min(signs) > 0:
+                return at
+            on_boundary.append(at)
+        if not on_boundary:
+            return None
+        v = p.exact
+        word = []
+        for k in range(self.half_steps):
+            v = exact_action(self.protocol, v, "UW"[k % 2], piece=word)
+        word = tuple(word)
+        for at in on_boundary:
+            if at.word == word:
                 return at
         return None

@@ -36,7 +36,7 @@ import math
 from flint import arb
 
 from .field import _Precision
-from .predicates import LazyVec, exact_cross, exact_dot, orient, side
+from .predicates import LazyVec, exact_cross, exact_dot, exact_is_zero, exact_sign, orient, side
 
 __all__ = ["SphericalPolygon", "lower_hemisphere"]
 
@@ -129,8 +129,8 @@ class SphericalPolygon:
         v0 = exact_cross(a, b)
         r0 = exact_cross(v0, a)
         r1 = exact_cross(tuple(-x for x in v0), b)
-        t0 = exact_dot(c, r0).sign()
-        t1 = exact_dot(c, r1).sign()
+        t0 = exact_sign(exact_dot(c, r0))
+        t1 = exact_sign(exact_dot(c, r1))
         if t0 >= 0 and t1 >= 0:
             return (self, None)
         if t0 <= 0 and t1 <= 0:
@@ -148,7 +148,11 @@ class SphericalPolygon:
 
     # -- membership -----------------------------------------------------------
     def contains(self, p: LazyVec) -> bool:
-        """Exact membership of a point (ray), honouring edge ownership."""
+        """Exact membership of a point (ray), honouring the edges' closed/open
+        flags as constructed by :meth:`split`.  (When a cut only touches a
+        polygon the flags are kept unchanged; for the atoms of the map, use
+        :meth:`pwi_geom.Partition.locate`, which decides boundary points by
+        their exact itinerary.)"""
         for m, c in zip(self.edges, self.closed):
             s = side(m, p)
             if s < 0 or (s == 0 and not c):
@@ -241,7 +245,7 @@ def _parallel(a: LazyVec, b: LazyVec) -> bool:
     cr = (ca[1] * cb[2] - ca[2] * cb[1], ca[2] * cb[0] - ca[0] * cb[2], ca[0] * cb[1] - ca[1] * cb[0])
     if math.sqrt(cr[0] ** 2 + cr[1] ** 2 + cr[2] ** 2) > 3 * (a.err + b.err) + 1e-15:
         return False
-    return all(x.is_zero() for x in exact_cross(a.exact, b.exact))
+    return all(exact_is_zero(x) for x in exact_cross(a.exact, b.exact))
 
 
 def _same_direction(a: LazyVec, b: LazyVec) -> bool:

@@ -25,7 +25,7 @@ import math
 
 __all__ = [
     "LazyVec", "orient", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
-    "exact_dot", "exact_cross", "exact_det",
+    "exact_dot", "exact_cross", "exact_det", "exact_sign", "exact_is_zero",
 ]
 
 _U = 2.0 ** -53
@@ -62,6 +62,18 @@ def exact_cross(a, b):
 
 def exact_det(a, b, c):
     return exact_dot(a, exact_cross(b, c))
+
+
+def exact_sign(x) -> int:
+    """Exact sign of a field element, counted as an exact predicate."""
+    _STATS["exact"] += 1
+    return x.sign()
+
+
+def exact_is_zero(x) -> bool:
+    """Exact zero test, counted as an exact predicate."""
+    _STATS["exact"] += 1
+    return x.is_zero()
 
 
 def sign_dot(a, b) -> int:

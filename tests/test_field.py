@@ -107,3 +107,20 @@ def test_bad_inputs(K120):
         K120.cos_deg(1)  # not a multiple of 3 degrees
     with pytest.raises(ValueError):
         K120.cos_deg(3) + RealCyclotomicField(60).cos_deg(6)
+
+
+def test_field_degree_guard_and_hash():
+    from pwi_geom.field import MAX_DEGREE
+    with pytest.raises(ValueError, match="degree"):
+        field_for_angles("57.01")
+    K = RealCyclotomicField(120)
+    assert hash(K(1)) == hash(1) and K(1) == 1
+    assert {K(Fraction(1, 2)): 1}[K.cos_deg(60)] == 1
+
+
+def test_dickson_ladder_large_k():
+    K = RealCyclotomicField(360)
+    for k in (1, 7, 89, 179, 181, 359):
+        c = K.cos_turn(k)
+        assert math.isclose(float(c), math.cos(2 * math.pi * k / 360), abs_tol=1e-14)
+        assert ((2 * c) ** 2 - 2 - 2 * K.cos_turn(2 * k)).is_zero()

@@ -187,3 +187,13 @@ def test_random_protocol_cells_are_invariant(tz, tx, G, sense):
         pts = pts[pts[:, 1] < 0]
         back = forward(p, pts, c.period)
         assert np.all(c.contains(back))
+
+
+@pytest.mark.parametrize("angles,expect", [((90, 0), [(2, math.pi)] * 2), ((0, 0), [(1, 2 * math.pi)]),
+                                           ((60, 0), [(3, 2 * math.pi / 3)] * 3), ((0, 90), [(2, math.pi)] * 2)])
+def test_identity_actions_give_polygon_cells(angles, expect):
+    cs = find_cells(Protocol(*angles), max_period=4)
+    got = sorted((c.period, round(c.area_float, 12)) for c in cs)
+    assert got == sorted((p, round(a, 12)) for p, a in expect)
+    assert all(c.rotation_order == 1 and c.shape == "polygon" for c in cs)
+    assert coverage_upper(cs) < 1e-12

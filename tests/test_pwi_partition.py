@@ -100,20 +100,28 @@ def test_exact_points_on_cuts_and_vertices_have_one_owner():
     from pwi_geom import itinerary
     from pwi_geom.predicates import LazyVec
 
-    p = Protocol(57, 57)
+    for angles in [(57, 57), (90, 90), (90, 45), (60, 60)]:
+        _check_owners(Protocol(*angles))
+
+
+def _check_owners(p):
+    from pwi_geom import itinerary
+    from pwi_geom.predicates import LazyVec
+
     P = Partition(p)
     P.iterate(3)
-    pts = []
+    K = p.field
+    pts = [tuple(K(x) for x in q) for q in [(0, -1, 0), (1, -1, 0), (0, -1, 1), (1, -1, 1), (-1, -1, 1), (1, 0, 0)]]
     for a in P.atoms[::3]:
         for v in a.poly.vertices_exact():
             if v[1].sign() <= 0:
                 pts.append(v)
     owned = 0
     for v in pts:
-        lv = LazyVec.from_exact(v)
-        owners = [a for a in P.atoms if a.poly.contains(lv)]
-        assert len(owners) <= 1
-        if owners:
+        owner = P.locate(v)
+        if owner is not None:
             owned += 1
-            assert owners[0].word == itinerary(p, v, 3)
+            assert owner.word == itinerary(p, v, 3)
+        else:  # on a dropped lower-dimensional piece: no 2-D atom has its word
+            assert itinerary(p, v, 3) not in {a.word for a in P.atoms}
     assert owned > 0
