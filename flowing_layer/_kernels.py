@@ -415,18 +415,23 @@ def _bulk_fast(X, Y, R0sq, c, t, ct, st):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _bulk_one_transit(X, Y, R0sq, c, t, ct2, st2):
-    """Fast path: a bulk particle that makes exactly one layer transit and ends in the bulk.
+def _bulk_one_transit(X, Y, R0sq, eps, c, kap, t, ct2, st2):
+    """Fast paths for a bulk start (paper / conservative, |t| <= pi) that reaches the layer.
 
-    On the bulk circle (angle alpha, decreasing at unit rate), the transit jumps
-    alpha from -beta to +beta after the layer time Tl, so the end point is the
-    start rotated by the time ``t - sgn(t) Tl`` (``ct2``, ``st2`` are its cos and
-    sin, the same for every particle when Tl is) and then by ``2 beta`` against
-    the motion, with ``cos(2 beta)``, ``sin(2 beta)`` from ``a`` and
-    ``delta(a)`` (no trigonometric call).  The rotated point lies in the bulk
-    exactly when this is the true motion (the alternatives put it on the
-    circle above the interface).  Requires a start in the bulk that does not
-    stay in the bulk (the caller tried :func:`_bulk_fast` first).
+    * one transit, ending in the bulk: on the bulk circle (angle alpha,
+      decreasing at unit rate) the transit jumps alpha from -beta to +beta
+      after the layer time Tl, so the end point is the start rotated by the time
+      ``t - sgn(t) Tl`` (``ct2``, ``st2``: its cos and sin, the same for every
+      particle) and then by ``2 beta`` against the motion, with ``cos(2 beta)``,
+      ``sin(2 beta)`` from ``a`` and ``delta(a)`` (no trigonometric call).  The
+      rotated point lies in the bulk exactly when this is the true motion (the
+      alternatives put it on the circle above the interface);
+    * otherwise, for ``0 < t``: the particle ends in the layer if the time left
+      after reaching the entry point (one ``atan2``: the particle's angle plus
+      ``beta``) is shorter than Tl.
+
+    Requires a start in the bulk that does not stay in the bulk (the caller
+    tried :func:`_bulk_fast` first).  Returns (ok, X', Y').
     """
     if abs(t) > _PI:
         return False, X, Y
@@ -439,12 +444,15 @@ def _bulk_one_transit(X, Y, R0sq, c, t, ct2, st2):
         a2 = 0.0
     if a2 > R0sq:
         a2 = R0sq
-    da2 = c2 * (R0sq - a2)
+    sa2 = R0sq - a2
+    da2 = c2 * sa2
     rr = a2 + da2
     if rr <= 0.0:
         return False, X, Y
+    a = math.sqrt(a2)
+    da = c * math.sqrt(sa2)
     cb = (da2 - a2) / rr
-    sb = 2.0 * math.sqrt(a2 * da2) / rr
+    sb = 2.0 * a * da / rr
     if t < 0.0:
         sb = -sb
     Xr = X * ct2 + Y * st2
@@ -453,50 +461,37 @@ def _bulk_one_transit(X, Y, R0sq, c, t, ct2, st2):
     Yn = Yr * cb + Xr * sb
     if _in_bulk(Xn, Yn, R0sq, c):
         return True, Xn, Yn
-    return False, X, Y
+    if t <= 0.0 or eps <= 0.0:
+        return False, X, Y
+    s1 = math.atan2(X * da - Y * a, -Y * da - X * a)  # alpha0 + beta: time to the entry
+    if not (0.0 <= s1 <= t):
+        return False, X, Y
+    rem = t - s1
+    if rem * kap >= eps * _PI:
+        return False, X, Y
+    phi = rem * kap / eps
+    Xn = -a * math.cos(phi)
+    sn = R0sq - Xn * Xn
+    if sn < 0.0:
+        sn = 0.0
+    den = math.sqrt(sn) + a * math.sin(phi)
+    Yn = -c * sa2 / den if den > 0.0 else 0.0
+    return True, Xn, Yn
 
 
 @nb.njit(cache=True, error_model="numpy")
 def _one_event(X, Y, R0sq, eps, c, kap, t):
-    """Fast path (paper / conservative, 0 < t <= pi) with at most one interface crossing.
+    """Fast path (paper / conservative, 0 < t <= pi) for a start in the layer.
 
-    * bulk start, reaches the layer and ends there: the time to the entry
-      point is one ``atan2`` (angle addition of the particle's angle and
-      ``beta``), the layer phase follows;
-    * layer start, leaves the layer and ends in the bulk (or stays in the
-      layer): the exit time from the layer phase, then a bulk rotation from
-      the exit point ``(a, -delta(a))``.
-
-    Returns (ok, X', Y'); ``ok`` is False when neither applies.
+    The exit time follows from the layer phase; the particle either stays in
+    the layer or continues on its bulk circle from the exit point
+    ``(a, -delta(a))``.  Returns (ok, X', Y'); ``ok`` is False when it reaches
+    the layer again (or for other durations).
     """
     if not (0.0 < t <= _PI) or eps <= 0.0:
         return False, X, Y
-    Tl = eps * _PI / kap
     if _in_bulk(X, Y, R0sq, c):
-        c2 = c * c
-        r2 = X * X + Y * Y
-        a2 = (r2 - c2 * R0sq) / (1.0 - c2)
-        if a2 < 0.0:
-            a2 = 0.0
-        if a2 > R0sq:
-            a2 = R0sq
-        sa2 = R0sq - a2
-        a = math.sqrt(a2)
-        da = c * math.sqrt(sa2)
-        s1 = math.atan2(X * da - Y * a, -Y * da - X * a)  # alpha0 + beta: time to the entry
-        if not (0.0 <= s1 <= t):
-            return False, X, Y
-        rem = t - s1
-        if rem >= Tl:
-            return False, X, Y
-        phi = rem * kap / eps
-        Xn = -a * math.cos(phi)
-        sn = R0sq - Xn * Xn
-        if sn < 0.0:
-            sn = 0.0
-        den = math.sqrt(sn) + a * math.sin(phi)
-        Yn = -c * sa2 / den if den > 0.0 else 0.0
-        return True, Xn, Yn
+        return False, X, Y
     sX = R0sq - X * X
     if sX < 0.0:
         sX = 0.0
@@ -539,9 +534,9 @@ def _act(px, py, pz, Dx, Dz, ax, az, eps, iface, t, ct, st, ct2, st2, glx, glw):
     c = eps / math.sqrt(1.0 + eps * eps) if iface == BALANCED else eps
     ok, Xn, Yn = _bulk_fast(X, py, R0sq, c, t, ct, st)
     if not ok and iface != BALANCED and eps > 0.0:
-        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, c, t, ct2, st2)
+        kap = 1.0 - eps * eps if iface == CONSERVATIVE else 1.0
+        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, eps, c, kap, t, ct2, st2)
         if not ok:
-            kap = 1.0 - eps * eps if iface == CONSERVATIVE else 1.0
             ok, Xn, Yn = _one_event(X, py, R0sq, eps, c, kap, t)
     if not ok:
         if iface == PAPER:
