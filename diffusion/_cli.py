@@ -51,6 +51,9 @@ def register(subparsers) -> None:
     t.add_argument("--units", choices=["mm", "R"], default="mm", help="units of the positions (default mm)")
     t.add_argument("--shell", type=float, default=0.9,
                    help="radius (units of R) a bottom-view point is lifted onto (default 0.9)")
+    t.add_argument("--beyond-shell", choices=["error", "rim"], default="error",
+                   help="bottom view: a point outside the shell's horizontal radius is an error "
+                        "(default) or placed on the rim y = 0 (counted in the output)")
     t.add_argument("--max-period", type=int, default=4)
     t.add_argument("--min-area", type=float, default=0.01)
     t.add_argument("--compare", type=int, default=0, metavar="N",
@@ -153,12 +156,13 @@ def run_track(args) -> int:
 
     prot = _protocol(args)
     _check_out(args.plot)
-    tr = read_track(args.file, units=args.units, radius_mm=args.radius_mm, shell=args.shell)
+    tr = read_track(args.file, units=args.units, radius_mm=args.radius_mm, shell=args.shell,
+                    beyond_shell=args.beyond_shell)
     stats, labels, rs = track_statistics(tr, prot, args.eps, max_period=args.max_period,
                                          min_area=args.min_area)
     summ = stats.summary("all")
     out = {"file": args.file, "protocol": prot.to_dict(), "eps": args.eps, "view": tr.view,
-           "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]),
+           "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
            "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size": d["size"] * args.shell}
                        for s, d in zip(summ, rs.describe())],
@@ -181,7 +185,8 @@ def run_track(args) -> int:
     if args.json:
         print(json.dumps(_json_clean(out), indent=1))
         return 0
-    print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {prot!r}, eps = {args.eps}")
+    print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {prot!r}, eps = {args.eps}"
+          + (f" ({tr.n_on_rim} points beyond the shell placed on the rim)" if tr.n_on_rim else ""))
     for s in out["islands"]:
         print(f"  {s['name']} (period {s['period']}): {s['time_in']} iterations in {s['visits']} visits "
               f"(mean {s['mean_per_visit']:.3g} per visit)")

@@ -13,7 +13,10 @@ case-insensitive; others are ignored):
 A bottom-view point is lifted onto the tracer's shell of radius ``shell``
 (default 0.9, where the paper's tracer rides): ``y = -sqrt(shell^2 - x^2 -
 z^2)``.  Points whose horizontal radius exceeds ``shell`` are an error (they
-are not silently moved); pass a larger ``shell`` or 3-D positions.
+are not silently moved); pass a larger ``shell``, 3-D positions, or
+``beyond_shell="rim"`` to place them on the free surface (``y = 0``) at their
+measured horizontal position -- the number so placed is reported
+(``Track.n_on_rim``).
 
 Examples
 --------
@@ -52,6 +55,7 @@ class Track:
     positions: np.ndarray
     view: str
     source: str
+    n_on_rim: int = 0
 
     @property
     def n_iter(self) -> int:
@@ -64,7 +68,8 @@ def _num(x, name):
     return float(x)
 
 
-def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: float = 0.9) -> Track:
+def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: float = 0.9,
+               beyond_shell: str = "error") -> Track:
     """Read and validate a track CSV (file name, path or text stream).
 
     Parameters
@@ -75,6 +80,9 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         Tumbler radius in mm (``units="mm"``), > 0.
     shell : float
         Radius (units of R) of the shell a bottom-view point is lifted onto, in (0, 1].
+    beyond_shell : {"error", "rim"}
+        Bottom view: what to do with a point whose horizontal radius exceeds
+        ``shell`` (but not 1): raise, or place it on the rim ``y = 0``.
 
     Raises
     ------
@@ -83,6 +91,8 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         tumbler (or the shell, for the bottom view), iterations not
         consecutive increasing integers, fewer than one row.
     """
+    if beyond_shell not in ("error", "rim"):
+        raise ValueError(f"beyond_shell must be 'error' or 'rim', got {beyond_shell!r}")
     if units not in ("mm", "R"):
         raise ValueError(f"units must be 'mm' or 'R', got {units!r}")
     radius_mm = _num(radius_mm, "radius_mm")
@@ -174,12 +184,19 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
             i = int(np.argmax(rho > 1 + _TOL))
             raise ValueError(f"{where}, line {i + 2}: position outside the tumbler (horizontal radius "
                              f"{rho[i]:.4g} R > 1)")
-        if np.any(rho > shell + _TOL):
-            i = int(np.argmax(rho > shell + _TOL))
+        beyond = rho > shell + _TOL
+        if np.any(beyond) and beyond_shell == "error":
+            i = int(np.argmax(beyond))
             raise ValueError(f"{where}, line {i + 2}: horizontal radius {rho[i]:.4g} R exceeds the "
-                             f"tracer shell {shell} R; pass a larger shell or 3-D positions")
+                             f"tracer shell {shell} R; pass a larger shell, 3-D positions or "
+                             "beyond_shell='rim'")
         y = -np.sqrt(np.maximum(shell * shell - rho * rho, 0.0))
+        y[beyond] = 0.0
         pos = np.column_stack([a[:, 0], y, a[:, 1]])
+        if np.any(np.linalg.norm(pos, axis=1) == 0):
+            raise ValueError(f"{where}, line {int(np.argmax(np.linalg.norm(pos, axis=1) == 0)) + 2}: "
+                             "position at the centre (no direction)")
+        return Track(it, pos, view, name, int(beyond.sum()))
     return Track(it, pos, view, name)
 
 

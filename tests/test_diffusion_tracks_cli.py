@@ -75,6 +75,17 @@ def test_malformed_tracks(tmp_path, text, msg):
         read_track(_write(tmp_path, text))
 
 
+def test_beyond_shell_rim_is_explicit_and_counted():
+    text = "iteration,x,z\n0,66,0\n1,0,10\n"
+    with pytest.raises(ValueError, match="beyond_shell"):
+        read_track(io.StringIO(text))
+    tr = read_track(io.StringIO(text), beyond_shell="rim")
+    assert tr.n_on_rim == 1 and tr.positions[0].tolist() == [66 / 70, 0.0, 0.0]
+    assert tr.positions[1, 1] < 0
+    with pytest.raises(ValueError, match="beyond_shell"):
+        read_track(io.StringIO(text), beyond_shell="clip")
+
+
 def test_read_track_parameters():
     with pytest.raises(ValueError, match="units"):
         read_track(io.StringIO("iteration,x,z\n0,0,0\n"), units="cm")
