@@ -83,7 +83,7 @@ def main(quick: bool = False):
     ref = None
     for w in (1, 2):
         with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                                      dashboard_address=None) as cl, distributed.Client(cl) as c:
+                                      dashboard_address=":0") as cl, distributed.Client(cl) as c:
             c.run(lambda: __import__("diffusion"))  # import + load cached kernels
             run_study(p, 0.0, n_tracers=200, n_iter=10, seed=0, executor=c, progress=False)
             t = time.perf_counter()

@@ -56,7 +56,7 @@ def test_chunks_and_executors_give_identical_results(reference):
 def test_dask_local_cluster(reference):
     distributed = pytest.importorskip("distributed")
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
-                                  dashboard_address=None) as cluster, distributed.Client(cluster) as client:
+                                  dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         ex = as_executor(client)
         assert isinstance(ex, cf.Executor)
         r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=client, chunk_size=16,
@@ -246,7 +246,7 @@ def test_cli_scheduler_option(capsys):
     args = ["residence", "57", "57", "--eps", "0", "--tracers", "30", "--iterations", "40", "--seed", "2",
             "--json"]
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False, protocol="tcp",
-                                  dashboard_address=None) as cluster:
+                                  dashboard_address=":0") as cluster:
         assert main(args + ["--scheduler", cluster.scheduler_address]) == 0
         remote = json.loads(capsys.readouterr().out)
     assert main(args + ["--workers", "1"]) == 0
