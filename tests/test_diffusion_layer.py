@@ -146,3 +146,12 @@ def test_own_layer_test_equals_flowing_layer(interface, prot):
     m = StochasticModel(prot, 0.2, interface=interface)
     for a in "UW":
         assert np.array_equal(m.in_layer(x, a), fl.in_layer(x, prot, a, 0.2, interface=interface))
+
+
+def test_finite_eps_process_pool_is_identical():
+    isl = [DiscRegion([0.6, -0.2, 0.64], 0.2, 3, 0), DiscRegion([0.17, -0.87, -0.17], 0.2, 3, 0)]
+    kw = dict(n_tracers=16, n_iter=6, seed=3, chunk_size=4, progress=False, where="everywhere")
+    a = run_study(P, EPS, isl, executor=SequentialExecutor(), **kw)
+    b = run_study(P, EPS, isl, workers=2, **kw)
+    assert np.array_equal(a.positions, b.positions) and np.array_equal(a.passes, b.passes)
+    assert np.array_equal(a.stats.transitions, b.stats.transitions)
