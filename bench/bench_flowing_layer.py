@@ -97,6 +97,7 @@ def rate(fn, work, repeat=3):
 def main(argv=None):
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="smaller sizes")
+    ap.add_argument("--figures", metavar="DIR", help="also write the paper-like figures into DIR")
     args = ap.parse_args(argv)
 
     import numba
@@ -181,7 +182,40 @@ def main(argv=None):
     tb = time.perf_counter() - t
     print(f"   eps continuation (57, 57), 5 eps values: {tb:.2f} s; vanishing brackets "
           f"{[b['vanish_bracket'] for b in br]}")
+    if args.figures:
+        figures(args.figures)
     return 0
+
+
+def figures(outdir):
+    """Sections with island boundaries and PWI cells (Figs. 2c, 3b, 4c) and Fig. 5."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from pwi_geom import Protocol
+    import flowing_layer as fl
+    from flowing_layer.plotting import plot_eps_continuation, plot_section_figure, save_figure
+
+    os.makedirs(outdir, exist_ok=True)
+    for tz, tx in ((57, 57), (90, 90), (45, 45)):
+        p = Protocol(tz, tx)
+        sec = fl.poincare_section(p, 0.15, progress=False)
+        isl = [i for i in fl.find_islands(p, 0.15, max_period=4) if i.kind == "elliptic"]
+        path = os.path.join(outdir, f"section_{tz}_{tx}_eps0.15.png")
+        plot_section_figure(sec, path, cells=True, islands=isl)
+        print(f"   wrote {path} ({len(isl)} elliptic islands)")
+    fig, axs = plt.subplots(1, 3, figsize=(13, 4))
+    eps = [0.0, 0.025, 0.05, 0.075, 0.1, 0.125, 0.15, 0.175, 0.2]
+    for ax, (tz, tx) in zip(axs, ((57, 57), (90, 90), (45, 45))):
+        br = fl.continue_islands(Protocol(tz, tx), eps, max_period=3)
+        plot_eps_continuation(br, ax)
+        ax.set_title(f"({tz}, {tx}): island radius (rad) on |p| = 0.9", fontsize=9)
+    fig.tight_layout()
+    path = os.path.join(outdir, "eps_continuation.png")
+    save_figure(fig, path)
+    print(f"   wrote {path}")
 
 
 if __name__ == "__main__":

@@ -66,22 +66,25 @@ def _small_circle(c, rho, scale, n=120):
 
 def _draw_cells(ax, cells, scale):
     for cell in cells:
-        rho = getattr(cell, "radius_float", None)
         c = getattr(cell, "center_float", None)
         if c is None:
             continue
-        if rho is not None:
+        bf = getattr(cell, "boundary_float", None)
+        rho = getattr(cell, "radius_float", None)
+        if callable(bf):
+            pts = scale * np.asarray(bf(256), float)
+        elif rho is not None:
             pts = _small_circle(c, rho, scale)
-            ax.plot(pts[:, 0], pts[:, 2], color="k", lw=0.6, ls="--")
         else:
             verts = getattr(cell, "vertices_float", None)
-            if verts is not None:
-                v = scale * np.asarray(verts, float)
-                v = np.vstack([v, v[:1]])
-                ax.plot(v[:, 0], v[:, 2], color="k", lw=0.6, ls="--")
-            else:
+            verts = verts() if callable(verts) else verts
+            if verts is None or len(verts) == 0:
                 cc = scale * np.asarray(c, float)
                 ax.plot(cc[0], cc[2], "k+", ms=5)
+                continue
+            pts = scale * np.vstack([np.asarray(verts, float), np.asarray(verts, float)[:1]])
+        pts = np.where((pts[:, 1] <= 1e-12)[:, None], pts, np.nan)  # the part in the bed
+        ax.plot(pts[:, 0], pts[:, 2], color="k", lw=0.6, ls="--")
 
 
 def _stroboscopic_split(section, iters):

@@ -119,3 +119,6 @@ def test_plots(tmp_path):
     assert out.stat().st_size > 1000
     with pytest.raises(ValueError, match="view"):
         plot_section(sec, view="top")
+    # polygon cells (the quarters of (90, 90)) in the overlay
+    sec90 = fl.poincare_section(Protocol(90, 90), 0.1, tracers=20, iterations=10)
+    plot_section(sec90, cells=True)
