@@ -558,6 +558,7 @@ def _make_seq_kernel(parallel):
 
     @nb.njit(parallel=parallel, cache=True, error_model="numpy")
     def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw, store0):
+        j0 = 1 if store0 else 0
         n = pts.shape[0]
         m = dur.shape[0]
         cdur = np.cos(dur)
@@ -575,7 +576,7 @@ def _make_seq_kernel(parallel):
                 out[0, i, 0] = px
                 out[0, i, 1] = py
                 out[0, i, 2] = pz
-            j = 1
+            j = j0
             cnt = 0
             for kk in range(m):
                 px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
@@ -601,10 +602,11 @@ def seq_kernel(parallel: bool):
 
 
 def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
-    """Apply the action sequence; returns out of shape (m // stride + 1, n, 3).
+    """Apply the action sequence.
 
-    ``out[0]`` holds the input only when ``stride`` is given (otherwise only
-    ``out[-1]``, the result, is meaningful).
+    With ``stride`` given: returns (m // stride + 1, n, 3), ``out[0]`` the
+    input and ``out[j]`` the positions after ``j * stride`` actions.  Without:
+    returns (1, n, 3) holding the result only (``out[-1]``).
     """
     pts = np.ascontiguousarray(pts, dtype=np.float64)
     frames = np.ascontiguousarray(frames, dtype=np.float64)
@@ -614,7 +616,7 @@ def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
     if stride is None or stride <= 0:
         stride = max(m, 1)
     nrec = m // stride
-    out = np.empty((nrec + 1, pts.shape[0], 3))
+    out = np.empty((nrec + (1 if store0 or m == 0 else 0), pts.shape[0], 3))
     if parallel is None:
         parallel = pts.shape[0] * max(m, 1) >= 200_000
     # out[0] (the input) is only filled when records are asked for (stride given)
