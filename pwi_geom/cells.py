@@ -44,7 +44,7 @@ from fractions import Fraction
 import numpy as np
 from flint import arb
 
-from .field import _Precision
+from .field import _Precision, _euler_phi
 from .partition import Partition, _exact_mul
 from .polygon import SphericalPolygon
 from .predicates import LazyVec, exact_cross, exact_dot, exact_sign
@@ -239,19 +239,6 @@ class Cell:
         }
 
 
-def _totient(n):
-    result, m, p = n, n, 2
-    while p * p <= m:
-        if m % p == 0:
-            while m % p == 0:
-                m //= p
-            result -= result // p
-        p += 1
-    if m > 1:
-        result -= result // m
-    return result
-
-
 @lru_cache(maxsize=None)
 def _possible_orders(N, degree):
     """Orders ``m`` a rotation with cosine in ``Q(cos 2pi/N)`` can have.
@@ -264,7 +251,7 @@ def _possible_orders(N, degree):
     cands = {d for d in range(1, 2 * N + 1) if (2 * N) % d == 0} | {3, 4, 6}
     out = []
     for m in sorted(cands):
-        d = 1 if m <= 2 else _totient(m) // 2
+        d = 1 if m <= 2 else _euler_phi(m) // 2
         if degree % d == 0:
             out.append(m)
     return tuple(out)
