@@ -25,6 +25,8 @@ import math
 from functools import lru_cache
 
 import numba
+
+from pwi_geom._numba_util import njit_variant
 import numpy as np
 
 from ._rng import _normal_pair
@@ -189,7 +191,7 @@ def make_advance_pwi(parallel: bool = False):
     map, in place.  ``parallel`` uses ``prange`` over tracers (identical
     results: tracers are independent).
     """
-    return numba.njit(parallel=parallel, nogil=True, cache=True)(_advance_pwi_impl)
+    return njit_variant(_advance_pwi_impl, parallel=parallel, nogil=True, cache=True)
 
 
 def _kick_rows_impl(pos, mask, keys, ctrs, passes, rms, mode):
@@ -207,7 +209,7 @@ def _kick_rows_impl(pos, mask, keys, ctrs, passes, rms, mode):
 @lru_cache(maxsize=None)
 def make_kick_rows(parallel: bool = False):
     """Kernel ``kick(pos, mask, keys, ctrs, passes, rms, mode)``: kick the masked rows."""
-    return numba.njit(parallel=parallel, nogil=True, cache=True)(_kick_rows_impl)
+    return njit_variant(_kick_rows_impl, parallel=parallel, nogil=True, cache=True)
 
 
 def _classify_discs_impl(pos, centers, cosr, out):
@@ -219,7 +221,7 @@ def _classify_discs_impl(pos, centers, cosr, out):
 @lru_cache(maxsize=None)
 def make_classify_discs(parallel: bool = False):
     """Kernel ``classify(pos, centers, cos_radius, out)``: first disc containing each direction."""
-    return numba.njit(parallel=parallel, nogil=True, cache=True)(_classify_discs_impl)
+    return njit_variant(_classify_discs_impl, parallel=parallel, nogil=True, cache=True)
 
 
 # -- sojourn bookkeeping ----------------------------------------------------

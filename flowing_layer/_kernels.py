@@ -38,6 +38,8 @@ from __future__ import annotations
 import math
 
 import numba as nb
+
+from pwi_geom._numba_util import njit_variant
 import numpy as np
 
 PAPER = 0
@@ -556,7 +558,6 @@ def _make_seq_kernel(parallel):
     ``out[j]`` (``out[0]`` holds the input).
     """
 
-    @nb.njit(parallel=parallel, cache=True, error_model="numpy")
     def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw, store0):
         j0 = 1 if store0 else 0
         n = pts.shape[0]
@@ -589,7 +590,7 @@ def _make_seq_kernel(parallel):
                     out[j, i, 1] = py
                     out[j, i, 2] = pz
                     j += 1
-    return kernel
+    return njit_variant(kernel, parallel=parallel, cache=True, error_model="numpy")
 
 
 _SEQ = {}
@@ -657,7 +658,6 @@ def _vel(X, Y, R0sq, eps, c, kap):
 
 
 def _make_ref_kernel(parallel):
-    @nb.njit(parallel=parallel, cache=True, error_model="numpy")
     def kernel(pts, frames, dur, eps, c, kap, dt, out):
         n = pts.shape[0]
         m = dur.shape[0]
@@ -699,7 +699,7 @@ def _make_ref_kernel(parallel):
             out[i, 0] = px
             out[i, 1] = py
             out[i, 2] = pz
-    return kernel
+    return njit_variant(kernel, parallel=parallel, cache=True, error_model="numpy")
 
 
 _REF = {}

@@ -12,7 +12,8 @@ import numpy as np
 def make_forward_kernel(parallel: bool = True):
     import numba
 
-    @numba.njit(parallel=parallel, cache=True, fastmath=False)
+    from ._numba_util import njit_variant
+
     def kernel(pts, n, cuts, mats, ident):
         out = np.empty_like(pts)
         for i in numba.prange(pts.shape[0]):
@@ -31,7 +32,7 @@ def make_forward_kernel(parallel: bool = True):
             out[i, 0], out[i, 1], out[i, 2] = x0, x1, x2
         return out
 
-    return kernel
+    return njit_variant(kernel, parallel=parallel, cache=True, fastmath=False)
 
 
 def forward_arrays(protocol):
