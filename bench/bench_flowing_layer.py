@@ -150,6 +150,12 @@ def main(argv=None):
           f"CPU time {res[('map', 2)][1] / rc_ref:.4g}  (target >= 1000)")
     print(f"   closed form, 2 threads: {res[2][0]:.4g} / s wall (target >= 2e7); "
           f"{res[2][1]:.4g} per CPU-second")
+    print(f"RESULT fl_closed_form_2threads_throughput {res[2][0]:.4g} particle-actions/s")
+    print(f"RESULT fl_closed_form_1thread_throughput {res[1][0]:.4g} particle-actions/s")
+    print(f"RESULT fl_map_2threads_throughput {res[('map', 2)][0]:.4g} particle-actions/s")
+    print(f"RESULT fl_reference_2threads_throughput {r_ref:.4g} particle-actions/s")
+    print(f"RESULT fl_closed_form_vs_reference_speedup {res[2][0] / r_ref:.4g} ratio")
+    print(f"RESULT fl_map_vs_reference_speedup {res[('map', 2)][0] / r_ref:.4g} ratio")
 
     print("\n   accuracy against a converged adaptive reference (DOP853 + interface events, "
           f"{n_conv} points)")
@@ -159,6 +165,8 @@ def main(argv=None):
     e_cf = np.abs(fl.flow(xc, P, "U", eps, th) - conv).max()
     e_ref = np.abs(fl.reference_flow(xc, P, "U", eps, th) - conv).max()
     cross = fl.in_layer(xc, P, "U", eps) != fl.in_layer(conv, P, "U", eps)
+    print(f"RESULT fl_closed_form_max_error {e_cf:.3g} R")
+    print(f"RESULT fl_reference_max_error {e_ref:.3g} R")
     print(f"   max error closed form: {e_cf:.3g}   reference integrator (paper's dt): {e_ref:.3g}   "
           f"({cross.sum()} of {n_conv} points cross the interface; scipy took {tc:.1f} s)")
 
@@ -168,12 +176,14 @@ def main(argv=None):
     t = time.perf_counter()
     sec = fl.poincare_section(P, eps, tracers=1000, iterations=500, progress=False)
     ts = time.perf_counter() - t
+    print(f"RESULT fl_paper_section_seconds {ts:.3g} s")
     print(f"   paper's section (2 x 1000 tracers, 500 iterations): {ts:.2f} s  "
           f"({sec.blue.nbytes + sec.red.nbytes} bytes of float32)")
     t = time.perf_counter()
     isl = fl.find_islands(P, eps, max_period=4)
     ti = time.perf_counter() - t
     ell = [i for i in isl if i.kind == "elliptic"]
+    print(f"RESULT fl_island_search_5757_eps015_seconds {ti:.3g} s")
     print(f"   island search (57, 57) eps 0.15, max_period 4, default resolution: {ti:.2f} s; "
           f"{len(isl)} periodic points, {len(ell)} elliptic, areas "
           f"{sorted(round(i.area, 4) for i in ell)} sr")
