@@ -257,6 +257,22 @@ def _possible_orders(N, degree):
     return tuple(out)
 
 
+def rotation_axis(R):
+    """Exact axis of a rotation matrix (rows of field elements).
+
+    Returns ``(kind, v)``: ``("identity", None)``; ``("halfturn", v)`` with
+    ``v`` a nonzero column of ``R + I = 2 a a^T``; or ``("generic", w)`` with
+    ``w = 2 sin(phi) a`` the skew part, for the rotation by ``phi`` about ``a``.
+    """
+    w = (R[2][1] - R[1][2], R[0][2] - R[2][0], R[1][0] - R[0][1])
+    if not all(x.is_zero() for x in w):
+        return "generic", w
+    if _is_identity(R):
+        return "identity", None
+    cols = [tuple(R[i][j] + (1 if i == j else 0) for i in range(3)) for j in range(3)]
+    return "halfturn", next(col for col in cols if not all(x.is_zero() for x in col))
+
+
 def _mat_pow(R, m, I):
     out, base = I, R
     while m:
@@ -367,17 +383,9 @@ class CellSearch:
         K = self.protocol.field
         R = self.partition.exact_rotation(at)
         I = self.partition.exact_rotations.identity
+        kind, c = rotation_axis(R)
         w = (R[2][1] - R[1][2], R[0][2] - R[2][0], R[1][0] - R[0][1])
-        identity = False
-        if all(x.is_zero() for x in w):
-            if _is_identity(R):
-                identity = True
-                c = None
-            else:  # half-turn: R + I = 2 a a^T
-                cols = [tuple(R[i][j] + (1 if i == j else 0) for i in range(3)) for j in range(3)]
-                c = next(col for col in cols if not all(x.is_zero() for x in col))
-        else:
-            c = w
+        identity = kind == "identity"
         if identity:
             # f^p is the identity on the atom: any interior point serves as centre
             E = [m.exact for m in at.poly.edges]

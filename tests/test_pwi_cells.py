@@ -197,3 +197,29 @@ def test_identity_actions_give_polygon_cells(angles, expect):
     assert got == sorted((p, round(a, 12)) for p, a in expect)
     assert all(c.rotation_order == 1 and c.shape == "polygon" for c in cs)
     assert coverage_upper(cs) < 1e-12
+
+
+def test_rotation_axis_kinds_and_orders():
+    """The half-turn and finite-order branches on matrices built exactly."""
+    from pwi_geom.cells import _possible_orders, rotation_axis
+    from pwi_geom.field import RealCyclotomicField
+    from pwi_geom.partition import _exact_mul
+
+    K = RealCyclotomicField(4)
+    a = (K(1), K(-1), K(1))  # axis (1,-1,1)/sqrt 3: R = (2/3) a a^T - I is rational
+    H = tuple(tuple(K(Fraction(2, 3)) * a[i] * a[j] - (1 if i == j else 0) for j in range(3)) for i in range(3))
+    kind, v = rotation_axis(H)
+    assert kind == "halfturn"
+    assert all((v[i] * a[(i + 1) % 3] - v[(i + 1) % 3] * a[i]).is_zero() for i in range(3))  # v parallel to a
+    I = tuple(tuple(K(1 if i == j else 0) for j in range(3)) for i in range(3))
+    assert rotation_axis(I) == ("identity", None)
+    assert rotation_axis(_exact_mul(H, H))[0] == "identity"
+    # a rotation by 120 degrees about (1,1,1): cyclic permutation, order 3
+    P = tuple(tuple(K(1 if j == (i + 2) % 3 else 0) for j in range(3)) for i in range(3))
+    kind, w = rotation_axis(P)
+    assert kind == "generic" and len({float(x) for x in w}) == 1
+    s = CellSearch(Protocol(90, 90), max_period=1)
+    assert s._finite_order(P, I, (P[0][0] + P[1][1] + P[2][2] - 1) / 2, 1, w)[0] == 3
+    # orders possible in Q(cos 2pi/120): include 3, 5, 8, 24 but not 7 or 9
+    orders = _possible_orders(120, 16)
+    assert {3, 5, 8, 24, 120} <= set(orders) and not {7, 9, 11} & set(orders)
