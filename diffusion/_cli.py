@@ -5,6 +5,8 @@ from __future__ import annotations
 import argparse
 import sys
 
+from pwi_geom._cli_common import protocol_from_args
+
 
 def register(subparsers) -> None:
     p = subparsers.add_parser(
@@ -33,6 +35,8 @@ def register(subparsers) -> None:
     p.add_argument("--max-period", type=int, default=4, help="largest island period (default 4)")
     p.add_argument("--min-area", type=float, default=0.01, help="smallest island area in sr (default 0.01)")
     p.add_argument("--axis-angle", default="90", help="angle of the second axis from z (degrees, default 90)")
+    p.add_argument("--sense", choices=("paper", "right"), default="paper",
+                   help="rotation senses: 'paper' (MODEL.md) or 'right' (both right-handed)")
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", default=None, metavar="FILE", help="write the residence-time distributions")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -54,6 +58,8 @@ def register(subparsers) -> None:
     t.add_argument("--beyond-shell", choices=["error", "rim"], default="error",
                    help="bottom view: a point outside the shell's horizontal radius is an error "
                         "(default) or placed on the rim y = 0 (counted in the output)")
+    t.add_argument("--axis-angle", default="90", help="angle of the second axis from z (degrees, default 90)")
+    t.add_argument("--sense", choices=("paper", "right"), default="paper", help="rotation senses")
     t.add_argument("--max-period", type=int, default=4)
     t.add_argument("--min-area", type=float, default=0.01)
     t.add_argument("--compare", type=int, default=0, metavar="N",
@@ -67,9 +73,7 @@ def register(subparsers) -> None:
 
 
 def _protocol(args):
-    from pwi_geom import Protocol
-
-    return Protocol(args.theta_z, args.theta_x, axis_angle=getattr(args, "axis_angle", 90))
+    return protocol_from_args(args)
 
 
 def _check_out(path):

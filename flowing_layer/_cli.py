@@ -8,38 +8,14 @@ import math
 import sys
 
 
+from pwi_geom._cli_common import add_protocol_args, parse_float as _float, parse_int as _int, protocol_from_args
+
+
 def _protocol_args(p):
-    p.add_argument("theta_z", metavar="THETA_Z", help="U angle in degrees (57, 57.5, 115/2)")
-    p.add_argument("theta_x", metavar="THETA_X", help="W angle in degrees")
-    p.add_argument("--axis-angle", default="90", metavar="G",
-                   help="angle of the second axis (sin G, 0, cos G) from z, degrees (default 90)")
-    p.add_argument("--sense", choices=("paper", "right"), default="paper", help="rotation senses")
+    add_protocol_args(p)
     p.add_argument("--eps", required=True, metavar="E", help="layer thickness, 0 <= E < 0.5")
     p.add_argument("--interface", choices=("paper", "balanced", "conservative"), default="paper",
                    help="layer interface variant (default: the paper's)")
-
-
-def _float(s, name, lo, hi, *, lo_open=False, hi_open=True):
-    try:
-        v = float(s)
-    except (TypeError, ValueError):
-        v = float("nan")
-    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        lb = "(" if lo_open else "["
-        rb = ")" if hi_open else "]"
-        raise ValueError(f"{name} must be a number in {lb}{lo}, {hi}{rb}, got {s!r}")
-    return v
-
-
-def _int(s, name, lo, hi):
-    try:
-        v = int(s)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {s!r}") from None
-    if not lo <= v <= hi:
-        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v}")
-    return v
 
 
 def register(sub):
@@ -72,9 +48,7 @@ def register(sub):
 
 
 def _protocol(args):
-    from pwi_geom import Protocol
-
-    return Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
+    return protocol_from_args(args)
 
 
 def run_section(args) -> int:

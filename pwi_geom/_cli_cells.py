@@ -8,25 +8,8 @@ import math
 import sys
 
 
-def _protocol_args(p):
-    p.add_argument("theta_z", metavar="THETA_Z", help="U angle in degrees (57, 57.5, 115/2)")
-    p.add_argument("theta_x", metavar="THETA_X", help="W angle in degrees")
-    p.add_argument("--axis-angle", default="90", metavar="G",
-                   help="angle of the second axis (sin G, 0, cos G) from z, degrees, 0 < G < 180 (default 90)")
-    p.add_argument("--sense", choices=("paper", "right"), default="paper",
-                   help="rotation senses: 'paper' (MODEL.md) or 'right' (both right-handed)")
-
-
-def _positive_int(name, lo=1, hi=10 ** 6):
-    def conv(s):
-        try:
-            v = int(s)
-        except ValueError:
-            raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {s!r}") from None
-        if not lo <= v <= hi:
-            raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v}")
-        return v
-    return conv
+from ._cli_common import add_protocol_args as _protocol_args
+from ._cli_common import parse_float, parse_int, protocol_from_args
 
 
 def register(sub):
@@ -59,25 +42,14 @@ def register(sub):
     q.set_defaults(func=run_pwi)
 
 
-def _float_arg(s, name, lo, hi):
-    try:
-        v = float(s)
-    except ValueError:
-        raise ValueError(f"{name} must be a number in [{lo}, {hi}), got {s!r}") from None
-    if not math.isfinite(v) or not lo <= v < hi:
-        raise ValueError(f"{name} must be a number in [{lo}, {hi}), got {s}")
-    return v
-
-
 def run_cells(args) -> int:
-    from . import Protocol
     from .cells import CellSearch, coverage_upper
     from .predicates import predicate_stats
 
-    proto = Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
-    P = _positive_int("--max-period", 1, 100000)(args.max_period)
-    A = _float_arg(args.min_area, "--min-area", 0.0, 2 * math.pi)
-    N = _positive_int("--iterations", 0, 100000)(args.iterations)
+    proto = protocol_from_args(args)
+    P = parse_int(args.max_period, "--max-period", 1, 100000)
+    A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
+    N = parse_int(args.iterations, "--iterations", 0, 100000)
     search = CellSearch(proto, max_period=P, min_area=A)
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
@@ -119,12 +91,11 @@ def run_cells(args) -> int:
 
 
 def run_pwi(args) -> int:
-    from . import Protocol
     from .exceptional import exceptional_set
     from .plotting import figure_exceptional
 
-    proto = Protocol(args.theta_z, args.theta_x, axis_angle=args.axis_angle, sense=args.sense)
-    N = _positive_int("--iterations", 0, 100000)(args.iterations)
+    proto = protocol_from_args(args)
+    N = parse_int(args.iterations, "--iterations", 0, 100000)
     cells = None
     if args.cells:
         from .cells import find_cells
@@ -133,7 +104,7 @@ def run_pwi(args) -> int:
         from .exceptional import exceptional_points
         from .plotting import figure_exceptional_points
 
-        S = _positive_int("--seeds", 1, 10 ** 7)(args.seeds)
+        S = parse_int(args.seeds, "--seeds", 1, 10 ** 7)
         ex = exceptional_points(proto, max(N, 1), S)
         figure_exceptional_points(proto, ex, args.plot, cells=cells)
         print(f"{S} blue and {S} red tracers, {N} iterations; figure written to {args.plot}")
