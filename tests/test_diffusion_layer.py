@@ -4,9 +4,7 @@ import numpy as np
 import pytest
 from scipy import stats
 
-fl = pytest.importorskip("flowing_layer")
-if not hasattr(fl, "flow") or not hasattr(fl, "in_layer"):
-    pytest.skip("flowing_layer.flow / in_layer not available", allow_module_level=True)
+import flowing_layer as fl
 
 from pwi_geom import Protocol
 
@@ -108,7 +106,6 @@ def test_successors_from_member_attribute():
 
 def test_study_with_flowing_layer_islands():
     """The default eps > 0 provider: elliptic islands of flowing_layer.find_islands."""
-    pytest.importorskip("flowing_layer.islands")
     from diffusion import default_regions, virtual_experiment
 
     p = Protocol(90, 90)
@@ -126,7 +123,6 @@ def test_study_with_flowing_layer_islands():
 
 
 def test_cli_residence_finite_eps(capsys):
-    pytest.importorskip("flowing_layer.islands")
     import json
 
     from pwi_geom._cli import main

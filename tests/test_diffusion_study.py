@@ -54,7 +54,7 @@ def test_chunks_and_executors_give_identical_results(reference):
 
 
 def test_dask_local_cluster(reference):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         ex = as_executor(client)
@@ -240,7 +240,7 @@ def test_fused_kernel_equals_step_by_step():
 
 
 def test_cli_scheduler_option(capsys):
-    distributed = pytest.importorskip("distributed")
+    import distributed
     from pwi_geom._cli import main
 
     args = ["residence", "57", "57", "--eps", "0", "--tracers", "30", "--iterations", "40", "--seed", "2",

@@ -20,9 +20,8 @@ SIM = R._missing(R.SIM_NEEDS)
 
 
 def test_fl_seeds_on_layer_boundary():
-    fl = pytest.importorskip("flowing_layer")
-    if FL:
-        pytest.skip(FL)
+    import flowing_layer as fl
+    assert not FL, FL
     for eps in (0.05, 0.15, 0.2):
         p = R.fl_seeds(eps, 50)
         assert np.allclose(np.linalg.norm(p, axis=1), 0.9)
@@ -39,7 +38,6 @@ def test_indicator_raster_bounds():
     assert 5 < n / (r * r * math.pi / 4) < 12
 
 
-@pytest.mark.skipif(FL is not None, reason=f"FL model not available: {FL}")
 def test_fl_panels(tmp_path):
     names = ["fig2b", "fig2d", "fig5b", "fig6a", "fig6b", "video2"]
     res = R.reproduce(names, out_dir=tmp_path, settings=TINY, progress=False)
@@ -69,7 +67,6 @@ def test_fl_panels(tmp_path):
     assert sum(views.values()) > 0
 
 
-@pytest.mark.skipif(FL is not None, reason=f"FL model not available: {FL}")
 def test_empty_fraction_detects_an_avoided_cell():
     p = Protocol(57, 57)
     from pwi_geom import find_cells
@@ -85,7 +82,6 @@ def test_empty_fraction_detects_an_avoided_cell():
     assert R._empty_fraction(img_avoid, cells[0]) > 0.6  # boundary pixels are shared
 
 
-@pytest.mark.skipif(SIM is not None, reason=f"diffusion model not available: {SIM}")
 def test_simulated_panel_labelled(tmp_path):
     res = R.reproduce(["fig1b"], out_dir=tmp_path, settings=TINY, progress=False)
     r = res["panels"]["fig1b"]
@@ -98,7 +94,6 @@ def test_simulated_panel_labelled(tmp_path):
 RES = R._missing(R.RES_NEEDS)
 
 
-@pytest.mark.skipif(RES is not None, reason=f"diffusion study not available: {RES}")
 def test_residence_panel(tmp_path):
     res = R.reproduce(["residence"], out_dir=tmp_path, settings=TINY, progress=False)
     assert res["panels"]["residence"]["status"] == "done"
@@ -111,3 +106,7 @@ def test_residence_panel(tmp_path):
     keys = {k.split(", eps = ")[0] for k in res["residence"]["virtual_experiments"]}
     assert keys == set(diffusion.PAPER_EXPERIMENTS)
     assert any("350" in c["paper"] for c in res["claims"])
+
+
+def test_every_model_the_reproduce_job_needs_is_available():
+    assert FL is None and SIM is None and RES is None, (FL, SIM, RES)
