@@ -202,7 +202,7 @@ class Cell:
             d = exact_dot(a, b).to_sympy()
             na = exact_dot(a, a).to_sympy()
             nb = exact_dot(b, b).to_sympy()
-            tot += sympy.acos(sympy.nsimplify(d / sympy.sqrt(na * nb)) if False else d / sympy.sqrt(na * nb))
+            tot += sympy.acos(d / sympy.sqrt(na * nb))
         return sympy.simplify(2 * sympy.pi - tot)
 
     def sympy_radius(self):

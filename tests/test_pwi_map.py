@@ -90,7 +90,6 @@ def test_cut_point_is_owned_by_piece_1():
     q = tuple(-K.cos_deg(60) * c.downstream[i] + c.sigma * K.sin_deg(60) * c.E[i] for i in range(3))
     assert itinerary(p, q, 1)[0] == 1
     # its image is on the rim, at the downstream end (x > 0)
-    img = exact_forward(p, q, 0)
     from pwi_geom.pwi_map import exact_action
     u = exact_action(p, q, "U")
     assert u[1].is_zero() and u[0].sign() > 0
