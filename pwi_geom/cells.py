@@ -155,19 +155,7 @@ class Cell:
             t = np.linspace(0, 2 * np.pi, n)
             r = self.radius_float
             return (np.cos(r) * c[None, :] + np.sin(r) * (np.cos(t)[:, None] * a + np.sin(t)[:, None] * b))
-        V = self.vertices_float()
-        pts = []
-        per = max(2, n // len(V))
-        for i in range(len(V)):
-            a, b = V[i - 1], V[i]
-            om = math.acos(max(-1.0, min(1.0, float(a @ b))))
-            for t in np.linspace(0, 1, per, endpoint=False):
-                if om < 1e-12:
-                    pts.append(a)
-                else:
-                    pts.append((math.sin((1 - t) * om) * a + math.sin(t * om) * b) / math.sin(om))
-        pts.append(pts[0])
-        return np.array(pts)
+        return self.polygon.boundary_float(n)
 
     # -- symbolic ------------------------------------------------------------------
     def sympy_center(self):

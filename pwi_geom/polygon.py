@@ -33,6 +33,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from flint import arb
 
 from .field import _Precision
@@ -176,6 +178,44 @@ class SphericalPolygon:
             r = math.sqrt(v[0] ** 2 + v[1] ** 2 + v[2] ** 2)
             out.append((v[0] / r, v[1] / r, v[2] / r))
         return out
+
+    def boundary_float(self, n: int = 256) -> np.ndarray:
+        """Points along the boundary (unit vectors, closed loop), for plotting.
+
+        Each edge is walked along its great circle from its first to its
+        second vertex, on the side where the polygon lies (this also handles
+        lunes, whose edges join antipodal vertices, and the hemisphere).
+        """
+        E = [np.array(e.approx) for e in self.edges]
+        k = len(E)
+        if k == 1:
+            m = E[0]
+            u = np.cross(m, [1.0, 0.0, 0.0] if abs(m[0]) < 0.9 else [0.0, 0.0, 1.0])
+            u /= np.linalg.norm(u)
+            w = np.cross(m, u)
+            t = np.linspace(0, 2 * np.pi, n)[:, None]
+            return np.cos(t) * u + np.sin(t) * w
+        V = [np.array(v) for v in self.vertices_float()]
+        per = max(4, n // k)
+        out = []
+        for i in range(k):
+            m = E[i] / np.linalg.norm(E[i])
+            u, v = V[i - 1], V[i]
+            best = None
+            for sgn in (1.0, -1.0):
+                w = sgn * np.cross(m, u)
+                L = math.atan2(float(w @ v), float(u @ v)) % (2 * math.pi)
+                if L < 1e-15:
+                    L = 0.0
+                mid = math.cos(L / 2) * u + math.sin(L / 2) * w
+                worst = min(float(e @ mid) for j, e in enumerate(E) if j != i)
+                if best is None or worst > best[0]:
+                    best = (worst, w, L)
+            _, w, L = best
+            t = np.linspace(0, L, per, endpoint=False)[:, None]
+            out.append(np.cos(t) * u + np.sin(t) * w)
+        pts = np.concatenate(out)
+        return np.concatenate([pts, pts[:1]])
 
     def vertices_exact(self):
         k = len(self.edges)

@@ -223,3 +223,17 @@ def test_rotation_axis_kinds_and_orders():
     # orders possible in Q(cos 2pi/120): include 3, 5, 8, 24 but not 7 or 9
     orders = _possible_orders(120, 16)
     assert {3, 5, 8, 24, 120} <= set(orders) and not {7, 9, 11} & set(orders)
+
+
+@pytest.mark.parametrize("angles", [(0, 0), (90, 0), (90, 90), (60, 0)])
+def test_polygon_cell_boundaries_lie_on_the_cell(angles):
+    """Boundary points for plotting: on the closed cell, on some edge, closed loop;
+    covers the hemisphere (no vertex) and lunes (antipodal vertices)."""
+    for c in find_cells(Protocol(*angles), max_period=4):
+        b = c.boundary_float(200)
+        assert np.all(np.isfinite(b)) and np.allclose(np.linalg.norm(b, axis=1), 1)
+        N = np.array([e.approx for e in c.polygon.edges])
+        d = b @ N.T
+        assert np.all(d > -1e-9)                      # inside the closed polygon
+        assert np.all(np.min(np.abs(d), axis=1) < 1e-9)  # on an edge
+        assert np.allclose(b[0], b[-1])
