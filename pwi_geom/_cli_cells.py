@@ -9,7 +9,7 @@ import sys
 
 
 from ._cli_common import add_protocol_args as _protocol_args
-from ._cli_common import parse_float, parse_int, protocol_from_args
+from ._cli_common import check_output_path, parse_float, parse_int, protocol_from_args
 
 
 def register(sub):
@@ -47,6 +47,7 @@ def run_cells(args) -> int:
     from .predicates import predicate_stats
 
     proto = protocol_from_args(args)
+    check_output_path(args.plot, "--plot")
     P = parse_int(args.max_period, "--max-period", 1, 100000)
     A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
     N = parse_int(args.iterations, "--iterations", 0, 100000)
@@ -95,6 +96,7 @@ def run_pwi(args) -> int:
     from .plotting import figure_exceptional
 
     proto = protocol_from_args(args)
+    check_output_path(args.plot, "--plot")
     N = parse_int(args.iterations, "--iterations", 0, 100000)
     cells = None
     if args.cells:
@@ -107,7 +109,8 @@ def run_pwi(args) -> int:
         S = parse_int(args.seeds, "--seeds", 1, 10 ** 7)
         ex = exceptional_points(proto, max(N, 1), S)
         figure_exceptional_points(proto, ex, args.plot, cells=cells)
-        print(f"{S} blue and {S} red tracers, {N} iterations; figure written to {args.plot}")
+        print(f"{ex['blue'].shape[1]} blue and {ex['red'].shape[1]} red tracers, {N} iterations; "
+              f"figure written to {args.plot}")
         return 0
     ex = exceptional_set(proto, N, progress=sys.stderr.isatty() and N > 80)
     figure_exceptional(proto, ex, args.plot, cells=cells)

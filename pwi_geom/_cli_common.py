@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 
-__all__ = ["add_protocol_args", "protocol_from_args", "parse_int", "parse_float"]
+__all__ = ["add_protocol_args", "protocol_from_args", "parse_int", "parse_float", "check_output_path"]
 
 
 def add_protocol_args(p, angle_help: str = "U angle in degrees (57, 57.5, 115/2)") -> None:
@@ -48,3 +48,17 @@ def parse_float(s, name: str, lo: float, hi: float, *, lo_open: bool = False, hi
         rb = ")" if hi_open else "]"
         raise ValueError(f"{name} must be a number in {lb}{lo}, {hi}{rb}, got {s!r}")
     return v
+
+
+def check_output_path(path, name: str = "output file"):
+    """Fail before a long computation if ``path`` cannot be written."""
+    import os
+
+    if path is None:
+        return None
+    d = os.path.dirname(os.path.abspath(os.fspath(path)))
+    if not os.path.isdir(d):
+        raise ValueError(f"{name} {path!r}: directory {d!r} does not exist")
+    if not os.access(d, os.W_OK):
+        raise ValueError(f"{name} {path!r}: directory {d!r} is not writable")
+    return path

@@ -175,7 +175,7 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     from ``seed``) along the U cut ("blue", time 0) and the W cut ("red",
     time 1/2), iterated ``n_iter`` times with the float map.
 
-    Returns ``{"blue": (n_iter + 1, n_seeds, 3), "red": (n_iter, n_seeds, 3)}``
+    Returns ``{"blue": (n_iter + 1, n_seeds, 3), "red": (n_iter, n_seeds, 3), "n_iter": n_iter}``
     float32 arrays of positions at integer times.  This is sampling (for
     pictures at the paper's 10,000 iterations), not the exact arcs of
     :func:`exceptional_set`.
@@ -194,7 +194,7 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     for color, which in (("blue", 0), ("red", 1)):
         act = protocol.actions[which]
         if act.identity:
-            out[color] = np.zeros((0, n_seeds, 3), np.float32)
+            out[color] = np.zeros((0, 0, 3), np.float32)  # no cut: no tracers
             continue
         # the cut: from the axis a through q = -cos(t) D + sigma sin(t) E to -a
         q = -np.cos(act.theta) * act.downstream + act.sigma * np.sin(act.theta) * act.E
@@ -209,4 +209,5 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
             x = kern(np.ascontiguousarray(x), 1, *arrs)
             traj[k] = x
         out[color] = traj
+    out["n_iter"] = n_iter
     return out

@@ -144,7 +144,7 @@ def figure_exceptional_points(protocol, ex, path, cells=None):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), dpi=150)
-    n_iter = ex["blue"].shape[0] - 1
+    n_iter = ex.get("n_iter", ex["blue"].shape[0] - 1)
     for ax, proj in zip(axes, PROJECTIONS):
         for color, c in (("blue", "tab:blue"), ("red", "tab:red")):
             pts = ex[color].reshape(-1, 3).astype(float)

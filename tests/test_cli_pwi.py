@@ -79,3 +79,15 @@ def test_pwi_points_method(tmp_path, capsys):
     assert main(["pwi", "45", "45", "--method", "points", "--iterations", "50", "--seeds", "100",
                  "--plot", str(f)]) == 0
     assert f.stat().st_size > 10000
+
+
+def test_unwritable_plot_fails_before_computing(capsys):
+    assert main(["pwi", "57", "57", "--plot", "/nonexistent-dir-for-tumbler/x.png"]) == 2
+    assert "does not exist" in capsys.readouterr().err
+
+
+def test_identity_protocol_pictures(tmp_path, capsys):
+    for method in ("arcs", "points"):
+        f = tmp_path / f"{method}.png"
+        assert main(["pwi", "0", "0", "--method", method, "--iterations", "3", "--plot", str(f)]) == 0
+        assert f.exists()
