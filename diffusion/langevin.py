@@ -301,17 +301,24 @@ class StochasticModel:
         if state.in_layer is None:
             state.in_layer = self.in_layer(state.positions, name)
         was = state.in_layer
+        # A kick at the exit can put a particle back inside the lens, from which
+        # it leaves again a sub-step later: that is the same pass, not a new one.
+        # ``armed`` is cleared by a kick that lands in the layer and set again
+        # once the particle is seen in the bulk, so each pass is kicked once
+        # whatever the number of sub-steps.
+        armed = np.ones(len(was), dtype=bool)
         for _ in range(nsub):
             state.positions = np.ascontiguousarray(
                 fl.flow(state.positions, self.protocol, name, self.eps, h, interface=self.interface,
                         parallel=self.parallel),
                 dtype=float)
             now = self.in_layer(state.positions, name)
-            exited = was & ~now
+            exited = was & ~now & armed
             if np.any(exited):
                 kick(state.positions, exited, state.keys, state.counters, state.passes,
                      self.diameter, self.mode)
                 now[exited] = self.in_layer(state.positions[exited], name)
+            armed = ~now | (armed & ~exited)
             was = now
         state.in_layer = was
 

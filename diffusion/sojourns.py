@@ -23,10 +23,13 @@ Bookkeeping rules (shared by simulations and experimental tracks):
 
 Estimators of the mean residence time (:func:`mean_residence`): without
 censored sojourns, the sample mean with a normal (CLT) 95 % interval; with
-censoring, the exposure estimator ``T / k`` (total labels in complete and
-censored sojourns over the number of completed exits, the maximum-likelihood
-mean of a geometric law) with the exact chi-square (Poisson) interval. The
-escape (leakage) rate is ``k / T`` per iteration.
+censoring, the exposure estimator ``(T - k_c) / k``: ``T`` the total labels in
+complete and censored sojourns, ``k_c`` the number of censored ones (a
+censored run of ``c`` labels has survived only ``c - 1`` stay-or-leave steps)
+and ``k`` the completed exits; this is the maximum-likelihood mean of a
+geometric law of sojourns of length >= 1, with the exact chi-square (Poisson)
+interval on the same exposure. The escape (leakage) rate is its inverse,
+``k / (T - k_c)`` per iteration.
 
 Examples
 --------
@@ -154,7 +157,7 @@ def mean_residence(sums_complete, sums_censored=(0, 0, 0), level: float = 0.95) 
         raise ValueError(f"level must be in (0, 1), got {level!r}")
     k, s1, s2 = (int(x) for x in sums_complete)
     kc, sc1, _ = (int(x) for x in sums_censored)
-    T = s1 + sc1
+    T = s1 + sc1 - kc  # exposure: stay-or-leave steps observed
     rate = k / T if T > 0 else float("nan")
     out = {"n": k, "n_censored": kc, "escape_rate": rate}
     z = float(_stats.norm.ppf(0.5 + level / 2))

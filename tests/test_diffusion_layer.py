@@ -151,3 +151,22 @@ def test_finite_eps_process_pool_is_identical():
     b = run_study(P, EPS, isl, workers=2, **kw)
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.passes, b.passes)
     assert np.array_equal(a.stats.transitions, b.stats.transitions)
+
+
+@pytest.mark.parametrize("eps", [0.05, 0.15])
+def test_one_kick_per_pass_whatever_the_substeps(eps):
+    """A kick that lands back in the lens must not count (and kick) the same
+    pass twice: kicks per deterministic pass stay 1 for 4 and 32 sub-steps."""
+    from diffusion import TracerState
+
+    v = np.random.default_rng(1).normal(size=(2000, 3))
+    v /= np.linalg.norm(v, axis=1)[:, None]
+    v[:, 1] = -np.abs(v[:, 1])
+    v *= 0.9
+    for sub in (4, 32):
+        a = TracerState.at(v, seed=1)
+        StochasticModel(P, eps, 0.0, substeps=sub).advance(a, 4)
+        b = TracerState.at(v, seed=1)
+        StochasticModel(P, eps, 0.027, substeps=sub).advance(b, 4)
+        ratio = b.passes.sum() / a.passes.sum()
+        assert abs(ratio - 1) < 0.02, (sub, ratio)

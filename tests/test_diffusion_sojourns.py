@@ -175,3 +175,28 @@ def test_region_set_tables_and_classify():
         DiscRegion([0, -1, 0], 2.0)
     with pytest.raises(ValueError, match="lower hemisphere"):
         DiscRegion([0, 1, 0], 0.1)
+
+
+def test_censored_exposure_estimator_is_unbiased():
+    """Geometric sojourns (mean 10) cut by an observation window of N labels:
+    the censored runs have survived N - 1 stay-or-leave steps; the estimate
+    (T - k_c)/k recovers the mean and its 95 % interval covers it."""
+    import numpy as np
+
+    from diffusion.sojourns import mean_residence
+
+    rng = np.random.default_rng(5)
+    covered = 0
+    means = []
+    for rep in range(60):
+        L = rng.geometric(0.1, size=3000)
+        N = 10
+        cens = L >= N
+        comp = L[~cens]
+        r = mean_residence((len(comp), int(comp.sum()), int((comp ** 2).sum())),
+                           (int(cens.sum()), int(N * cens.sum()), int(N * N * cens.sum())))
+        means.append(r["mean"])
+        covered += r["ci"][0] <= 10 <= r["ci"][1]
+        assert r["escape_rate"] == pytest.approx(1 / r["mean"])
+    assert abs(np.mean(means) - 10) < 0.1
+    assert covered >= 52  # nominal 57 of 60
