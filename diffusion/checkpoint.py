@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 import tempfile
 
 import numpy as np
@@ -89,13 +90,26 @@ class Checkpoint:
             except (OSError, json.JSONDecodeError) as exc:
                 raise ValueError(f"checkpoint manifest {mpath!r} is unreadable: {exc}") from exc
             if old != self.manifest:
-                diff = sorted(k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k))
+                derived = ("chunk_size", "iter_block", "positions_sum")  # follow from the others
+                diff = sorted((k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k)),
+                              key=lambda k: (k in derived, k))
                 k = diff[0] if diff else "?"
                 raise ValueError(f"checkpoint directory {self.directory!r} was written for different "
                                  f"parameters ({k}: {old.get(k)} != {self.manifest.get(k)}); use another "
                                  "directory or delete it")
         else:
             atomic_write_text(mpath, json.dumps(self.manifest, sort_keys=True, indent=1))
+
+    @staticmethod
+    def stored_manifest(directory):
+        """The manifest of an existing checkpoint directory, or None."""
+        mpath = os.path.join(os.fspath(directory), "manifest.json")
+        try:
+            with open(mpath, encoding="utf-8") as f:
+                m = json.load(f)
+        except (OSError, ValueError):
+            return None
+        return m if isinstance(m, dict) else None
 
     def _path(self, start, stop):
         return os.path.join(self.directory, f"chunk-{start:010d}-{stop:010d}.npz")
@@ -115,8 +129,9 @@ class Checkpoint:
         try:
             with np.load(path, allow_pickle=False) as z:
                 return {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
-            raise ValueError(f"checkpoint chunk {path!r} is unreadable ({exc}); delete it to recompute") from exc
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile) as exc:
+            raise ValueError(f"checkpoint chunk {path!r} is unreadable ({type(exc).__name__}: {exc}); "
+                             "delete it to recompute") from exc
 
     def done(self) -> list[tuple[int, int]]:
         out = []

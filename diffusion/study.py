@@ -365,6 +365,15 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
 
     check_positions(positions)
     nw = workers or _n_workers(executor)
+    if checkpoint is not None and (chunk_size is None or iter_block is None):
+        # resuming: keep the stored chunking (results do not depend on it, but
+        # the chunk files do), so a run resumes with other workers or machines
+        stored = Checkpoint.stored_manifest(checkpoint)
+        if stored is not None:
+            if chunk_size is None and isinstance(stored.get("chunk_size"), int):
+                chunk_size = stored["chunk_size"]
+            if iter_block is None and isinstance(stored.get("iter_block"), int):
+                iter_block = stored["iter_block"]
     if chunk_size is None:
         chunk_size = max(1, min(8192, -(-n_tracers // (4 * nw))))
     chunk_size = _posint(chunk_size, "chunk_size")

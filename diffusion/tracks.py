@@ -109,8 +109,10 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         name = getattr(source, "name", "<stream>")
         text = source.read()
     where = f"track {name}"
-    rows = list(csv.reader(io.StringIO(text)))
-    rows = [r for r in rows if any(c.strip() for c in r)]
+    reader = csv.reader(io.StringIO(text))
+    numbered = [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    rows = [r for _, r in numbered]
+    lines = [n for n, _ in numbered[1:]]  # physical line number of each data row (blank lines skipped)
     if not rows:
         raise ValueError(f"{where}: the file is empty (need a header row and at least one data row)")
     header = [h.strip().lower() for h in rows[0]]
@@ -133,7 +135,7 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
     if not data:
         raise ValueError(f"{where}: no data rows after the header")
     its, vals = [], []
-    for ln, r in enumerate(data, start=2):
+    for ln, r in zip(lines, data):
         if len(r) < len(header):
             raise ValueError(f"{where}, line {ln}: expected {len(header)} fields, got {len(r)}")
         s = r[col["iteration"]].strip()
@@ -159,13 +161,16 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
     d = np.diff(it)
     if np.any(d <= 0):
         i = int(np.argmax(d <= 0))
-        raise ValueError(f"{where}, line {i + 3}: iterations must increase (got {it[i + 1]} after {it[i]})")
+        raise ValueError(f"{where}, line {lines[i + 1]}: iterations must increase (got {it[i + 1]} after {it[i]})")
     if np.any(d != 1):
         i = int(np.argmax(d != 1))
-        raise ValueError(f"{where}, line {i + 3}: iterations must be consecutive (got {it[i + 1]} after "
+        raise ValueError(f"{where}, line {lines[i + 1]}: iterations must be consecutive (got {it[i + 1]} after "
                          f"{it[i]}; missing frames are not supported)")
     a = np.array(vals, dtype=float)
     if units == "mm":
+        if np.max(np.abs(a)) <= 1.0:
+            raise ValueError(f"{where}: every position is within 1 mm of the centre of a {radius_mm:g} mm "
+                             "tumbler; are they in units of R? pass units='R' (--units R)")
         a = a / radius_mm
     if view == "3d":
         pos = a
@@ -173,28 +178,28 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         bad = (r > 1 + _TOL) | (pos[:, 1] > _TOL)
         if np.any(bad):
             i = int(np.argmax(bad))
-            raise ValueError(f"{where}, line {i + 2}: position outside the bed (|p| = {r[i]:.4g} R, "
+            raise ValueError(f"{where}, line {lines[i]}: position outside the bed (|p| = {r[i]:.4g} R, "
                              f"y = {pos[i, 1]:.4g} R; need |p| <= 1 and y <= 0)")
         if np.any(r == 0):
-            raise ValueError(f"{where}, line {int(np.argmax(r == 0)) + 2}: position at the centre "
+            raise ValueError(f"{where}, line {lines[int(np.argmax(r == 0))]}: position at the centre "
                              "(no direction)")
     else:
         rho = np.hypot(a[:, 0], a[:, 1])
         if np.any(rho > 1 + _TOL):
             i = int(np.argmax(rho > 1 + _TOL))
-            raise ValueError(f"{where}, line {i + 2}: position outside the tumbler (horizontal radius "
+            raise ValueError(f"{where}, line {lines[i]}: position outside the tumbler (horizontal radius "
                              f"{rho[i]:.4g} R > 1)")
         beyond = rho > shell + _TOL
         if np.any(beyond) and beyond_shell == "error":
             i = int(np.argmax(beyond))
-            raise ValueError(f"{where}, line {i + 2}: horizontal radius {rho[i]:.4g} R exceeds the "
+            raise ValueError(f"{where}, line {lines[i]}: horizontal radius {rho[i]:.4g} R exceeds the "
                              f"tracer shell {shell} R; pass a larger shell, 3-D positions or "
                              "beyond_shell='rim'")
         y = -np.sqrt(np.maximum(shell * shell - rho * rho, 0.0))
         y[beyond] = 0.0
         pos = np.column_stack([a[:, 0], y, a[:, 1]])
         if np.any(np.linalg.norm(pos, axis=1) == 0):
-            raise ValueError(f"{where}, line {int(np.argmax(np.linalg.norm(pos, axis=1) == 0)) + 2}: "
+            raise ValueError(f"{where}, line {lines[int(np.argmax(np.linalg.norm(pos, axis=1) == 0))]}: "
                              "position at the centre (no direction)")
         return Track(it, pos, view, name, int(beyond.sum()))
     return Track(it, pos, view, name)

@@ -291,3 +291,24 @@ def test_plots(tmp_path):
     pos, lab = itinerary(P, 0.0, start, 30, seed=1, index=0, regions=r.regions)
     assert np.array_equal(lab, r.labels[0])  # the same stream as tracer 0 of the run
     save_figure(plot_itinerary(pos, lab, r.regions), tmp_path / "i.png")
+
+
+def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
+    """The default chunking follows the worker count; a resumed run keeps the
+    stored chunking, so it resumes (identically) with other workers.  A
+    truncated chunk file is a clear error, not a traceback."""
+    import concurrent.futures as cf
+
+    kw = dict(n_tracers=60, n_iter=80, seed=5, progress=False, record=True)
+    r1 = run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path, **kw)
+    _same(reference, r1)
+    with cf.ThreadPoolExecutor(2) as ex:
+        r2 = run_study(P, 0.0, executor=ex, workers=2, checkpoint=tmp_path, **kw)
+    _same(reference, r2)
+    with pytest.raises(ValueError, match="n_tracers"):  # the parameter that changed is named
+        run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path,
+                  **{**kw, "n_tracers": 61})
+    chunk = sorted(tmp_path.glob("chunk-*.npz"))[0]
+    chunk.write_bytes(chunk.read_bytes()[:100])
+    with pytest.raises(ValueError, match="unreadable"):
+        run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path, **kw)

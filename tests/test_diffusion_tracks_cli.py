@@ -174,3 +174,17 @@ def test_public_api():
         obj = getattr(diffusion, name)
         if callable(obj):
             assert obj.__doc__, name
+
+
+def test_track_errors_name_the_physical_line_and_catch_units(tmp_path):
+    from diffusion import read_track
+
+    f = tmp_path / "b.csv"
+    f.write_text("iteration,x,y,z\n\n0,10,-50,5\n\n1,nan,-48,6\n")
+    with pytest.raises(ValueError, match="line 5: x is NaN"):
+        read_track(f)
+    g = tmp_path / "r.csv"
+    g.write_text("iteration,x,z\n0,0.3,0.2\n1,-0.4,0.1\n")
+    with pytest.raises(ValueError, match="units of R"):
+        read_track(g)  # default units mm: a track in units of R is refused, not misread
+    assert read_track(g, units="R").positions.shape == (2, 3)
