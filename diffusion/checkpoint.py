@@ -38,6 +38,12 @@ import numpy as np
 __all__ = ["Checkpoint", "atomic_write_bytes", "atomic_write_text"]
 
 
+def _umask() -> int:
+    m = os.umask(0)
+    os.umask(m)
+    return m
+
+
 def atomic_write_bytes(path, data: bytes) -> None:
     """Write ``data`` to ``path`` atomically (temp file in the same folder, then ``os.replace``)."""
     path = os.fspath(path)
@@ -48,6 +54,7 @@ def atomic_write_bytes(path, data: bytes) -> None:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600 files; give the usual mode
         os.replace(tmp, path)
     except BaseException:
         try:
