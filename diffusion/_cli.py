@@ -16,7 +16,7 @@ def register(subparsers) -> None:
                     "report the residence time in each island set with a 95%% confidence interval.")
     p.add_argument("theta_z", help="angle of action U (degrees: 57, 57.5 or 115/2)")
     p.add_argument("theta_x", help="angle of action W (degrees)")
-    p.add_argument("--eps", type=float, required=True, help="flowing layer thickness in [0, 0.5] (0: PWI)")
+    p.add_argument("--eps", type=float, required=True, help="flowing layer thickness, 0 <= E < 0.5 (0: the PWI)")
     p.add_argument("--diameter", type=float, default=None,
                    help="rms displacement per layer pass in units of R (default 1.89/70)")
     p.add_argument("--tracers", type=int, default=1000, help="number of tracers (default 1000)")
