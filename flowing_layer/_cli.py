@@ -8,7 +8,9 @@ import math
 import sys
 
 
-from pwi_geom._cli_common import add_protocol_args, parse_float as _float, parse_int as _int, protocol_from_args
+from pwi_geom._cli_common import add_protocol_args, check_output_path, protocol_from_args
+from pwi_geom._cli_common import parse_float as _float
+from pwi_geom._cli_common import parse_int as _int
 
 
 def _protocol_args(p):
@@ -55,6 +57,8 @@ def run_section(args) -> int:
     from flowing_layer import poincare_section, save_section
 
     proto = _protocol(args)
+    check_output_path(args.npz, "--npz")
+    check_output_path(args.plot, "--plot")
     eps = _float(args.eps, "--eps", 0.0, 0.5)
     r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True, hi_open=False)
     n = _int(args.tracers, "--tracers", 1, 10 ** 7)
@@ -83,6 +87,7 @@ def run_islands(args) -> int:
     from flowing_layer import find_islands
 
     proto = _protocol(args)
+    check_output_path(args.plot, "--plot")
     eps = _float(args.eps, "--eps", 0.0, 0.5)
     P = _int(args.max_period, "--max-period", 1, 50)
     r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True)

@@ -58,6 +58,28 @@ def check_n(n, name: str = "n") -> int:
     return int(n)
 
 
+def check_int(n, name: str, lo: int, hi: int | None = None) -> int:
+    """An integer in ``[lo, hi]`` (``hi`` None: no upper bound)."""
+    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer {rng}, got {n!r}")
+    if n < lo or (hi is not None and n > hi):
+        raise ValueError(f"{name} must be an integer {rng}, got {n!r}")
+    return int(n)
+
+
+def check_real(x, name: str, lo: float, hi: float, *, lo_open: bool = True, hi_open: bool = True) -> float:
+    """A finite real number in the given range (any numbers.Real, numpy scalars included)."""
+    lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
+    if isinstance(x, bool) or not isinstance(x, numbers.Real):
+        raise TypeError(f"{name} must be a real number in {lb}{lo}, {hi}{rb}, got {x!r}")
+    v = float(x)
+    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
+    if not ok:
+        raise ValueError(f"{name} must be a real number in {lb}{lo}, {hi}{rb}, got {x!r}")
+    return v
+
+
 @nb.njit(cache=True)
 def _first_bad(a, tol):
     """Index of the first point that is not finite or outside the half ball, or -1."""
@@ -78,6 +100,8 @@ def check_points(points, name: str = "points"):
     Returns ``(array, was_1d)``.  Accepts ``|p| <= 1`` and ``y <= 0`` within
     ``DOMAIN_TOL``; raises otherwise (nothing is clipped).
     """
+    if np.iscomplexobj(points):
+        raise TypeError(f"{name} must be real coordinates, got a complex array")
     try:
         a = np.asarray(points, dtype=np.float64)
     except (TypeError, ValueError) as exc:

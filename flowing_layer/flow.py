@@ -281,6 +281,9 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
 
 def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper", parallel=None):
     """``n`` full iterations with the reference integrator."""
+    dt = check_duration(dt, "dt")
+    if dt <= 0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
     check_protocol(protocol)
     eps = check_eps(eps)
     n = check_n(n)

@@ -462,8 +462,15 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
     P = check_n(max_period, "max_period")
     if P < 1:
         raise ValueError(f"max_period must be >= 1, got {max_period!r}")
-    if not (isinstance(radius, (int, float)) and 0 < radius < 1):
-        raise ValueError(f"radius must be in (0, 1), got {radius!r}")
+    from ._validate import check_int, check_real
+
+    radius = check_real(radius, "radius", 0.0, 1.0)
+    grid = check_int(grid, "grid", 50)
+    n_rays = check_int(n_rays, "n_rays", 3)
+    n_dist = check_int(n_dist, "n_dist", 1)
+    iterations = check_int(iterations, "iterations", 1)
+    refine = check_int(refine, "refine", 0)
+    d_max = check_real(d_max, "d_max", 0.0, math.pi / 2, hi_open=False)
     cands = _scan_candidates(protocol, eps, P, iface_i, float(radius), int(grid))
     if use_cells:
         for p, v in _cell_candidates(protocol, P, float(radius)).items():

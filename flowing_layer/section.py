@@ -162,6 +162,9 @@ def poincare_section(protocol, eps, *, radius=0.9, tracers=1000, iterations=500,
     >>> blue.shape, red.dtype
     ((6, 10, 3), dtype('float32'))
     """
+    from ._validate import check_int
+
+    chunk = check_int(chunk, "chunk", 1)
     check_protocol(protocol)
     eps = check_eps(eps)
     iface_i = check_interface(interface)

@@ -57,6 +57,10 @@ def main(argv=None) -> int:
         devnull = os.open(os.devnull, os.O_WRONLY)
         os.dup2(devnull, sys.stdout.fileno())
         return 0
+    except MemoryError:
+        print(f"tumbler {args.command}: error: not enough memory for these sizes; "
+              "reduce the tracers, iterations or grid", file=sys.stderr)
+        return 2
     except (UserError, ValueError, TypeError, OSError) as exc:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
