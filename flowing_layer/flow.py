@@ -172,9 +172,12 @@ def layer_transit_time(a, z, eps, *, interface="paper"):
     """
     eps = check_eps(eps)
     iface = check_interface(interface)
-    R0sq = 1.0 - float(z) ** 2
-    a = float(a)
-    if not (0 <= a * a <= R0sq):
+    from ._validate import check_real
+
+    z = check_real(z, "z", -1.0, 1.0)
+    a = check_real(a, "a", 0.0, 1.0, lo_open=False, hi_open=False)
+    R0sq = 1.0 - z ** 2
+    if not (a * a <= R0sq):
         raise ValueError(f"a must satisfy 0 <= a <= sqrt(1 - z^2) = {math.sqrt(max(R0sq, 0)):.6g}, got {a!r}")
     if iface == K.PAPER:
         return eps * math.pi

@@ -329,9 +329,13 @@ def periodic_orbit(protocol, eps, start, period, *, radius=None, interface="pape
     p = check_n(period, "period")
     if p < 1:
         raise ValueError(f"period must be >= 1, got {period!r}")
-    from ._validate import check_points
+    from ._validate import check_points, check_real
 
     s, _ = check_points(start, "start")
+    if s.shape[0] != 1:
+        raise ValueError(f"start must be one point of shape (3,), got {s.shape[0]} points")
+    if radius is not None:
+        radius = check_real(radius, "radius", 0.0, 1.0)
     x, ok, _ = _solve(s, protocol, eps, p, iface, radius)
     return x[0], bool(ok[0])
 
@@ -374,11 +378,24 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     island may be larger than reported; raise ``d_max``), ``surface`` and
     ``method``.
     """
+    from ._validate import check_int, check_points, check_real
+
     check_protocol(protocol)
     eps = check_eps(eps)
     iface = check_interface(interface)
-    center = np.asarray(center, float)
+    cpts, _ = check_points(center, "center")
+    if cpts.shape[0] != 1:
+        raise ValueError(f"center must be one point of shape (3,), got {cpts.shape[0]} points")
+    center = cpts[0]
+    period = check_int(period, "period", 1)
+    n_rays = check_int(n_rays, "n_rays", 3)
+    n_dist = check_int(n_dist, "n_dist", 1)
+    iterations = check_int(iterations, "iterations", 1)
+    refine = check_int(refine, "refine", 0)
+    d_max = check_real(d_max, "d_max", 0.0, math.pi / 2, hi_open=False)
     rho = float(np.linalg.norm(center))
+    if not rho > 0:
+        raise ValueError("center must not be the centre of the ball (no direction)")
     c = center / rho
     e1, e2 = tangent_basis(c)
     theta = 2 * math.pi * np.arange(n_rays) / n_rays

@@ -46,3 +46,18 @@ def test_cli_memory_error_and_output_dir(capsys):
     assert "memory" in err and "\n" not in err
     assert main(["section", "57", "57", "--eps", "0.1", "--npz", "/nonexistent-tumbler-dir/s.npz"]) == 2
     assert "does not exist" in capsys.readouterr().err
+
+
+def test_orbit_and_boundary_inputs():
+    with pytest.raises(ValueError, match="radius"):
+        fl.periodic_orbit(P, 0.1, [0.5, -0.5, 0.3], 3, radius=2.0)
+    with pytest.raises(ValueError, match="one point"):
+        fl.periodic_orbit(P, 0.1, [[0.5, -0.5, 0.3], [0.1, -0.2, 0.3]], 3)
+    with pytest.raises(ValueError, match="center"):
+        fl.island_boundary(P, 0.1, [2.0, 0.0, 0.0], 3)
+    with pytest.raises(ValueError, match="period"):
+        fl.island_boundary(P, 0.1, [0.5, -0.5, 0.3], 0)
+    with pytest.raises(ValueError, match="a must"):
+        fl.layer_transit_time(-0.3, 0.1, 0.15)
+    with pytest.raises(ValueError, match="z must"):
+        fl.layer_transit_time(0.3, float("nan"), 0.15)
