@@ -368,6 +368,15 @@ def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iteration
     return res, reach
 
 
+def _check_boundary_params(n_rays, n_dist, iterations, refine, d_max):
+    """Validated resolution parameters of the boundary search."""
+    from ._validate import check_int, check_real
+
+    return (check_int(n_rays, "n_rays", 3), check_int(n_dist, "n_dist", 1),
+            check_int(iterations, "iterations", 1), check_int(refine, "refine", 0),
+            check_real(d_max, "d_max", 0.0, math.pi / 2, hi_open=False))
+
+
 def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=48, n_dist=40,
                     d_max=1.0, iterations=300, refine=6, radial_tol=0.1):
     """Boundary of the island about an elliptic periodic point (see module docstring).
@@ -388,11 +397,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
         raise ValueError(f"center must be one point of shape (3,), got {cpts.shape[0]} points")
     center = cpts[0]
     period = check_int(period, "period", 1)
-    n_rays = check_int(n_rays, "n_rays", 3)
-    n_dist = check_int(n_dist, "n_dist", 1)
-    iterations = check_int(iterations, "iterations", 1)
-    refine = check_int(refine, "refine", 0)
-    d_max = check_real(d_max, "d_max", 0.0, math.pi / 2, hi_open=False)
+    n_rays, n_dist, iterations, refine, d_max = _check_boundary_params(n_rays, n_dist, iterations, refine, d_max)
     rho = float(np.linalg.norm(center))
     if not rho > 0:
         raise ValueError("center must not be the centre of the ball (no direction)")
@@ -483,11 +488,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
 
     radius = check_real(radius, "radius", 0.0, 1.0)
     grid = check_int(grid, "grid", 50)
-    n_rays = check_int(n_rays, "n_rays", 3)
-    n_dist = check_int(n_dist, "n_dist", 1)
-    iterations = check_int(iterations, "iterations", 1)
-    refine = check_int(refine, "refine", 0)
-    d_max = check_real(d_max, "d_max", 0.0, math.pi / 2, hi_open=False)
+    n_rays, n_dist, iterations, refine, d_max = _check_boundary_params(n_rays, n_dist, iterations, refine, d_max)
     cands = _scan_candidates(protocol, eps, P, iface_i, float(radius), int(grid))
     if use_cells:
         for p, v in _cell_candidates(protocol, P, float(radius)).items():
