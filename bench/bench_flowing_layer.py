@@ -40,8 +40,9 @@ def converged_reference(x, protocol, eps, T, iface="paper"):
             return c * math.sqrt(max(R0sq - X * X, 0.0))
 
         def layer(t, s):
+            # u = (delta + y)/eps^2, v = -y (d delta/dx)/eps^2 (= x y / delta for c = eps)
             d = delta(s[0])
-            return [(d + s[1]) / eps ** 2, s[0] * s[1] / d]
+            return [(d + s[1]) / eps ** 2, c * c * s[0] * s[1] / (eps ** 2 * d)]
 
         def bulk(t, s):
             return [s[1], -s[0]]
@@ -142,8 +143,7 @@ def main(argv=None):
     print(f"   reference RK4/Euler dt/T=5e-5, 2 threads: {r_ref:10.4g} | {rc_ref:10.4g}   ({n_ref} particles, "
           f"{t_ref:.3f} s, {math.ceil(th / fl.PAPER_DT)} steps)")
     for iface in ("balanced", "conservative"):
-        nb_ = 2000 if iface == "balanced" else n_fast
-        r, t, rc = rate(lambda: fl.flow(x[:nb_], P, "U", eps, th, interface=iface, parallel=True), nb_, repeat=1)
+        r, t, rc = rate(lambda: fl.flow(x, P, "U", eps, th, interface=iface, parallel=True), n_fast)
         print(f"   closed form ({iface}), 2 threads: {r:10.4g} | {rc:10.4g}")
     print(f"   speed-up closed form / reference, 2 threads each: one flow() call: wall {res[2][0] / r_ref:.4g}, "
           f"CPU time {res[2][1] / rc_ref:.4g}; fl_map: wall {res[('map', 2)][0] / r_ref:.4g}, "

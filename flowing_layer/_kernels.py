@@ -5,8 +5,7 @@ Everything here works in the *canonical frame* of one action: ``X = p.D``
 ``Z = p.a`` (along the rotation axis).  In that frame every action is the
 same steady planar flow (MODEL.md section 3): bulk velocity ``(Y, -X)``,
 layer velocity ``((delta + Y)/eps^2, X Y / delta)``, ``Z`` constant, with
-``delta = c * sqrt(R0^2 - X^2)``, ``R0^2 = 1 - Z^2``, and ``c = eps``
-(interface "paper") or ``c = eps / sqrt(1 + eps^2)`` ("balanced").
+``delta = eps * sqrt(R0^2 - X^2)`` and ``R0^2 = 1 - Z^2`` (interface "paper").
 
 Closed form (paper interface)
 -----------------------------
@@ -19,18 +18,13 @@ Each streamline is labelled by ``a``; its phase ``s`` runs over
 ``[0, eps pi)`` in the layer and ``[eps pi, eps pi + 2 beta)`` in the bulk
 (``beta = atan2(a, delta(a))``), so the flow for any time is a phase shift.
 
-Balanced interface
-------------------
-The layer flow is no longer divergence-free.  With ``v = q / s``
-(``s = sqrt(R0^2 - X^2)``) the streamlines satisfy the homogeneous equation
-``s dv/ds = (eps^2 - eps^2 c v - v^2) / v`` whose roots are ``v = c`` (the
-free surface) and ``v = -eps^2 / c``.  Its first integral is
-``ln s + A ln(c - v) + B ln(v + eps^2/c)``, ``A = 1/(2 + eps^2)``,
-``B = 1 - A``: the streamline entering at ``X = -a`` leaves at ``X = +a``.
-Position on the streamline is exact (a scalar root solve to rounding); the
-time along it, ``int eps^2 dX / q``, is evaluated by Gauss-Legendre
-quadrature in ``phi`` (``X = -a cos phi``), whose integrand is analytic, and
-inverted by Newton's method.
+Other interfaces
+----------------
+"conservative" multiplies the layer velocity by ``kap = 1 - eps^2``: the
+same streamlines, transit time ``eps pi / kap``.  "balanced" (thickness
+``eps s / sqrt(1 + eps^2)``, divergence-free layer velocity) is the
+conservative flow of thickness ``e = eps / sqrt(1 + eps^2)``
+(:func:`effective_eps_kap`), so every kernel takes the pair ``(eps, kap)``.
 """
 
 from __future__ import annotations
@@ -47,8 +41,6 @@ BALANCED = 1
 CONSERVATIVE = 2
 
 _PI = math.pi
-_GL_N = 20
-_GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_N)
 
 
 # ---------------------------------------------------------------------------
@@ -127,259 +119,6 @@ def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
         Xn = r * math.sin(alpha)
         Yn = -r * math.cos(alpha)
     return Xn, Yn
-
-
-# ---------------------------------------------------------------------------
-# balanced interface: exact streamlines, time by Gauss-Legendre quadrature
-# ---------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
-def _bal_g(v, c, k, A, B):
-    """g(v) = h(0) - h(v) >= 0 with h(v) = A ln(c - v) + B ln(v + k)."""
-    return -A * math.log1p(-v / c) - B * math.log1p(v / k)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_solve_v(D, c, k, A, B):
-    """Root v in [0, c] of g(v) = D (D >= 0), safeguarded Newton."""
-    if D <= 0.0:
-        return 0.0
-    kappa = 0.5 * (A / (c * c) + B / (k * k))
-    lo = 0.0
-    hi = c
-    v = math.sqrt(D / kappa)
-    if not v < c:
-        v = c * (1.0 - math.exp(-D / A))
-        if not v < c:
-            return c
-    for _ in range(100):
-        g = _bal_g(v, c, k, A, B) - D
-        if g > 0.0:
-            hi = v
-        else:
-            lo = v
-        dg = A / (c - v) - B / (v + k)
-        vn = v - g / dg if dg > 0.0 else 0.5 * (lo + hi)
-        if not (lo < vn < hi):
-            vn = 0.5 * (lo + hi)
-        if abs(vn - v) <= 1e-16 * c or hi - lo <= 4e-16 * c:
-            v = vn
-            break
-        v = vn
-    return v
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_rate(phi, a, sa, R0sq, eps, c, k, A, B):
-    """dt/dphi on the layer streamline a (X = -a cos phi)."""
-    sp = math.sin(phi)
-    s = math.sqrt(sa * sa + a * a * sp * sp)  # = sqrt(R0^2 - X^2), no cancellation
-    if sa > 0.0:
-        D = 0.5 * math.log1p(a * a * sp * sp / (sa * sa))
-        v = _bal_solve_v(D, c, k, A, B)
-    else:
-        v = c  # the free surface streamline
-    if v <= 0.0:
-        # v ~ a sin(phi) / (sa sqrt(2 kappa)) for tiny phi
-        kappa = 0.5 * (A / (c * c) + B / (k * k))
-        return eps * eps * sa * math.sqrt(2.0 * kappa) / s
-    return eps * eps * a * sp / (v * s)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_panel(p1, p2, a, sa, R0sq, eps, c, k, A, B, glx, glw):
-    """One Gauss-Legendre panel of the layer time between phi = p1 and p2."""
-    h = 0.5 * (p2 - p1)
-    m = 0.5 * (p2 + p1)
-    tot = 0.0
-    for j in range(glx.shape[0]):
-        tot += glw[j] * _bal_rate(m + h * glx[j], a, sa, R0sq, eps, c, k, A, B)
-    return h * tot
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_d0(a, sa):
-    """Distance of the integrand's complex singularities from phi = 0 (about sa / a)."""
-    if a <= 0.0 or sa >= a * 1.5:
-        return 0.5 * _PI
-    if sa <= 0.0:
-        return 0.5 * _PI  # surface streamline: constant rate
-    return math.asinh(sa / a)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_tau_half(phi, a, sa, R0sq, eps, c, k, A, B, glx, glw):
-    """Layer time from the entry to phi in [0, pi/2], geometric panels from phi = 0."""
-    if phi <= 0.0:
-        return 0.0
-    d0 = _bal_d0(a, sa)
-    tot = 0.0
-    lo = 0.0
-    hi = d0 if d0 < phi else phi
-    while True:
-        tot += _bal_panel(lo, hi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-        if hi >= phi:
-            break
-        lo = hi
-        hi = 2.0 * hi
-        if hi > phi:
-            hi = phi
-    return tot
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw):
-    """Layer time from the entry (phi = 0) to phi in [0, pi] (symmetric rate)."""
-    if phi <= 0.5 * _PI:
-        return _bal_tau_half(phi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-    return Tl - _bal_tau_half(_PI - phi, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_seg(p1, p2, a, sa, R0sq, eps, c, k, A, B, glx, glw):
-    """Layer time between two nearby phases, panels no longer than the singularity distance."""
-    d0 = _bal_d0(a, sa)
-    e1 = min(p1, _PI - p1)
-    e2 = min(p2, _PI - p2)
-    L = max(d0, min(e1, e2))
-    m = int(math.ceil(abs(p2 - p1) / L))
-    if m < 1:
-        m = 1
-    if m > 64:
-        m = 64
-    tot = 0.0
-    step = (p2 - p1) / m
-    for j in range(m):
-        tot += _bal_panel(p1 + j * step, p1 + (j + 1) * step, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-    return tot
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_phi_of_tau(tau, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw):
-    """Invert tau(phi) on [0, pi] (tau increasing) by safeguarded Newton steps."""
-    if tau <= 0.0:
-        return 0.0
-    if tau >= Tl:
-        return _PI
-    lo = 0.0
-    hi = _PI
-    phi = _PI * tau / Tl
-    cur = _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-    for _ in range(80):
-        f = cur - tau
-        if f > 0.0:
-            hi = phi
-        else:
-            lo = phi
-        d = _bal_rate(phi, a, sa, R0sq, eps, c, k, A, B)
-        pn = phi - f / d if d > 0.0 else 0.5 * (lo + hi)
-        if not (lo < pn < hi):
-            pn = 0.5 * (lo + hi)
-        if abs(pn - phi) <= 1e-16 * _PI or hi - lo <= 4e-16:
-            phi = pn
-            break
-        cur = cur + _bal_seg(phi, pn, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-        phi = pn
-    return phi
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bal_layer_point(phi, a, sa, R0sq, c, k, A, B):
-    """(X, Y) of phase angle phi on the layer streamline a."""
-    sp = math.sin(phi)
-    X = -a * math.cos(phi)
-    s = math.sqrt(sa * sa + a * a * sp * sp)
-    if sa > 0.0:
-        D = 0.5 * math.log1p(a * a * sp * sp / (sa * sa))
-        v = _bal_solve_v(D, c, k, A, B)
-    else:
-        v = c
-    Y = (v - c) * s  # q - delta with q = v s, delta = c s
-    if Y > 0.0:
-        Y = 0.0
-    return X, Y
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _balanced_phase_shift(X, Y, R0sq, eps, t, glx, glw):
-    if R0sq <= 0.0:
-        return X, Y
-    if eps == 0.0:
-        return _paper_phase_shift(X, Y, R0sq, 0.0, t, 1.0)
-    e2 = eps * eps
-    c = eps / math.sqrt(1.0 + e2)
-    c2 = c * c
-    k = e2 / c
-    A = 1.0 / (2.0 + e2)
-    B = 1.0 - A
-    sX = R0sq - X * X
-    if sX < 0.0:
-        sX = 0.0
-    sx = math.sqrt(sX)
-    delta = c * sx
-    layer = Y >= -delta
-    alpha = 0.0
-    phi = 0.0
-    if layer:
-        if sx > 0.0:
-            v = (Y + delta) / sx
-            if v < 0.0:
-                v = 0.0
-            if v >= c:
-                sa = 0.0
-                wa = sX
-            else:
-                D = _bal_g(v, c, k, A, B)
-                sa = sx * math.exp(-D)
-                # a^2 - X^2 = s^2 - sa^2 = -s^2 expm1(-2 D), accurate near the interface
-                wa = -sX * math.expm1(-2.0 * D)
-            a2 = R0sq - sa * sa
-            phi = math.atan2(math.sqrt(wa), -X)
-        else:
-            a2 = R0sq
-            sa = 0.0
-            phi = 0.0 if X < 0.0 else _PI
-    else:
-        r2 = X * X + Y * Y
-        a2 = (r2 - c2 * R0sq) / (1.0 - c2)
-        alpha = math.atan2(X, -Y)
-    if a2 < 0.0:
-        a2 = 0.0
-    if a2 > R0sq:
-        a2 = R0sq
-    a = math.sqrt(a2)
-    sa2 = R0sq - a2
-    sa = math.sqrt(sa2)
-    da = c * sa
-    beta = math.atan2(a, da)
-    r = math.sqrt(a2 + da * da)
-    Tl = 2.0 * _bal_tau_half(0.5 * _PI, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-    P = Tl + 2.0 * beta
-    if layer:
-        s = _bal_tau(phi, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-    else:
-        s = Tl + beta - alpha
-        if s < Tl:
-            s = Tl
-        if s > P:
-            s = P
-    s = s + t
-    s = s - P * math.floor(s / P)
-    if s < Tl:
-        phi = _bal_phi_of_tau(s, Tl, a, sa, R0sq, eps, c, k, A, B, glx, glw)
-        return _bal_layer_point(phi, a, sa, R0sq, c, k, A, B)
-    alpha = beta - (s - Tl)
-    return r * math.sin(alpha), -r * math.cos(alpha)
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _balanced_transit_time(a, R0sq, eps, glx, glw):
-    e2 = eps * eps
-    c = eps / math.sqrt(1.0 + e2)
-    k = e2 / c
-    A = 1.0 / (2.0 + e2)
-    B = 1.0 - A
-    sa = math.sqrt(max(R0sq - a * a, 0.0))
-    return 2.0 * _bal_tau_half(0.5 * _PI, a, sa, R0sq, eps, c, k, A, B, glx, glw)
 
 
 # ---------------------------------------------------------------------------
@@ -529,24 +268,18 @@ def _one_event(X, Y, R0sq, eps, c, kap, t):
 
 
 @nb.njit(cache=True, error_model="numpy")
-def _act(px, py, pz, Dx, Dz, ax, az, eps, iface, t, ct, st, ct2, st2, glx, glw):
+def _act(px, py, pz, Dx, Dz, ax, az, eps, kap, t, ct, st, ct2, st2):
+    """One action; ``kap`` scales the layer velocity (1: paper, 1 - eps^2: conservative)."""
     X = px * Dx + pz * Dz
     Z = px * ax + pz * az
     R0sq = 1.0 - Z * Z
-    c = eps / math.sqrt(1.0 + eps * eps) if iface == BALANCED else eps
-    ok, Xn, Yn = _bulk_fast(X, py, R0sq, c, t, ct, st)
-    if not ok and iface != BALANCED and eps > 0.0:
-        kap = 1.0 - eps * eps if iface == CONSERVATIVE else 1.0
-        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, eps, c, kap, t, ct2, st2)
+    ok, Xn, Yn = _bulk_fast(X, py, R0sq, eps, t, ct, st)
+    if not ok and eps > 0.0:
+        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, eps, eps, kap, t, ct2, st2)
         if not ok:
-            ok, Xn, Yn = _one_event(X, py, R0sq, eps, c, kap, t)
+            ok, Xn, Yn = _one_event(X, py, R0sq, eps, eps, kap, t)
     if not ok:
-        if iface == PAPER:
-            Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0)
-        elif iface == CONSERVATIVE:
-            Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, 1.0 - eps * eps)
-        else:
-            Xn, Yn = _balanced_phase_shift(X, py, R0sq, eps, t, glx, glw)
+        Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, kap)
     return Xn * Dx + Z * ax, Yn, Xn * Dz + Z * az
 
 
@@ -558,14 +291,14 @@ def _make_seq_kernel(parallel):
     ``out[j]`` (``out[0]`` holds the input).
     """
 
-    def kernel(pts, frames, dur, eps, iface, stride, out, glx, glw, store0):
+    def kernel(pts, frames, dur, eps, kap, stride, out, store0):
         j0 = 1 if store0 else 0
         n = pts.shape[0]
         m = dur.shape[0]
         cdur = np.cos(dur)
         sdur = np.sin(dur)
         # time left after one layer transit (constant Tl: paper and conservative interfaces)
-        Tl = eps * _PI / (1.0 - eps * eps if iface == CONSERVATIVE else 1.0)
+        Tl = eps * _PI / kap
         rem = dur - np.sign(dur) * Tl
         cdur2 = np.cos(rem)
         sdur2 = np.sin(rem)
@@ -581,8 +314,8 @@ def _make_seq_kernel(parallel):
             cnt = 0
             for kk in range(m):
                 px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
-                                  frames[kk, 3], eps, iface, dur[kk], cdur[kk], sdur[kk], cdur2[kk],
-                                  sdur2[kk], glx, glw)
+                                  frames[kk, 3], eps, kap, dur[kk], cdur[kk], sdur[kk], cdur2[kk],
+                                  sdur2[kk])
                 cnt += 1
                 if cnt == stride:
                     cnt = 0
@@ -600,6 +333,22 @@ def seq_kernel(parallel: bool):
     if parallel not in _SEQ:
         _SEQ[parallel] = _make_seq_kernel(parallel)
     return _SEQ[parallel]
+
+
+def effective_eps_kap(eps: float, iface: int):
+    """(thickness parameter, layer-velocity factor) of the closed form for an interface.
+
+    paper: ``(eps, 1)``; conservative: ``(eps, 1 - eps^2)``; balanced: the
+    thickness ``e = eps / sqrt(1 + eps^2)`` with the divergence-free layer
+    velocity ``((delta + Y)/eps^2, -Y ddelta/dX / eps^2)``, which is the
+    conservative flow of thickness ``e`` (``1 - e^2 = 1/(1 + eps^2) = e^2/eps^2``).
+    """
+    if iface == BALANCED:
+        e = eps / math.sqrt(1.0 + eps * eps)
+        return e, 1.0 - e * e
+    if iface == CONSERVATIVE:
+        return eps, 1.0 - eps * eps
+    return eps, 1.0
 
 
 def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
@@ -621,8 +370,8 @@ def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
     if parallel is None:
         parallel = pts.shape[0] * max(m, 1) >= 200_000
     # out[0] (the input) is only filled when records are asked for (stride given)
-    seq_kernel(bool(parallel))(pts, frames, dur, float(eps), int(iface), int(stride), out, _GL_X, _GL_W,
-                               store0)
+    e, kap = effective_eps_kap(float(eps), int(iface))
+    seq_kernel(bool(parallel))(pts, frames, dur, e, kap, int(stride), out, store0)
     if m == 0:
         out[0] = pts
     return out
@@ -637,10 +386,6 @@ def _in_layer_kernel(pts, Dx, Dz, ax, az, c, out):
         if s2 < 0.0:
             s2 = 0.0
         out[i] = pts[i, 1] >= -c * math.sqrt(s2)
-
-
-def transit_time_balanced(a, R0sq, eps):
-    return _balanced_transit_time(float(a), float(R0sq), float(eps), _GL_X, _GL_W)
 
 
 # ---------------------------------------------------------------------------

@@ -13,13 +13,16 @@ Two layer interfaces:
   paper's model.  Every layer transit takes ``eps pi``.  Not exactly
   area-preserving (see :func:`jacobian_det` and ``docs/flowing_layer.md``).
 * ``interface="balanced"``: ``delta = eps sqrt(1 - X^2 - Z^2)/sqrt(1+eps^2)``
-  with the same velocity formula (MODEL.md's variant); the layer and bulk
-  fluxes through every vertical section are equal, but the layer velocity is
-  then not divergence-free and the normal velocity still jumps at the
-  interface, so the map is NOT area-preserving where a particle starts or
-  ends in the layer (measured, see ``docs/flowing_layer.md``).  Streamlines are
-  exact; the time along a layer streamline is a Gauss-Legendre quadrature
-  (converged to rounding).
+  (MODEL.md's flux-balanced thickness) with the layer velocity
+  ``((delta + y)/eps^2, -y (d delta/dx)/eps^2)`` from the stream function
+  ``(delta y + y^2/2)/eps^2``, the formula that gives the paper's
+  ``x y / delta`` for the paper's ``delta``.  It is divergence-free, the layer
+  and bulk fluxes balance, and every action is exactly area-preserving.  It
+  is the conservative flow below with thickness ``eps/sqrt(1 + eps^2)``; each
+  transit takes ``eps pi sqrt(1 + eps^2)``.  (Keeping ``x y / delta``
+  literally with the thinner layer would not be divergence-free: its
+  divergence is ``x eps / (sqrt(1 + eps^2) sqrt(1 - x^2 - z^2))``, and its
+  action is not area-preserving; see ``docs/flowing_layer.md``.)
 * ``interface="conservative"``: the paper's ``delta`` with the layer velocity
   multiplied by ``1 - eps^2``.  The layer and bulk stream functions then agree
   on the interface, the normal velocity is continuous and every action is
@@ -61,11 +64,8 @@ def _frames(protocol, seq):
 
 
 def _interface_c(eps, iface):
-    return eps / math.sqrt(1.0 + eps * eps) if iface == K.BALANCED else eps
-
-
-def _interface_kap(eps, iface):
-    return 1.0 - eps * eps if iface == K.CONSERVATIVE else 1.0
+    """Thickness coefficient: ``delta = c sqrt(1 - x^2 - z^2)``."""
+    return K.effective_eps_kap(eps, iface)[0]
 
 
 def _ret(out, was_1d):
@@ -87,7 +87,7 @@ def flow(points, protocol, action, eps, duration, *, interface="paper", parallel
     duration : float
         Time (units of ``1/omega``, i.e. the rotation angle in radians), ``>= 0``;
         any value, not only the action's angle.
-    interface : {"paper", "balanced"}
+    interface : {"paper", "balanced", "conservative"}
     parallel : bool or None
         Force the parallel (``True``) or serial numba kernel; ``None`` picks
         parallel for large inputs.
@@ -162,7 +162,8 @@ def layer_thickness(points, eps, *, interface="paper"):
 def layer_transit_time(a, z, eps, *, interface="paper"):
     """Time spent in the layer by the streamline entering at ``X = -a`` in the slice ``Z = z``.
 
-    Paper interface: ``eps * pi`` for every streamline.
+    Paper interface: ``eps * pi`` for every streamline; conservative:
+    ``eps pi / (1 - eps^2)``; balanced: ``eps pi sqrt(1 + eps^2)``.
 
     Examples
     --------
@@ -179,11 +180,8 @@ def layer_transit_time(a, z, eps, *, interface="paper"):
     R0sq = 1.0 - z ** 2
     if not (a * a <= R0sq):
         raise ValueError(f"a must satisfy 0 <= a <= sqrt(1 - z^2) = {math.sqrt(max(R0sq, 0)):.6g}, got {a!r}")
-    if iface == K.PAPER:
-        return eps * math.pi
-    if iface == K.CONSERVATIVE:
-        return eps * math.pi / (1.0 - eps * eps)
-    return K.transit_time_balanced(a, R0sq, eps)
+    e, kap = K.effective_eps_kap(eps, iface)
+    return e * math.pi / kap
 
 
 def _iter_seq(n, start_with_W=False):
@@ -277,8 +275,8 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
     if eps == 0.0:
         raise ValueError("eps must be > 0 for the reference integrator (the eps = 0 layer has zero thickness)")
     fr, _ = _frames(protocol, [k])
-    out = K.run_reference(pts, fr, np.array([t]), eps, _interface_c(eps, iface), _interface_kap(eps, iface), dt,
-                           parallel=parallel)
+    e, kap = K.effective_eps_kap(eps, iface)
+    out = K.run_reference(pts, fr, np.array([t]), e, e, kap, dt, parallel=parallel)
     return _ret(out, was_1d)
 
 
@@ -295,8 +293,8 @@ def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper",
     if eps == 0.0:
         raise ValueError("eps must be > 0 for the reference integrator")
     fr, th = _frames(protocol, _iter_seq(n))
-    out = K.run_reference(pts, fr, th, eps, _interface_c(eps, iface), _interface_kap(eps, iface),
-                           float(dt), parallel=parallel)
+    e, kap = K.effective_eps_kap(eps, iface)
+    out = K.run_reference(pts, fr, th, e, e, kap, float(dt), parallel=parallel)
     return _ret(out, was_1d)
 
 

@@ -99,7 +99,9 @@ def test_time_derivative_is_the_velocity_field(iface):
     X, Y = c[:, 0], c[:, 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         expect = np.where(layer[:, None],
-                          np.stack([kap * (delta + Y) / eps ** 2, kap * X * Y / delta], axis=1),
+                          # v = -kap Y (d delta / dX) / eps^2 (= kap X Y / delta for k = eps)
+                          np.stack([kap * (delta + Y) / eps ** 2, kap * k ** 2 * X * Y / (eps ** 2 * delta)],
+                                   axis=1),
                           np.stack([Y, -X], axis=1))
     rel = np.abs(vel[:, :2] - expect) / (1 + np.abs(expect))
     assert np.abs(vel[:, 2]).max() < 1e-9  # planar: Z is constant
@@ -164,19 +166,91 @@ def test_paper_layer_transit_time_is_eps_pi_by_the_integrator():
 def test_balanced_transit_time_matches_its_integrator():
     eps = 0.2
     c = eps / math.sqrt(1 + eps ** 2)
-    for z, a in [(0.0, 0.5), (0.3, 0.9), (-0.6, 0.1)]:
+    for z, a in [(0.0, 0.5), (0.3, 0.9), (-0.6, 0.1), (0.1, 0.99)]:
         R0 = math.sqrt(1 - z * z)
         T = fl.layer_transit_time(a, z, eps, interface="balanced")
+        # every transit takes eps pi sqrt(1 + eps^2)
+        assert T == pytest.approx(eps * math.pi * math.sqrt(1 + eps ** 2), rel=1e-14)
         dlt = c * math.sqrt(R0 ** 2 - a ** 2)
         entry = world(np.array([[-a, -dlt, z]]))
         target = world(np.array([[a, -dlt, z]]))
         ref = fl.reference_flow(entry, P5757, "U", eps, T, dt=T / 4000, interface="balanced")
         assert np.abs(ref - target).max() < 5e-4
-        assert np.abs(fl.flow(entry, P5757, "U", eps, T, interface="balanced") - target).max() < 1e-10
-    # not constant, unlike the paper's
-    t1 = fl.layer_transit_time(0.1, 0.0, eps, interface="balanced")
-    t2 = fl.layer_transit_time(0.95, 0.0, eps, interface="balanced")
-    assert abs(t1 - t2) > 1e-3
+        assert np.abs(fl.flow(entry, P5757, "U", eps, T, interface="balanced") - target).max() < 1e-12
+
+
+def _balanced_velocity(X, Y, R0sq, eps):
+    """MODEL.md's balanced layer, written out independently of the package:
+    delta = eps s / sqrt(1 + eps^2), u = (delta + Y) / eps^2, v = -Y ddelta/dX / eps^2."""
+    s = math.sqrt(max(R0sq - X * X, 0.0))
+    delta = eps * s / math.sqrt(1 + eps * eps)
+    if Y >= -delta and delta > 0:
+        ddx = -eps * X / (s * math.sqrt(1 + eps * eps))
+        return (delta + Y) / eps ** 2, -Y * ddx / eps ** 2
+    return Y, -X
+
+
+def test_balanced_layer_is_divergence_free_with_balanced_fluxes():
+    eps, R0sq, h = 0.15, 0.8, 1e-5
+    rng = np.random.default_rng(3)
+    for X in rng.uniform(-0.85, 0.85, 20):
+        s = math.sqrt(R0sq - X * X)
+        delta = eps * s / math.sqrt(1 + eps ** 2)
+        Y = -delta * rng.uniform(0.1, 0.9)
+        div = ((_balanced_velocity(X + h, Y, R0sq, eps)[0] - _balanced_velocity(X - h, Y, R0sq, eps)[0])
+               + (_balanced_velocity(X, Y + h, R0sq, eps)[1] - _balanced_velocity(X, Y - h, R0sq, eps)[1])) / (2 * h)
+        assert abs(div) < 1e-6
+        # the literal "x y / delta" with the thinner layer is not divergence-free
+        lit = -X / (eps * s * math.sqrt(1 + eps ** 2)) + X * math.sqrt(1 + eps ** 2) / (eps * s)
+        assert lit == pytest.approx(X * eps / (s * math.sqrt(1 + eps ** 2)), rel=1e-9)
+    # flux through x = 0: layer (delta^2 / (2 eps^2)) equals bulk ((R0^2 - delta^2) / 2)
+    d0 = eps * math.sqrt(R0sq) / math.sqrt(1 + eps ** 2)
+    assert d0 ** 2 / (2 * eps ** 2) == pytest.approx((R0sq - d0 ** 2) / 2, rel=1e-14)
+
+
+def test_balanced_closed_form_follows_the_independent_velocity_field():
+    """Adaptive integration of the field above, with exact interface events."""
+    from scipy.integrate import solve_ivp
+
+    eps = 0.15
+    U = P5757.actions[0]
+    D, ax = U.downstream, U.axis
+    x = ball(25, 31)
+    T = 2.3
+    got = fl.flow(x, P5757, "U", eps, T, interface="balanced")
+    c = eps / math.sqrt(1 + eps ** 2)
+    n_cross = 0
+    for p, g in zip(x, got):
+        X, Y, Z = p @ D, p[1], p @ ax
+        R0sq = 1 - Z * Z
+
+        def gap(t, y):
+            return y[1] + c * math.sqrt(max(R0sq - y[0] ** 2, 0.0))
+
+        t, y = 0.0, np.array([X, Y])
+        lay = gap(0, y) >= 0
+        while t < T:
+            gap.terminal, gap.direction = True, (-1 if lay else 1)
+            sol = solve_ivp(lambda t, y: _balanced_velocity(y[0], y[1] + (1e-14 if lay else -1e-14), R0sq, eps),
+                            (t, T), y, method="DOP853", rtol=1e-12, atol=1e-12, events=gap)
+            if sol.status == 1 and sol.t_events[0].size:
+                t, y, lay = float(sol.t_events[0][0]), sol.y_events[0][0], not lay
+                n_cross += 1
+            else:
+                t, y = T, sol.y[:, -1]
+        want = y[0] * D + np.array([0.0, y[1], 0.0]) + Z * ax
+        assert np.abs(want - g).max() < 1e-8
+    assert n_cross >= 10
+
+
+def test_balanced_is_conservative_with_the_thinner_layer():
+    eps = 0.15
+    e = eps / math.sqrt(1 + eps ** 2)
+    x = ball(3000, 32)
+    a = fl.fl_map(x, P5757, eps, 4, interface="balanced")
+    b = fl.fl_map(x, P5757, e, 4, interface="conservative")
+    assert np.abs(a - b).max() < 1e-12
+    assert not np.allclose(a, fl.fl_map(x, P5757, eps, 4, interface="conservative"), atol=1e-3)
 
 
 # -- domain, reversibility, group property -----------------------------------------
@@ -185,8 +259,6 @@ def test_balanced_transit_time_matches_its_integrator():
 def test_particles_never_leave_the_domain(iface, eps):
     x = np.concatenate([ball(2000, 8), shell(500, 9)])
     n = 40
-    if iface == "balanced":  # slower (quadrature), fewer points
-        x, n = x[::10], 20
     for prot in (P5757, PROTOCOLS[4]):
         y = fl.fl_map(x, prot, eps, n, interface=iface)
         assert np.all(np.linalg.norm(y, axis=1) <= 1 + 1e-12)
@@ -195,7 +267,7 @@ def test_particles_never_leave_the_domain(iface, eps):
 
 @pytest.mark.parametrize("iface", IFACES)
 def test_inverse_after_forward_returns_the_start(iface):
-    x = ball(2000 if iface != "balanced" else 150, 10)
+    x = ball(2000, 10)
     for prot in PROTOCOLS[:5]:
         # chaos amplifies rounding: 6 iterations keep it below 1e-10
         y = fl.fl_map(x, prot, 0.15, 6, interface=iface)
@@ -226,10 +298,10 @@ def test_bulk_to_bulk_preserves_radius():
 
 
 # -- Jacobian determinants --------------------------------------------------------
-def _det_by_region(iface, eps=0.15):
+def _det_by_region(iface, eps=0.15, th=None):
     x = ball(3000, 13)
     x = x[(np.linalg.norm(x, axis=1) < 1 - 1e-5) & (x[:, 1] < -1e-5)]  # stencil inside the domain
-    th = P5757.actions[0].theta
+    th = P5757.actions[0].theta if th is None else th
     h = 1e-7
     y = fl.flow(x, P5757, "U", eps, th, interface=iface)
     l0 = fl.in_layer(x, P5757, "U", eps, interface=iface)
@@ -239,7 +311,7 @@ def _det_by_region(iface, eps=0.15):
     same = np.all((fl.in_layer(st, P5757, "U", eps, interface=iface).reshape(6, -1) == l0), axis=0)
     ys = fl.flow(st, P5757, "U", eps, th, interface=iface)
     same &= np.all((fl.in_layer(ys, P5757, "U", eps, interface=iface).reshape(6, -1) == l1), axis=0)
-    d = fl.jacobian_det(x, P5757, eps, action="U", interface=iface, h=h)
+    d = fl.jacobian_det(x, P5757, eps, action="U", duration=th, interface=iface, h=h)
     return d[same], l0[same], l1[same]
 
 
@@ -262,17 +334,14 @@ def test_conservative_jacobian_is_one_everywhere():
     assert np.abs(d - 1).max() < 1e-6
 
 
-def test_balanced_jacobian_is_one_bulk_to_bulk_but_not_in_the_layer():
-    """MODEL.md claims the balanced variant is area-preserving; measured: only bulk -> bulk."""
-    eps = 0.15
-    d, l0, l1 = _det_by_region("balanced", eps)
-    bb = ~l0 & ~l1
-    assert np.abs(d[bb] - 1).max() < 1e-6
-    cross = l0 != l1
-    assert np.abs(d[cross] - 1).max() > 0.02
-    # just after entering the layer the flux jump gives 1/(1 - c^2), c = eps/sqrt(1+eps^2)
-    c2 = eps ** 2 / (1 + eps ** 2)
-    assert np.min(np.abs(d[~l0 & l1] - 1 / (1 - c2))) < 2e-3
+def test_balanced_jacobian_is_one_everywhere():
+    d, l0, l1 = _det_by_region("balanced")
+    assert (l0 != l1).sum() > 200
+    assert np.abs(d - 1).max() < 1e-6
+    # a short action keeps many particles in the layer (layer -> layer)
+    d, l0, l1 = _det_by_region("balanced", th=0.2)
+    assert (l0 & l1).sum() > 100 and (l0 != l1).sum() > 100
+    assert np.abs(d - 1).max() < 1e-6
 
 
 # -- input validation --------------------------------------------------------------
