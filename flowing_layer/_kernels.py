@@ -36,6 +36,7 @@ import numba as nb
 from pwi_geom._numba_util import njit_variant
 import numpy as np
 
+
 PAPER = 0
 BALANCED = 1
 CONSERVATIVE = 2
@@ -124,7 +125,7 @@ def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
 # ---------------------------------------------------------------------------
 # one action in world coordinates
 # ---------------------------------------------------------------------------
-@nb.njit(cache=True, error_model="numpy")
+@nb.njit(cache=True, error_model="numpy", inline="always")
 def _in_bulk(X, Y, R0sq, c):
     """``Y < -c sqrt(R0^2 - X^2)`` without the square root."""
     if not Y < 0.0:
@@ -267,20 +268,155 @@ def _one_event(X, Y, R0sq, eps, c, kap, t):
     return False, X, Y
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _act(px, py, pz, Dx, Dz, ax, az, eps, kap, t, ct, st, ct2, st2):
-    """One action; ``kap`` scales the layer velocity (1: paper, 1 - eps^2: conservative)."""
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _act_short(X, Y, R0sq, eps, kap, t, ct, st, ct2, st2, ctau, stau, tau_short, koe, eok, ieps, i1me2):
+    """Fast paths of one action for ``0 < |t| <= pi``, ``eps > 0`` (canonical frame).
+
+    The same cases as :func:`_bulk_fast`, :func:`_bulk_one_transit` and
+    :func:`_one_event`, fused so that the start's side of the interface is
+    decided once, with per-action constants precomputed by the caller:
+    ``ct, st`` = cos, sin of t; ``ct2, st2`` of ``t - sgn(t) Tl``; ``ctau,
+    stau`` of the layer phase advance ``tau = t kap / eps`` (``tau_short``:
+    ``tau < pi``); ``koe = kap / eps``, ``eok = eps / kap``, ``ieps = 1 /
+    eps``, ``i1me2 = 1 / (1 - eps^2)``.  The layer phase of a particle that
+    stays in the layer is advanced by a rotation (no trigonometric call);
+    otherwise one ``atan2`` and one sin, cos pair.  Returns (ok, X', Y').
+    """
+    e2 = eps * eps
+    sX = R0sq - X * X
+    if sX < 0.0:
+        sX = 0.0
+    if Y < 0.0 and Y * Y > e2 * sX:
+        # bulk start: stays in the bulk (a rotation) ...
+        Xn = X * ct + Y * st
+        Yn = Y * ct - X * st
+        if _in_bulk(Xn, Yn, R0sq, eps):
+            return True, Xn, Yn
+        # ... or one transit, ending in the bulk (rotation plus the 2 beta jump) ...
+        a2 = (X * X + Y * Y - e2 * R0sq) * i1me2
+        if a2 < 0.0:
+            a2 = 0.0
+        if a2 > R0sq:
+            a2 = R0sq
+        sa2 = R0sq - a2
+        da2 = e2 * sa2
+        rr = a2 + da2
+        if not rr > 0.0:
+            return False, X, Y
+        a = math.sqrt(a2)
+        da = eps * math.sqrt(sa2)
+        irr = 1.0 / rr
+        cb = (da2 - a2) * irr
+        sb = 2.0 * a * da * irr
+        if t < 0.0:
+            sb = -sb
+        Xr = X * ct2 + Y * st2
+        Yr = Y * ct2 - X * st2
+        Xn = Xr * cb - Yr * sb
+        Yn = Yr * cb + Xr * sb
+        if _in_bulk(Xn, Yn, R0sq, eps):
+            return True, Xn, Yn
+        # ... or it ends in the layer (t > 0)
+        if t <= 0.0:
+            return False, X, Y
+        s1 = math.atan2(X * da - Y * a, -Y * da - X * a)  # alpha0 + beta: time to the entry
+        if not (0.0 <= s1 <= t):
+            return False, X, Y
+        rem = t - s1
+        if rem * kap >= eps * _PI:
+            return False, X, Y
+        sp, cp = math.sin(rem * koe), math.cos(rem * koe)
+        Xn = -a * cp
+        sn = R0sq - Xn * Xn
+        if sn < 0.0:
+            sn = 0.0
+        den = math.sqrt(sn) + a * sp
+        Yn = -eps * sa2 / den if den > 0.0 else 0.0
+        return True, Xn, Yn
+    if t <= 0.0:
+        return False, X, Y
+    # layer start: X = -a cos(phi0), w = (Y + delta)/eps = a sin(phi0), phi0 in [0, pi]
+    w = Y * ieps + math.sqrt(sX)
+    if w < 0.0:
+        w = 0.0
+    a2 = X * X + w * w
+    if a2 > R0sq:
+        a2 = R0sq
+    sa2 = R0sq - a2
+    if tau_short:
+        # phi0 + tau < pi  <=>  a sin(phi0 + tau) > 0 (phi0 + tau < 2 pi here)
+        q = w * ctau - X * stau
+        if q > 0.0:
+            Xn = X * ctau + w * stau  # -a cos(phi0 + tau)
+            sn = R0sq - Xn * Xn
+            if sn < 0.0:
+                sn = 0.0
+            den = math.sqrt(sn) + q
+            Yn = -eps * sa2 / den if den > 0.0 else 0.0
+            return True, Xn, Yn
+    phi0 = math.atan2(w, -X)
+    uu = t - (_PI - phi0) * eok
+    su, cu = math.sin(uu), math.cos(uu)
+    a = math.sqrt(a2)
+    da = eps * math.sqrt(sa2)
+    Xn = a * cu - da * su
+    Yn = -(da * cu + a * su)
+    if _in_bulk(Xn, Yn, R0sq, eps):
+        return True, Xn, Yn
+    return False, X, Y
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _act(px, py, pz, Dx, Dz, ax, az, eps, kap, t, short, ct, st, ct2, st2, ctau, stau, tau_short, koe, eok,
+         ieps, i1me2):
+    """One action; ``kap`` scales the layer velocity (1: paper, 1 - eps^2: conservative).
+
+    The remaining arguments are the per-action constants of :func:`action_constants`.
+    """
     X = px * Dx + pz * Dz
     Z = px * ax + pz * az
     R0sq = 1.0 - Z * Z
-    ok, Xn, Yn = _bulk_fast(X, py, R0sq, eps, t, ct, st)
-    if not ok and eps > 0.0:
-        ok, Xn, Yn = _bulk_one_transit(X, py, R0sq, eps, eps, kap, t, ct2, st2)
-        if not ok:
-            ok, Xn, Yn = _one_event(X, py, R0sq, eps, eps, kap, t)
+    ok = False
+    Xn = X
+    Yn = py
+    if short and R0sq > 0.0:
+        ok, Xn, Yn = _act_short(X, py, R0sq, eps, kap, t, ct, st, ct2, st2, ctau, stau, tau_short, koe, eok,
+                                ieps, i1me2)
     if not ok:
         Xn, Yn = _paper_phase_shift(X, py, R0sq, eps, t, kap)
     return Xn * Dx + Z * ax, Yn, Xn * Dz + Z * az
+
+
+NPRE = 12
+
+
+@nb.njit(cache=True, error_model="numpy")
+def action_constants(dur, eps, kap):
+    """Per-action constants for :func:`_act` (one row per duration)."""
+    m = dur.shape[0]
+    pre = np.zeros((m, NPRE))
+    if not eps > 0.0:
+        return pre
+    Tl = eps * _PI / kap
+    for k in range(m):
+        t = dur[k]
+        if t == 0.0 or abs(t) > _PI:
+            continue
+        tau = abs(t) * kap / eps
+        pre[k, 0] = 1.0
+        pre[k, 1] = math.cos(t)
+        pre[k, 2] = math.sin(t)
+        rem = t - math.copysign(Tl, t)
+        pre[k, 3] = math.cos(rem)
+        pre[k, 4] = math.sin(rem)
+        pre[k, 5] = math.cos(tau)
+        pre[k, 6] = math.sin(tau)
+        pre[k, 7] = 1.0 if tau < _PI else 0.0
+        pre[k, 8] = kap / eps
+        pre[k, 9] = eps / kap
+        pre[k, 10] = 1.0 / eps
+        pre[k, 11] = 1.0 / (1.0 - eps * eps)
+    return pre
 
 
 def _make_seq_kernel(parallel):
@@ -295,13 +431,7 @@ def _make_seq_kernel(parallel):
         j0 = 1 if store0 else 0
         n = pts.shape[0]
         m = dur.shape[0]
-        cdur = np.cos(dur)
-        sdur = np.sin(dur)
-        # time left after one layer transit (constant Tl: paper and conservative interfaces)
-        Tl = eps * _PI / kap
-        rem = dur - np.sign(dur) * Tl
-        cdur2 = np.cos(rem)
-        sdur2 = np.sin(rem)
+        pre = action_constants(dur, eps, kap)
         for i in nb.prange(n):
             px = pts[i, 0]
             py = pts[i, 1]
@@ -314,8 +444,9 @@ def _make_seq_kernel(parallel):
             cnt = 0
             for kk in range(m):
                 px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
-                                  frames[kk, 3], eps, kap, dur[kk], cdur[kk], sdur[kk], cdur2[kk],
-                                  sdur2[kk])
+                                  frames[kk, 3], eps, kap, dur[kk], pre[kk, 0] != 0.0, pre[kk, 1], pre[kk, 2],
+                                  pre[kk, 3], pre[kk, 4], pre[kk, 5], pre[kk, 6], pre[kk, 7] != 0.0, pre[kk, 8],
+                                  pre[kk, 9], pre[kk, 10], pre[kk, 11])
                 cnt += 1
                 if cnt == stride:
                     cnt = 0
