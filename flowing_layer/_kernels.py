@@ -136,145 +136,29 @@ def _in_bulk(X, Y, R0sq, c):
     return Y * Y > c * c * sX
 
 
-@nb.njit(cache=True, error_model="numpy")
-def _bulk_fast(X, Y, R0sq, c, t, ct, st):
-    """Fast path: a bulk particle that stays in the bulk for the whole time t.
-
-    For |t| <= pi and a start in the bulk, the rigidly rotated point lies in the
-    bulk exactly when the particle never reached the interface (the arc of
-    the bulk circle between the interface crossings is at most a half circle),
-    so the rotation itself is the answer.  Returns (ok, X', Y').
-    """
-    if abs(t) > _PI:
-        return False, X, Y
-    if not _in_bulk(X, Y, R0sq, c):
-        return False, X, Y
-    Xn = X * ct + Y * st
-    Yn = Y * ct - X * st
-    if _in_bulk(Xn, Yn, R0sq, c):
-        return True, Xn, Yn
-    return False, X, Y
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _bulk_one_transit(X, Y, R0sq, eps, c, kap, t, ct2, st2):
-    """Fast paths for a bulk start (paper / conservative, |t| <= pi) that reaches the layer.
-
-    * one transit, ending in the bulk: on the bulk circle (angle alpha,
-      decreasing at unit rate) the transit jumps alpha from -beta to +beta
-      after the layer time Tl, so the end point is the start rotated by the time
-      ``t - sgn(t) Tl`` (``ct2``, ``st2``: its cos and sin, the same for every
-      particle) and then by ``2 beta`` against the motion, with ``cos(2 beta)``,
-      ``sin(2 beta)`` from ``a`` and ``delta(a)`` (no trigonometric call).  The
-      rotated point lies in the bulk exactly when this is the true motion (the
-      alternatives put it on the circle above the interface);
-    * otherwise, for ``0 < t``: the particle ends in the layer if the time left
-      after reaching the entry point (one ``atan2``: the particle's angle plus
-      ``beta``) is shorter than Tl.
-
-    Requires a start in the bulk that does not stay in the bulk (the caller
-    tried :func:`_bulk_fast` first).  Returns (ok, X', Y').
-    """
-    if abs(t) > _PI:
-        return False, X, Y
-    if not _in_bulk(X, Y, R0sq, c):
-        return False, X, Y
-    c2 = c * c
-    r2 = X * X + Y * Y
-    a2 = (r2 - c2 * R0sq) / (1.0 - c2)
-    if a2 < 0.0:
-        a2 = 0.0
-    if a2 > R0sq:
-        a2 = R0sq
-    sa2 = R0sq - a2
-    da2 = c2 * sa2
-    rr = a2 + da2
-    if rr <= 0.0:
-        return False, X, Y
-    a = math.sqrt(a2)
-    da = c * math.sqrt(sa2)
-    cb = (da2 - a2) / rr
-    sb = 2.0 * a * da / rr
-    if t < 0.0:
-        sb = -sb
-    Xr = X * ct2 + Y * st2
-    Yr = Y * ct2 - X * st2
-    Xn = Xr * cb - Yr * sb
-    Yn = Yr * cb + Xr * sb
-    if _in_bulk(Xn, Yn, R0sq, c):
-        return True, Xn, Yn
-    if t <= 0.0 or eps <= 0.0:
-        return False, X, Y
-    s1 = math.atan2(X * da - Y * a, -Y * da - X * a)  # alpha0 + beta: time to the entry
-    if not (0.0 <= s1 <= t):
-        return False, X, Y
-    rem = t - s1
-    if rem * kap >= eps * _PI:
-        return False, X, Y
-    phi = rem * kap / eps
-    Xn = -a * math.cos(phi)
-    sn = R0sq - Xn * Xn
-    if sn < 0.0:
-        sn = 0.0
-    den = math.sqrt(sn) + a * math.sin(phi)
-    Yn = -c * sa2 / den if den > 0.0 else 0.0
-    return True, Xn, Yn
-
-
-@nb.njit(cache=True, error_model="numpy")
-def _one_event(X, Y, R0sq, eps, c, kap, t):
-    """Fast path (paper / conservative, 0 < t <= pi) for a start in the layer.
-
-    The exit time follows from the layer phase; the particle either stays in
-    the layer or continues on its bulk circle from the exit point
-    ``(a, -delta(a))``.  Returns (ok, X', Y'); ``ok`` is False when it reaches
-    the layer again (or for other durations).
-    """
-    if not (0.0 < t <= _PI) or eps <= 0.0:
-        return False, X, Y
-    if _in_bulk(X, Y, R0sq, c):
-        return False, X, Y
-    sX = R0sq - X * X
-    if sX < 0.0:
-        sX = 0.0
-    delta = c * math.sqrt(sX)
-    w = (Y + delta) / eps
-    if w < 0.0:
-        w = 0.0
-    a2 = X * X + w * w
-    if a2 > R0sq:
-        a2 = R0sq
-    phi0 = math.atan2(w, -X)
-    s_exit = (_PI - phi0) * eps / kap
-    a = math.sqrt(a2)
-    sa2 = R0sq - a2
-    if t < s_exit:
-        phi = phi0 + t * kap / eps
-        Xn = -a * math.cos(phi)
-        sn = R0sq - Xn * Xn
-        if sn < 0.0:
-            sn = 0.0
-        den = math.sqrt(sn) + a * math.sin(phi)
-        Yn = -c * sa2 / den if den > 0.0 else 0.0
-        return True, Xn, Yn
-    u = t - s_exit
-    da = c * math.sqrt(sa2)
-    cu = math.cos(u)
-    su = math.sin(u)
-    Xn = a * cu - da * su
-    Yn = -(da * cu + a * su)
-    if _in_bulk(Xn, Yn, R0sq, c):
-        return True, Xn, Yn
-    return False, X, Y
-
-
 @nb.njit(cache=True, error_model="numpy", inline="always")
 def _act_short(X, Y, R0sq, eps, kap, t, ct, st, ct2, st2, ctau, stau, tau_short, koe, eok, ieps, i1me2):
     """Fast paths of one action for ``0 < |t| <= pi``, ``eps > 0`` (canonical frame).
 
-    The same cases as :func:`_bulk_fast`, :func:`_bulk_one_transit` and
-    :func:`_one_event`, fused so that the start's side of the interface is
-    decided once, with per-action constants precomputed by the caller:
+    * bulk start, staying in the bulk: for ``|t| <= pi`` the rigidly rotated
+      point lies in the bulk exactly when the particle never reached the
+      interface (the bulk arc between the interface crossings is at most a
+      half circle), so the rotation is the answer;
+    * bulk start, one transit, ending in the bulk: on the bulk circle (angle
+      alpha, decreasing at unit rate) the transit jumps alpha from -beta to
+      +beta after the layer time Tl, so the end point is the start rotated by
+      ``t - sgn(t) Tl`` and then by ``2 beta`` against the motion, with
+      ``cos 2 beta``, ``sin 2 beta`` from ``a`` and ``delta(a)``.  The result
+      lies in the bulk exactly when this is the true motion;
+    * bulk start ending in the layer (``t > 0``): the time left after reaching
+      the entry point (one ``atan2``: the particle's angle plus beta) is
+      shorter than Tl;
+    * layer start (``t > 0``): it stays in the layer, or leaves at
+      ``(a, -delta(a))`` and ends on its bulk circle.
+
+    Anything else (a second transit, ``t < 0`` into the layer) returns
+    ``ok = False`` for the general phase shift.  Per-action constants are
+    precomputed by the caller:
     ``ct, st`` = cos, sin of t; ``ct2, st2`` of ``t - sgn(t) Tl``; ``ctau,
     stau`` of the layer phase advance ``tau = t kap / eps`` (``tau_short``:
     ``tau < pi``); ``koe = kap / eps``, ``eok = eps / kap``, ``ieps = 1 /
