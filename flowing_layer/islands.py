@@ -170,6 +170,8 @@ class Island:
     area : float
         Solid angle (steradians) of the island's cross-section on
         ``surface``; 0 for hyperbolic orbits or when no boundary was computed.
+    area_error : float
+        Standard error of ``area`` (its sampling part, see :func:`island_boundary`).
     radius : float
         Angular radius (radians) of the cap of the same solid angle.
     surface : str
@@ -195,6 +197,7 @@ class Island:
     kind: str
     eps: float
     area: float = 0.0
+    area_error: float = 0.0
     radius: float = 0.0
     surface: str = ""
     boundary: np.ndarray | None = None
@@ -247,7 +250,8 @@ class Island:
         return {
             "period": int(self.period), "orbit": int(self.orbit), "member": int(self.member),
             "center": [float(v) for v in self.center], "kind": self.kind,
-            "area": float(self.area), "radius": float(self.radius), "surface": self.surface,
+            "area": float(self.area), "area_error": float(self.area_error), "radius": float(self.radius),
+            "surface": self.surface,
             "rotation_deg": None if self.rotation_deg is None else float(self.rotation_deg),
             "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
             "residual": float(self.residual), "resolution": float(self.resolution),
@@ -351,13 +355,16 @@ def _least_period(x, protocol, eps, p, iface):
 # ---------------------------------------------------------------------------
 # boundaries
 # ---------------------------------------------------------------------------
-def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iterations):
-    """(confined flags, per seed the largest angular distance from c its orbit reached)."""
+def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iterations, orbits=False):
+    """(confined flags, per seed the largest angular distance from c its orbit reached).
+
+    With ``orbits``, also the f^p orbit points (k, m, 3) of the confined seeds.
+    """
     ok = _inside(pts, 0.0)
     res = np.zeros(pts.shape[0], dtype=bool)
     reach = np.full(pts.shape[0], np.pi)
     if not np.any(ok):
-        return res, reach
+        return (res, reach, np.zeros((iterations + 1, 0, 3))) if orbits else (res, reach)
     stack = _orbit_stack(pts[ok], protocol, eps, iterations, iface, every=p)
     r = np.linalg.norm(stack, axis=2)
     cosang = np.einsum("kij,j->ki", stack, c) / np.maximum(r, 1e-300)
@@ -365,7 +372,58 @@ def _confined(pts, c, rho, d_cap, radial_tol, protocol, eps, p, iface, iteration
     idx = np.nonzero(ok)[0]
     res[idx] = good
     reach[idx] = np.arccos(np.clip(np.min(cosang, axis=0), -1, 1))
+    if orbits:
+        return res, reach, stack[:, good]
     return res, reach
+
+
+def _ray_polygon_distance(lo, phi):
+    """Angular distance from the centre, in directions ``phi``, of the edge of the star
+    polygon with vertices at distances ``lo`` on equally spaced rays (exact: great-circle
+    edges are straight in the gnomonic projection)."""
+    n = len(lo)
+    step = 2 * math.pi / n
+    ph = np.mod(phi, 2 * math.pi)
+    k = np.minimum((ph / step).astype(np.int64), n - 1)
+    t0, t1 = k * step, (k + 1) * step
+    r0, r1 = np.tan(lo[k]), np.tan(lo[(k + 1) % n])
+    px, py = r0 * np.cos(t0), r0 * np.sin(t0)
+    qx, qy = r1 * np.cos(t1) - px, r1 * np.sin(t1) - py
+    wx, wy = np.cos(ph), np.sin(ph)
+    den = wx * qy - wy * qx
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = np.where(np.abs(den) > 0, (px * qy - py * qx) / den, 0.0)
+    return np.arctan(np.maximum(t, 0.0))
+
+
+def _sector_envelope(c, e1, e2, orb, n_bins, q=0.75):
+    """Boundary polygon from orbits ``orb`` (k, m, 3) about c: (vertices (s, 3), distances (s,)).
+
+    In each of ``n_bins`` angular sectors about c, each orbit's farthest point
+    gives one distance; the vertex is at the sector's mid-angle, at the
+    ``q``-quantile of those distances over the orbits that visit the sector.
+    The outermost confined orbits trace nearly the same curve, so the
+    quantile follows it while ignoring the excursions of a few sticky
+    orbits.  Sectors no orbit visits are skipped.
+    """
+    u = orb / np.linalg.norm(orb, axis=2)[..., None]
+    ang = np.arctan2(u @ e2, u @ e1)
+    dist = np.arccos(np.clip(u @ c, -1.0, 1.0))
+    b = np.minimum(((ang + math.pi) / (2 * math.pi) * n_bins).astype(np.int64), n_bins - 1)
+    m = orb.shape[1]
+    far = np.full((n_bins, m), np.nan)
+    cols = np.broadcast_to(np.arange(m), b.shape)
+    flat = b.ravel() * m + cols.ravel()
+    best = np.full(n_bins * m, -1.0)
+    np.maximum.at(best, flat, dist.ravel())
+    far = best.reshape(n_bins, m)
+    far[far < 0] = np.nan
+    seen = np.any(np.isfinite(far), axis=1)
+    if not seen.any():
+        return np.zeros((0, 3)), np.zeros(0)
+    dq = np.nanquantile(far[seen], q, axis=1)
+    mid = -math.pi + (np.arange(n_bins)[seen] + 0.5) * 2 * math.pi / n_bins
+    return cap_points(c, e1, e2, dq, mid), dq
 
 
 def _check_boundary_params(n_rays, n_dist, iterations, refine, d_max):
@@ -378,14 +436,26 @@ def _check_boundary_params(n_rays, n_dist, iterations, refine, d_max):
 
 
 def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=48, n_dist=40,
-                    d_max=1.0, iterations=300, refine=6, radial_tol=0.1):
+                    d_max=1.0, iterations=300, refine=6, radial_tol=0.1, n_area=1000):
     """Boundary of the island about an elliptic periodic point (see module docstring).
 
-    Returns a dict with ``boundary`` (n_rays, 3), ``area`` (sr), ``radius`` (rad),
-    ``resolution`` (rad), ``capped`` (the cap ``d_max`` limited the result: a
-    ray never escaped, or a confined orbit came within 5% of the cap -- then the
-    island may be larger than reported; raise ``d_max``), ``surface`` and
-    ``method``.
+    Returns a dict with
+
+    * ``boundary`` (m, 3): the polygon through the farthest orbit points of
+      the outermost confined seeds, one per angular sector (``4 n_rays``
+      sectors) about the centre, on the sphere ``|p| = |center|``;
+    * ``hull_area`` (sr): its solid angle; ``area`` (sr): ``hull_area`` times
+      the confined fraction of about ``n_area`` quasi-uniform (golden-angle)
+      seeds inside it, with
+      its binomial standard error ``area_error``; ``radius`` (rad): the cap
+      radius of ``area``;
+    * ``ray_distances`` and ``ray_area``: the last confined distance on each
+      ray and the area of the ray polygon (0 if a ray had none), for
+      comparison;
+    * ``resolution`` (rad, radial, along the rays), ``capped`` (the cap
+      ``d_max`` limited the result: a ray never escaped, or a confined orbit
+      came within 5% of the cap -- then the island may be larger than
+      reported; raise ``d_max``), ``surface`` and ``method``.
     """
     from ._validate import check_int, check_points, check_real
 
@@ -398,6 +468,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     center = cpts[0]
     period = check_int(period, "period", 1)
     n_rays, n_dist, iterations, refine, d_max = _check_boundary_params(n_rays, n_dist, iterations, refine, d_max)
+    n_area = check_int(n_area, "n_area", 1)
     rho = float(np.linalg.norm(center))
     if not rho > 0:
         raise ValueError("center must not be the centre of the ball (no direction)")
@@ -426,13 +497,55 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
         lo = np.where(act & cm, mid, lo)
         hi = np.where(act & ~cm, mid, hi)
     resolution = float(np.max(hi - lo)) if not capped else float(d_max / n_dist / 2 ** refine)
-    verts = cap_points(c, e1, e2, lo, theta)
-    area = polygon_solid_angle(c, verts) if np.all(lo > 0) else 0.0
+    # the orbits of the outermost confined seeds trace invariant curves inside the island;
+    # their farthest points per sector sample the boundary between the rays too (elongated
+    # islands, whose tips fall between the rays)
+    seeds_lo = rho * cap_points(c, e1, e2, lo, theta)
+    cm, _, orb = _confined(seeds_lo[lo > 0], c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations,
+                           orbits=True)
+    n_bins = 4 * n_rays
+    # the union of the ray polygon and the orbits' envelope, sector by sector
+    mid = -math.pi + (np.arange(n_bins) + 0.5) * 2 * math.pi / n_bins
+    vd = _ray_polygon_distance(lo, mid)
+    if orb.shape[1]:
+        ev, ed = _sector_envelope(c, e1, e2, orb, n_bins)
+        ea = np.arctan2(ev @ e2, ev @ e1)
+        kk = np.minimum(((ea + math.pi) / (2 * math.pi) * n_bins).astype(np.int64), n_bins - 1)
+        vd[kk] = np.maximum(vd[kk], ed)
+    keep = vd > 0
+    verts, vd = cap_points(c, e1, e2, vd[keep], mid[keep]), vd[keep]
+    hull_area = polygon_solid_angle(c, verts) if len(verts) >= 3 else 0.0
+    # area: the hull's area times the fraction of it that is confined, from a golden-angle
+    # (quasi-uniform) set of seeds in the hull's bounding cap
+    area, area_err, n_in = 0.0, 0.0, 0
+    if hull_area > 0:
+        dc = min(float(np.max(vd)), math.pi / 2)
+        # about n_area of them inside the polygon
+        n_cap = int(min(20 * n_area, math.ceil(n_area * 2 * math.pi * (1 - math.cos(dc)) / hull_area)))
+        k = np.arange(n_cap) + 0.5
+        dq = np.arccos(1 - (1 - math.cos(dc)) * k / n_cap)
+        tq = k * math.pi * (3 - math.sqrt(5))
+        q = cap_points(c, e1, e2, dq, tq)
+        gx, gy, _ = gnomonic(c, e1, e2, verts)
+        qx, qy, _ = gnomonic(c, e1, e2, q)
+        inside = points_in_polygon(qx, qy, gx, gy, np.ones(len(q), dtype=bool))
+        n_in = int(inside.sum())
+        if n_in:
+            cq, _ = _confined(rho * q[inside], c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations)
+            f = float(cq.mean())
+            area = hull_area * f
+            area_err = hull_area * math.sqrt(max(f * (1 - f), 1.0 / n_in) / n_in)
+    ray_verts = cap_points(c, e1, e2, lo, theta)
+    ray_area = polygon_solid_angle(c, ray_verts) if np.all(lo > 0) else 0.0
     return {
+        "ray_distances": lo, "ray_area": ray_area, "hull_area": hull_area, "area_error": area_err,
         "boundary": rho * verts, "area": area, "radius": cap_radius_of_area(area), "resolution": resolution,
         "capped": capped, "surface": f"sphere |p| = {rho:.6g}",
         "method": (f"confinement of f^{period} orbits ({iterations} periods, cap {d_max:g} rad, "
-                   f"radial tol {radial_tol:g}) on {n_rays} rays x {n_dist} distances + {refine} bisections"),
+                   f"radial tol {radial_tol:g}) on {n_rays} rays x {n_dist} distances + {refine} bisections; "
+                   f"boundary: in each of {n_bins} sectors the 75% quantile of the farthest points of the "
+                   f"orbits of the outermost confined seeds; area = boundary area x confined fraction of {n_in} "
+                   f"quasi-uniform seeds inside it"),
     }
 
 
@@ -543,7 +656,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                     dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
                 b = island_boundary(protocol, eps, pts[k], p, interface=interface, n_rays=n_rays,
                                     n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
-                isl.update(area=b["area"], radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
+                isl.update(area=b["area"], area_error=b["area_error"], radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
                            resolution=b["resolution"], method=b["method"], capped=b["capped"])
             out.append(Island(**isl))
         label += 1

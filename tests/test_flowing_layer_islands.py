@@ -265,3 +265,54 @@ def test_cap_limited_boundaries_are_flagged():
     for a, b, c in zip(small, big, bigger):
         assert b.area > 1.3 * a.area
         assert abs(c.area - b.area) < 0.05 * b.area
+
+
+def _mc_confined_area(protocol, eps, isl, others, n=4000, seed=1):
+    """Independent estimate: uniform random seeds on a cap about the centre that excludes
+    every other island centre; area = cap area x fraction whose f^p orbits stay in the cap."""
+    from flowing_layer.islands import _confined
+    from flowing_layer._geometry import cap_points, tangent_basis
+
+    c = isl.center
+    rho = np.linalg.norm(c)
+    u = c / rho
+    e1, e2 = tangent_basis(u)
+    dmin = min(math.acos(np.clip(np.dot(_unit(o), u), -1, 1)) for o in others)
+    dm = min(1.0, 0.9 * dmin)
+    rng = np.random.default_rng(seed)
+    d = np.arccos(rng.uniform(math.cos(dm), 1, n))
+    th = rng.uniform(0, 2 * math.pi, n)
+    conf, _ = _confined(rho * cap_points(u, e1, e2, d, th), u, rho, dm, 0.1, protocol, eps, isl.period, 0, 300)
+    cap = 2 * math.pi * (1 - math.cos(dm))
+    f = conf.mean()
+    return cap * f, cap * math.sqrt(f * (1 - f) / n)
+
+
+@pytest.mark.parametrize("prot, period, elongated", [((45, 45), 3, True), ((90, 90), 2, False)])
+def test_island_area_agrees_with_monte_carlo(prot, period, elongated):
+    """The area (boundary polygon x confined fraction) agrees with an independent Monte-Carlo
+    estimate; for the elongated (45, 45) islands the polygon through the ray points alone
+    misses the tips between the rays (about 20% low)."""
+    p = Protocol(*prot)
+    isl = [i for i in fl.find_islands(p, 0.15, max_period=period) if i.kind == "elliptic"
+           and abs(np.linalg.norm(i.center) - 0.9) < 1e-9]
+    assert len(isl) >= 2
+    for i in isl[:2]:
+        others = [j.center for j in isl if j is not i]
+        mc, sd = _mc_confined_area(p, 0.15, i, others, n=12000)
+        b = fl.island_boundary(p, 0.15, i.center, i.period, d_max=min(1.0, 0.9 * min(
+            math.acos(np.clip(np.dot(_unit(o), _unit(i.center)), -1, 1)) for o in others)))
+        assert abs(b["area"] - mc) < 3 * math.hypot(sd, b["area_error"]) + 0.02 * mc
+        assert b["area_error"] < 0.05 * b["area"]
+        if elongated:
+            assert b["ray_area"] < mc - 2 * sd  # what the earlier ray polygon reported
+            assert b["area"] > 1.1 * b["ray_area"]
+
+
+def test_coarse_rays_do_not_zero_the_area(islands_5757_015):
+    """Rays whose every seed escapes (island smaller than the first seed distance on them)
+    no longer make the area 0: the orbits of the other rays' seeds fill the polygon."""
+    i = [j for j in islands_5757_015 if j.kind == "elliptic"][0]
+    coarse = fl.island_boundary(P, 0.15, i.center, i.period, n_rays=24, n_dist=1, refine=2, d_max=1.0)
+    assert np.any(coarse["ray_distances"] == 0) and coarse["ray_area"] == 0.0
+    assert abs(coarse["area"] - i.area) < 0.25 * i.area
