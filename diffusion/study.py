@@ -53,11 +53,16 @@ def _posint(x, name, lo=1):
     return int(x)
 
 
-def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: float = 0.01):
+def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: float = 0.01, tubes: bool = True):
     """Islands of a protocol: ``pwi_geom`` cells (eps = 0) or the elliptic
     ``flowing_layer`` islands (eps > 0, ``find_islands`` with its defaults:
     section sphere r = 0.9) of period ``<= max_period`` and area
-    ``>= min_area`` steradians."""
+    ``>= min_area`` steradians.
+
+    For eps > 0 with ``tubes`` (default) each island is followed through the
+    ball (``flowing_layer.island_tube``), so membership uses its cross-section
+    at the tracer's radius; without, the cone through its section at 0.9.
+    (At eps = 0 the cells are cones: the PWI acts on directions only.)"""
     eps = check_eps(eps)
     _posint(max_period, "max_period")
     if isinstance(min_area, bool) or not isinstance(min_area, (int, float)) or not (
@@ -74,8 +79,13 @@ def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: floa
         raise ValueError("islands for eps > 0 need flowing_layer.find_islands, which is not "
                          "available; pass regions explicitly") from exc
     isl = find(protocol, eps, max_period=max_period)
-    return [i for i in isl if getattr(i, "kind", "elliptic") == "elliptic"
-            and getattr(i, "area", min_area) >= min_area]
+    isl = [i for i in isl if getattr(i, "kind", "elliptic") == "elliptic"
+           and getattr(i, "area", min_area) >= min_area]
+    if tubes:
+        from flowing_layer.island_tube import island_tube
+
+        isl = [island_tube(protocol, eps, i) for i in isl]
+    return isl
 
 
 def _seed_rng(seed):

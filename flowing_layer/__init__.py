@@ -26,6 +26,7 @@ from .flow import (PAPER_DT, fl_half_map, fl_inverse, fl_map, flow, in_layer, ja
                    layer_thickness, layer_transit_time, reference_flow, reference_map)
 from .islands import (Island, barrier_orbit, continue_islands, find_barrier, find_islands, island_boundary,
                       periodic_orbit)
+from .island_tube import IslandTube, island_tube
 from .section import Section, load_section, poincare_section, save_section, section_seeds
 
 __all__ = [
@@ -36,5 +37,5 @@ __all__ = [
     "Section", "section_seeds", "poincare_section", "save_section", "load_section",
     # islands
     "Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
-    "barrier_orbit", "find_barrier",
+    "barrier_orbit", "find_barrier", "IslandTube", "island_tube",
 ]
