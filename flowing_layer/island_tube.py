@@ -109,10 +109,7 @@ class IslandTube:
         r = np.linalg.norm(pts, axis=1)
         h = self.spacing
         top = len(self.radii) - 1
-        if h > 0:
-            j = np.floor((r - self.radii[0]) / h + 0.5).astype(np.int64)
-        else:  # one section: it owns the requested radius only
-            j = np.where(r == self.radii[0], 0, -1)
+        j = np.floor((r - self.radii[0]) / h + 0.5).astype(np.int64)
         ok = ((j >= 0) | self.to_centre) & ((j <= top) | self.to_wall)
         j = np.clip(j, 0, top)
         for k in range(len(self.sections)):
@@ -152,7 +149,10 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
     Returns
     -------
     IslandTube
-        Its sections are the radii the continuation reached (a contiguous run).
+        Its sections are the radii the continuation reached (a contiguous run);
+        if it reaches none, the island's own section, owning the shell of
+        width ``h`` about its sphere (``h`` = the spacing of ``radii``, 0.1
+        for a single radius).
     """
     check_protocol(protocol)
     eps = check_eps(eps)
@@ -170,7 +170,7 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
         raise ValueError("radii must be finite numbers in (0, 1)")
     if np.any(np.diff(radii) <= 0):
         raise ValueError("radii must be increasing")
-    h = float(radii[1] - radii[0]) if radii.size > 1 else 0.0
+    h = float(radii[1] - radii[0]) if radii.size > 1 else 0.1
     if radii.size > 2 and np.max(np.abs(np.diff(radii) - h)) > 1e-9 * max(h, 1.0):
         raise ValueError("radii must be equally spaced")
     p = island.period
@@ -216,5 +216,9 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
     if bar is not None:
         bar.close()
     ks = sorted(found)
+    if not ks:
+        # the family does not reach the nearest requested radius: the island's own section,
+        # owning the shell |p - |center|| < h/2
+        return IslandTube(island=island, radii=np.array([rho0]), sections=[island], spacing=h)
     return IslandTube(island=island, radii=radii[ks] if ks else np.zeros(0), sections=[found[k] for k in ks],
                       spacing=h, to_wall=bool(ks) and ks[-1] == radii.size - 1, to_centre=bool(ks) and ks[0] == 0)

@@ -87,3 +87,11 @@ def test_bad_tube_arguments(island_and_tube):
             fl.island_tube(P, EPS, a, radii=radii)
     with pytest.raises(ValueError, match="shape"):
         fl.island_tube(P, EPS, a, radii=[0.85, 0.9]).contains(np.zeros((2, 2)))
+
+
+def test_tube_falls_back_to_the_island_section(island_and_tube):
+    a, _ = island_and_tube
+    t = fl.island_tube(P, EPS, a, radii=[0.3])  # the family does not reach 0.3
+    assert len(t.sections) == 1 and t.sections[0] is a and t.radii[0] == pytest.approx(0.9)
+    x = np.array([a.center, 0.97 * a.center, 0.8 * a.center])
+    assert t.contains(x).tolist() == [True, True, False]
