@@ -79,12 +79,13 @@ def ball(n, seed):
     return v * rng.uniform(0, 0.995, size=(n, 1)) ** (1 / 3)
 
 
-def rate(fn, work, repeat=3):
-    """(wall-clock rate, wall time, CPU-time rate): best of ``repeat`` runs.
+def rate(fn, work, repeat=7):
+    """(wall-clock rate, wall time, CPU-time rate): best of ``repeat`` runs after one untimed run.
 
     The CPU-time rate (work per CPU-second summed over threads) is the figure
     that survives a busy machine; wall-clock rates are what a user sees.
     """
+    fn()
     best, best_cpu = float("inf"), float("inf")
     for _ in range(repeat):
         c = time.process_time()
@@ -93,6 +94,22 @@ def rate(fn, work, repeat=3):
         best = min(best, time.perf_counter() - t)
         best_cpu = min(best_cpu, time.process_time() - c)
     return work / best, best, work / best_cpu
+
+
+def interleaved_rates(fns, works, rounds=5, repeat=3):
+    """Best rates of several functions measured in alternating rounds.
+
+    A ratio of two rates is only meaningful if both saw the same machine: on
+    a shared machine the load changes between consecutive measurements, so
+    each round measures every function once (best of ``repeat``) and the best
+    over the rounds is kept.
+    """
+    out = [(0.0, float("inf"), 0.0)] * len(fns)
+    for _ in range(rounds):
+        for k, (fn, w) in enumerate(zip(fns, works)):
+            r = rate(fn, w, repeat)
+            out[k] = (max(out[k][0], r[0]), min(out[k][1], r[1]), max(out[k][2], r[2]))
+    return out
 
 
 def main(argv=None):
@@ -126,22 +143,27 @@ def main(argv=None):
     fl.reference_flow(x[:10], P, "U", eps, th, parallel=True)
 
     print("\n1. throughput (particle-actions / s)")
-    print("   (wall-clock rate | rate per CPU-second; on an idle machine with 2 threads the")
+    print("   (wall-clock rate | rate per CPU-second; best over 5 alternating rounds of the closed form,")
+    print("    the map and the reference, best of 3 runs each; on an idle machine with 2 threads the")
     print("    wall rate approaches 2 x the per-CPU-second rate)")
     res = {}
     for threads in (2, 1):
         numba.set_num_threads(threads)
-        r, t, rc = rate(lambda: fl.flow(x, P, "U", eps, th, parallel=True), n_fast)
-        rm, tm, rcm = rate(lambda: fl.fl_map(x[: n_fast // 10], P, eps, 5, parallel=True), n_fast)
+        (r, t, rc), (rm, tm, rcm), (r_ref, t_ref, rc_ref) = interleaved_rates(
+            [lambda: fl.flow(x, P, "U", eps, th, parallel=True),
+             lambda: fl.fl_map(x[: n_fast // 10], P, eps, 5, parallel=True),
+             lambda: fl.reference_flow(xs, P, "U", eps, th, parallel=True)],
+            [n_fast, n_fast, n_ref])
         res[("map", threads)] = (rm, rcm)
-        print(f"   fl_map (paper), 5 iterations, {threads} thread(s): {rm:10.4g} | {rcm:10.4g}")
         res[threads] = (r, rc)
+        res[("ref", threads)] = (r_ref, rc_ref)
+        print(f"   fl_map (paper), 5 iterations, {threads} thread(s): {rm:10.4g} | {rcm:10.4g}")
         print(f"   closed form (paper)  {threads} thread(s): {r:10.4g} | {rc:10.4g}   ({n_fast} particles, "
               f"{t:.3f} s)")
+        print(f"   reference RK4/Euler dt/T=5e-5, {threads} thread(s): {r_ref:10.4g} | {rc_ref:10.4g}   "
+              f"({n_ref} particles, {t_ref:.3f} s, {math.ceil(th / fl.PAPER_DT)} steps)")
     numba.set_num_threads(2)
-    r_ref, t_ref, rc_ref = rate(lambda: fl.reference_flow(xs, P, "U", eps, th, parallel=True), n_ref, repeat=1)
-    print(f"   reference RK4/Euler dt/T=5e-5, 2 threads: {r_ref:10.4g} | {rc_ref:10.4g}   ({n_ref} particles, "
-          f"{t_ref:.3f} s, {math.ceil(th / fl.PAPER_DT)} steps)")
+    r_ref, rc_ref = res[("ref", 2)]
     for iface in ("balanced", "conservative"):
         r, t, rc = rate(lambda: fl.flow(x, P, "U", eps, th, interface=iface, parallel=True), n_fast)
         print(f"   closed form ({iface}), 2 threads: {r:10.4g} | {rc:10.4g}")
@@ -156,6 +178,7 @@ def main(argv=None):
     print(f"RESULT fl_reference_2threads_throughput {r_ref:.4g} particle-actions/s")
     print(f"RESULT fl_closed_form_vs_reference_speedup {res[2][0] / r_ref:.4g} ratio")
     print(f"RESULT fl_map_vs_reference_speedup {res[('map', 2)][0] / r_ref:.4g} ratio")
+    print(f"RESULT fl_closed_form_vs_reference_speedup_1thread {res[1][0] / res[('ref', 1)][0]:.4g} ratio")
 
     print("\n   accuracy against a converged adaptive reference (DOP853 + interface events, "
           f"{n_conv} points)")

@@ -23,19 +23,26 @@ Method
    ``n_dist`` equally spaced angular distances up to ``d_max``.  A seed is
    *confined* if its ``f^p`` orbit stays, for ``iterations`` periods, within
    angular distance ``d_max`` of the centre and within ``radial_tol`` of the
-   sphere.  Along each ray the boundary is the last confined distance before
-   the first escape, refined by ``refine`` bisection steps.  The boundary is
-   the star-shaped polygon through these points (an inner approximation of
-   the outermost invariant curve, with radial resolution
-   ``d_max / n_dist / 2^refine``).
-4. **Size.**  ``area`` is the solid angle (steradians) of the boundary polygon
-   seen from the centre of the ball, i.e. the area on the section sphere
+   sphere.  Along each ray the last confined distance before the first
+   escape is refined by ``refine`` bisection steps (radial resolution
+   ``d_max / n_dist / 2^refine``).  The orbits of these outermost confined
+   seeds trace invariant curves that go all the way round the island, also
+   between the rays: in each of ``4 n_rays`` sectors about the centre the
+   75% quantile over these orbits of their farthest point is a vertex.  The
+   boundary is the union, sector by sector, of that envelope and the polygon
+   through the ray points.
+4. **Size.**  ``area`` is the solid angle (steradians) of the boundary
+   polygon, seen from the centre of the ball (the area on the section sphere
    divided by its radius squared, so it compares directly with PWI cell
-   areas; ``radius`` is the angular radius (radians) of the cap of equal
-   solid angle.  ``surface`` names the sphere.
+   areas), times the confined fraction of about ``n_area`` golden-angle
+   seeds inside it; ``area_error`` is its binomial standard error.
+   ``radius`` is the angular radius (radians) of the cap of equal solid
+   angle.  ``surface`` names the sphere.
 
 :meth:`Island.contains` treats the island as the cone through its boundary
-(only the direction of a point matters), as the PWI cells do.
+(only the direction of a point matters), as the PWI cells do; that is exact
+on the section sphere.  :func:`flowing_layer.island_tube` follows the island
+through the ball (cross-sections at several radii).
 """
 
 from __future__ import annotations
