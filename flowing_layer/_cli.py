@@ -45,6 +45,9 @@ def register(sub):
     q.add_argument("--grid", default="6000", metavar="N", help="scan points on the hemisphere (default 6000)")
     q.add_argument("--cells", action="store_true", help="also start Newton from the PWI cell centres")
     q.add_argument("--json", action="store_true", help="print one JSON object")
+    q.add_argument("--tubes", action="store_true",
+                   help="also follow each elliptic island through the ball (its area on spheres "
+                        "|p| = 0.05, 0.10, ..., 0.95; about 0.5 s per island)")
     q.add_argument("--plot", metavar="FILE", help="figure: section with the island boundaries")
     q.set_defaults(func=run_islands)
 
@@ -94,6 +97,11 @@ def run_islands(args) -> int:
     g = _int(args.grid, "--grid", 100, 10 ** 7)
     isl = find_islands(proto, eps, max_period=P, radius=r, interface=args.interface, grid=g,
                        use_cells=args.cells)
+    tubes = {}
+    if args.tubes:
+        from flowing_layer import island_tube
+
+        tubes = {id(i): island_tube(proto, eps, i) for i in isl if i.kind == "elliptic"}
     if args.plot:
         import matplotlib
 
@@ -111,6 +119,12 @@ def run_islands(args) -> int:
                                         "surface (area on that sphere / its radius^2)",
                                 "radius": "angular radius (radians) of the cap of equal solid angle"},
                "islands": [i.to_dict() for i in isl]}
+        if args.tubes:
+            out["size_measure"]["tube"] = ("cross-sections of the island on spheres |p| = radius (area as "
+                                           "above, on that sphere), where the family of periodic points reaches")
+            for d, i in zip(out["islands"], isl):
+                if id(i) in tubes:
+                    d["tube"] = tubes[id(i)].to_dict()["sections"]
         json.dump(out, sys.stdout, indent=1)
         sys.stdout.write("\n")
         return 0
@@ -120,4 +134,8 @@ def run_islands(args) -> int:
     for i in isl:
         c = ", ".join(f"{v:+.4f}" for v in i.center)
         print(f"{i.period:>6} {i.orbit:>5} {i.kind:>10} {i.area:>9.4f} {i.radius:>10.4f}  ({c})  [{i.surface}]")
+        if id(i) in tubes:
+            t = tubes[id(i)]
+            print("         tube: " + ", ".join(f"{r:.2f}: {s.area:.4f}" for r, s in zip(t.radii, t.sections))
+                  + " (|p|: area/sr)")
     return 0

@@ -22,14 +22,12 @@ wall).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from ._validate import check_eps, check_interface, check_protocol
-from .islands import (Island, _check_boundary_params, _classify, _jac_fp, _least_period, _solve,
-                      island_boundary)
+from .islands import Island, _check_boundary_params, _follow
 
 __all__ = ["IslandTube", "island_tube"]
 
@@ -187,25 +185,14 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
         x = island.center.copy()
         for k in direction:
             r = float(radii[k])
-            xs, ok, fam = _solve(x[None, :], protocol, eps, p, iface, r)
+            res = _follow(x, protocol, eps, p, iface, interface, r, n_rays=n_rays, n_dist=n_dist, d_max=d_max,
+                          iterations=iterations, refine=refine)
             if bar is not None:
                 bar.update(1)
-            if not ok[0] or abs(float(np.linalg.norm(xs[0])) - r) > 1e-8:
+            if res is None or abs(float(np.linalg.norm(res[0])) - r) > 1e-8:
                 break
-            xk = xs[0]
-            _, J = _jac_fp(xk[None, :], protocol, eps, p, iface, h=1e-6)
-            kind, lam, rot = _classify(J[0], bool(fam[0]))
-            if kind != "elliptic":
-                break
-            _, pts = _least_period(xk, protocol, eps, p, iface)
-            dm = d_max
-            if len(pts) > 1:
-                u = xk / np.linalg.norm(xk)
-                v = pts[1:] / np.linalg.norm(pts[1:], axis=1)[:, None]
-                dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
-            b = island_boundary(protocol, eps, xk, p, interface=interface, n_rays=n_rays, n_dist=n_dist,
-                                d_max=dm, iterations=iterations, refine=refine)
-            if not b["area"] > 0:
+            xk, kind, lam, rot, _, b = res
+            if kind != "elliptic" or not b["area"] > 0:
                 break
             found[k] = Island(period=p, orbit=island.orbit, member=island.member, center=xk, kind=kind, eps=eps,
                               area=b["area"], area_error=b["area_error"], radius=b["radius"],

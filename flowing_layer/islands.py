@@ -655,12 +655,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                        interface=interface,
                        surface=f"sphere |p| = {np.linalg.norm(pts[k]):.6g}")
             if boundary and kind == "elliptic":
-                others = np.delete(pts, k, axis=0)
-                dm = d_max
-                if len(others):
-                    u = pts[k] / np.linalg.norm(pts[k])
-                    v = others / np.linalg.norm(others, axis=1)[:, None]
-                    dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
+                dm = _member_cap(pts[k], np.delete(pts, k, axis=0), d_max)
                 b = island_boundary(protocol, eps, pts[k], p, interface=interface, n_rays=n_rays,
                                     n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
                 isl.update(area=b["area"], area_error=b["area_error"], radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
@@ -668,6 +663,36 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
             out.append(Island(**isl))
         label += 1
     return out
+
+
+def _member_cap(x, others, d_max):
+    """Confinement cap about periodic point x: ``d_max``, or 0.9 of the angular distance to
+    the nearest other member of its orbit if that is smaller."""
+    if len(others) == 0:
+        return d_max
+    u = x / np.linalg.norm(x)
+    v = others / np.linalg.norm(others, axis=1)[:, None]
+    return min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
+
+
+def _follow(x, protocol, eps, p, iface, interface, radius, **boundary_kw):
+    """Newton from x (on ``|x| = radius`` for a family), classify, and measure the island.
+
+    Returns ``None`` if Newton fails, else ``(x, kind, eigenvalues, rotation_deg, on_family,
+    boundary)`` with ``boundary`` the :func:`island_boundary` dict (``None`` unless elliptic).
+    """
+    xs, ok, fam = _solve(x[None, :], protocol, eps, p, iface, float(radius))
+    if not ok[0]:
+        return None
+    x = xs[0]
+    _, J = _jac_fp(x[None, :], protocol, eps, p, iface, h=1e-6)
+    kind, lam, rot = _classify(J[0], bool(fam[0]))
+    b = None
+    if kind == "elliptic":
+        _, pts = _least_period(x, protocol, eps, p, iface)
+        dm = _member_cap(x, pts[1:], boundary_kw.pop("d_max"))
+        b = island_boundary(protocol, eps, x, p, interface=interface, d_max=dm, **boundary_kw)
+    return x, kind, lam, rot, bool(fam[0]), b
 
 
 # ---------------------------------------------------------------------------
@@ -714,22 +739,13 @@ def continue_islands(protocol, eps_values, *, max_period=4, radius=0.9, interfac
         bar = tqdm(total=len(start) * len(eps_values), desc="continuation")
     def measure(x, e, p):
         """(alive, x, kind, area, radius) at eps e, Newton from x."""
-        xs, ok, fam = _solve(x[None, :], protocol, e, p, iface_i, float(radius))
-        if not ok[0]:
+        r = _follow(x, protocol, e, p, iface_i, interface, radius, n_rays=n_rays, n_dist=n_dist, d_max=d_max,
+                    iterations=iterations, refine=refine)
+        if r is None:
             return False, x, None, 0.0, 0.0
-        x = xs[0]
-        _, J = _jac_fp(x[None, :], protocol, e, p, iface_i, h=1e-6)
-        kind = _classify(J[0], bool(fam[0]))[0]
+        x, kind, _, _, _, b = r
         if kind != "elliptic":
             return False, x, kind, 0.0, 0.0
-        _, pts = _least_period(x, protocol, e, p, iface_i)
-        dm = d_max
-        if len(pts) > 1:
-            u = x / np.linalg.norm(x)
-            v = pts[1:] / np.linalg.norm(pts[1:], axis=1)[:, None]
-            dm = min(d_max, 0.9 * float(np.min(np.arccos(np.clip(v @ u, -1, 1)))))
-        b = island_boundary(protocol, e, x, p, interface=interface, n_rays=n_rays, n_dist=n_dist,
-                            d_max=dm, iterations=iterations, refine=refine)
         return b["area"] > 0.0, x, kind, b["area"], b["radius"]
 
     for isl in start:

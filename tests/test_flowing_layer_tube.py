@@ -95,3 +95,23 @@ def test_tube_falls_back_to_the_island_section(island_and_tube):
     assert len(t.sections) == 1 and t.sections[0] is a and t.radii[0] == pytest.approx(0.9)
     x = np.array([a.center, 0.97 * a.center, 0.8 * a.center])
     assert t.contains(x).tolist() == [True, True, False]
+
+
+def test_cli_islands_tubes_json(capsys):
+    import json
+
+    from pwi_geom._cli import main
+
+    assert main(["islands", "90", "90", "--eps", "0.15", "--max-period", "2", "--grid", "2000", "--json",
+                 "--tubes"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    ell = [i for i in out["islands"] if i["kind"] == "elliptic"]
+    assert ell and "tube" in out["size_measure"]
+    for i in ell:
+        secs = i["tube"]
+        assert len(secs) >= 3
+        r = [s["radius"] for s in secs]
+        assert r == sorted(r) and all(0 < s["area"] < 2 * math.pi for s in secs)
+        k = int(np.argmin([abs(x - 0.9) for x in r]))
+        assert abs(secs[k]["area"] - i["area"]) < 0.05 * i["area"]
+    assert all("tube" not in i for i in out["islands"] if i["kind"] != "elliptic")
