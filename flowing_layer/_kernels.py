@@ -47,6 +47,44 @@ _PI = math.pi
 # ---------------------------------------------------------------------------
 # paper interface: exact closed form
 # ---------------------------------------------------------------------------
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _layer_y(Xn, q, R0sq, eps, sa2):
+    """Y of the layer point at X = Xn on streamline a, given ``q = a sin(phi) >= 0`` and
+    ``sa2 = R0^2 - a^2`` (accurate): ``Y = eps (q - s) = -eps sa2 / (s + q)``,
+    ``s = sqrt(R0^2 - Xn^2)``, kept in the layer ``[-eps s, 0]`` up to the rounding of s
+    (rounding can put the quotient far outside where s and q are both tiny: a particle at
+    the rim on the free surface).
+    """
+    sn = R0sq - Xn * Xn
+    if sn < 0.0:
+        sn = 0.0
+    s = math.sqrt(sn)
+    den = s + q
+    Yn = -eps * sa2 / den if den > 0.0 else 0.0
+    # the layer depth at Xn, allowing for the rounding of sn (a few units in the last place
+    # of R0^2): a bound, not a correction, of an already ill-conditioned corner
+    lo = -eps * math.sqrt(sn + 3.6e-15 * R0sq)
+    if Yn < lo:
+        Yn = lo
+    if Yn > 0.0:
+        Yn = 0.0
+    return Yn
+
+
+@nb.njit(cache=True, error_model="numpy", inline="always")
+def _layer_sa2(Y, sx, ieps):
+    """``R0^2 - a^2`` for a layer point: with ``w = Y/eps + sx`` (``sx = sqrt(R0^2 - X^2)``)
+    and ``a^2 = X^2 + w^2`` it is ``sx^2 - w^2 = (-Y/eps)(2 sx + Y/eps)``, without the
+    cancellation of the subtraction near the free surface."""
+    u = -Y * ieps
+    if u < 0.0:
+        u = 0.0
+    v = 2.0 * sx - u
+    if v < 0.0:
+        v = 0.0
+    return u * v
+
+
 @nb.njit(cache=True, error_model="numpy")
 def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
     """Advance canonical (X, Y) by time t (any sign) on the paper model.
@@ -78,17 +116,22 @@ def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
         if w < 0.0:
             w = 0.0
         a2 = X * X + w * w
+        sa2 = _layer_sa2(Y, math.sqrt(sX), 1.0 / eps)
         phi = math.atan2(w, -X)
     else:
         r2 = X * X + Y * Y
         a2 = (r2 - e2 * R0sq) / (1.0 - e2)
+        sa2 = (sX - Y * Y) / (1.0 - e2)  # = R0^2 - a^2
         alpha = math.atan2(X, -Y)
     if a2 < 0.0:
         a2 = 0.0
     if a2 > R0sq:
         a2 = R0sq
+    if sa2 < 0.0:
+        sa2 = 0.0
+    if sa2 > R0sq:
+        sa2 = R0sq
     a = math.sqrt(a2)
-    sa2 = R0sq - a2
     da = eps * math.sqrt(sa2)
     beta = math.atan2(a, da)
     r = math.sqrt(a2 + da * da)
@@ -107,14 +150,8 @@ def _paper_phase_shift(X, Y, R0sq, eps, t, kap):
     if s < Tl:
         phi = s * kap / eps
         Xn = -a * math.cos(phi)
-        sn = R0sq - Xn * Xn
-        if sn < 0.0:
-            sn = 0.0
-        den = math.sqrt(sn) + a * math.sin(phi)
-        if den > 0.0:
-            Yn = -eps * sa2 / den
-        else:
-            Yn = 0.0
+        q = a * math.sin(phi)
+        Yn = _layer_y(Xn, q if q > 0.0 else 0.0, R0sq, eps, sa2)
     else:
         alpha = beta - (s - Tl)
         Xn = r * math.sin(alpha)
@@ -182,7 +219,9 @@ def _act_short(X, Y, R0sq, eps, kap, t, ct, st, ct2, st2, ctau, stau, tau_short,
             a2 = 0.0
         if a2 > R0sq:
             a2 = R0sq
-        sa2 = R0sq - a2
+        sa2 = (sX - Y * Y) * i1me2  # = R0^2 - a^2
+        if sa2 < 0.0:
+            sa2 = 0.0
         da2 = e2 * sa2
         rr = a2 + da2
         if not rr > 0.0:
@@ -211,33 +250,25 @@ def _act_short(X, Y, R0sq, eps, kap, t, ct, st, ct2, st2, ctau, stau, tau_short,
             return False, X, Y
         sp, cp = math.sin(rem * koe), math.cos(rem * koe)
         Xn = -a * cp
-        sn = R0sq - Xn * Xn
-        if sn < 0.0:
-            sn = 0.0
-        den = math.sqrt(sn) + a * sp
-        Yn = -eps * sa2 / den if den > 0.0 else 0.0
-        return True, Xn, Yn
+        q = a * sp
+        return True, Xn, _layer_y(Xn, q if q > 0.0 else 0.0, R0sq, eps, sa2)
     if t <= 0.0:
         return False, X, Y
     # layer start: X = -a cos(phi0), w = (Y + delta)/eps = a sin(phi0), phi0 in [0, pi]
-    w = Y * ieps + math.sqrt(sX)
+    sx = math.sqrt(sX)
+    w = Y * ieps + sx
     if w < 0.0:
         w = 0.0
     a2 = X * X + w * w
     if a2 > R0sq:
         a2 = R0sq
-    sa2 = R0sq - a2
+    sa2 = _layer_sa2(Y, sx, ieps)
     if tau_short:
         # phi0 + tau < pi  <=>  a sin(phi0 + tau) > 0 (phi0 + tau < 2 pi here)
         q = w * ctau - X * stau
         if q > 0.0:
             Xn = X * ctau + w * stau  # -a cos(phi0 + tau)
-            sn = R0sq - Xn * Xn
-            if sn < 0.0:
-                sn = 0.0
-            den = math.sqrt(sn) + q
-            Yn = -eps * sa2 / den if den > 0.0 else 0.0
-            return True, Xn, Yn
+            return True, Xn, _layer_y(Xn, q, R0sq, eps, sa2)
     phi0 = math.atan2(w, -X)
     uu = t - (_PI - phi0) * eok
     su, cu = math.sin(uu), math.cos(uu)

@@ -47,8 +47,9 @@ class IslandTube:
     spacing : float
         Radius spacing ``h``; section ``j`` owns ``|p|`` in ``[r_j - h/2, r_j + h/2)``.
     to_wall, to_centre : bool
-        The outermost (innermost) section is the last (first) requested radius, so
-        it also owns the shell out to the wall (in to the centre).
+        The outermost (innermost) section is the last (first) radius of a grid that
+        reaches to within one spacing of the wall (the centre), so it also owns the
+        shell out to the wall (in to the centre).
     """
 
     island: Island
@@ -208,4 +209,7 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
         # owning the shell |p - |center|| < h/2
         return IslandTube(island=island, radii=np.array([rho0]), sections=[island], spacing=h)
     return IslandTube(island=island, radii=radii[ks] if ks else np.zeros(0), sections=[found[k] for k in ks],
-                      spacing=h, to_wall=bool(ks) and ks[-1] == radii.size - 1, to_centre=bool(ks) and ks[0] == 0)
+                      spacing=h,
+                      # the end sections own the rest of the ball only where the grid itself ends there
+                      to_wall=radii.size > 1 and ks[-1] == radii.size - 1 and radii[-1] + h >= 1 - 1e-9,
+                      to_centre=radii.size > 1 and ks[0] == 0 and radii[0] - h <= 1e-9)

@@ -35,7 +35,8 @@ Method
    polygon, seen from the centre of the ball (the area on the section sphere
    divided by its radius squared, so it compares directly with PWI cell
    areas), times the confined fraction of about ``n_area`` golden-angle
-   seeds inside it; ``area_error`` is its binomial standard error.
+   seeds inside it; ``area_error`` combines the binomial error of that
+   fraction with the band of the radial resolution along the perimeter.
    ``radius`` is the angular radius (radians) of the cap of equal solid
    angle.  ``surface`` names the sphere.
 
@@ -178,7 +179,9 @@ class Island:
         Solid angle (steradians) of the island's cross-section on
         ``surface``; 0 for hyperbolic orbits or when no boundary was computed.
     area_error : float
-        Standard error of ``area`` (its sampling part, see :func:`island_boundary`).
+        Uncertainty of ``area``: sampling error and resolution band (see :func:`island_boundary`).
+    below_resolution : bool
+        Elliptic, but no confined seed at the boundary resolution (``area`` 0).
     radius : float
         Angular radius (radians) of the cap of the same solid angle.
     surface : str
@@ -205,6 +208,7 @@ class Island:
     eps: float
     area: float = 0.0
     area_error: float = 0.0
+    below_resolution: bool = False
     radius: float = 0.0
     surface: str = ""
     boundary: np.ndarray | None = None
@@ -257,7 +261,8 @@ class Island:
         return {
             "period": int(self.period), "orbit": int(self.orbit), "member": int(self.member),
             "center": [float(v) for v in self.center], "kind": self.kind,
-            "area": float(self.area), "area_error": float(self.area_error), "radius": float(self.radius),
+            "area": float(self.area), "area_error": float(self.area_error),
+            "below_resolution": bool(self.below_resolution), "radius": float(self.radius),
             "surface": self.surface,
             "rotation_deg": None if self.rotation_deg is None else float(self.rotation_deg),
             "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
@@ -453,9 +458,13 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
       sectors) about the centre, on the sphere ``|p| = |center|``;
     * ``hull_area`` (sr): its solid angle; ``area`` (sr): ``hull_area`` times
       the confined fraction of about ``n_area`` quasi-uniform (golden-angle)
-      seeds inside it, with
-      its binomial standard error ``area_error``; ``radius`` (rad): the cap
-      radius of ``area``;
+      seeds inside it; ``area_error``: the binomial standard error of that
+      fraction combined (in quadrature) with ``area_band``, the area of a band
+      of the radial resolution's width along the perimeter (the polygon can
+      lie inside the true boundary by up to the resolution, so that part is
+      a one-sided bias bound); ``radius`` (rad): the cap radius of ``area``;
+      ``below_resolution``: no confined seed was found at this resolution
+      (``area`` 0: the island, if any, is smaller than the resolution);
     * ``ray_distances`` and ``ray_area``: the last confined distance on each
       ray and the area of the ray polygon (0 if a ray had none), for
       comparison;
@@ -542,10 +551,18 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
             f = float(cq.mean())
             area = hull_area * f
             area_err = hull_area * math.sqrt(max(f * (1 - f), 1.0 / n_in) / n_in)
+    # the polygon may lie inside the true boundary by up to the radial resolution: a band of
+    # that width along the perimeter
+    band = 0.0
+    if len(verts) >= 3:
+        nxt = np.roll(verts, -1, axis=0)
+        band = float(np.sum(np.arccos(np.clip(np.einsum("ij,ij->i", verts, nxt), -1, 1)))) * resolution
+    area_err = math.hypot(area_err, band)
     ray_verts = cap_points(c, e1, e2, lo, theta)
     ray_area = polygon_solid_angle(c, ray_verts) if np.all(lo > 0) else 0.0
     return {
         "ray_distances": lo, "ray_area": ray_area, "hull_area": hull_area, "area_error": area_err,
+        "area_band": band, "below_resolution": not area > 0,
         "boundary": rho * verts, "area": area, "radius": cap_radius_of_area(area), "resolution": resolution,
         "capped": capped, "surface": f"sphere |p| = {rho:.6g}",
         "method": (f"confinement of f^{period} orbits ({iterations} periods, cap {d_max:g} rad, "
@@ -658,7 +675,8 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                 dm = _member_cap(pts[k], np.delete(pts, k, axis=0), d_max)
                 b = island_boundary(protocol, eps, pts[k], p, interface=interface, n_rays=n_rays,
                                     n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
-                isl.update(area=b["area"], area_error=b["area_error"], radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
+                isl.update(area=b["area"], area_error=b["area_error"], below_resolution=b["below_resolution"],
+                           radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
                            resolution=b["resolution"], method=b["method"], capped=b["capped"])
             out.append(Island(**isl))
         label += 1

@@ -407,3 +407,31 @@ def test_bad_points_in_large_arrays(bad, match):
     assert match in str(exc.value) and "point 7777" in str(exc.value)
     x[7777, 1] = -0.5
     assert fl.fl_map(x, P5757, 0.1).shape == (10_000, 3)
+
+
+def test_free_surface_at_the_rim_stays_in_the_domain():
+    """A layer particle on the free surface near the rim, whose layer phase reaches about pi
+    at the end of the step: rounding once made Y blow up (|p| = 1.56); the exact answer is Y ~ 0."""
+    y = fl.flow([-0.072, 0.0, 0.3], P5757, "U", 0.15, 0.2469517020871717)
+    assert -1e-9 <= y[1] <= 0.0 and np.linalg.norm(y) <= 1 + 1e-12
+    rng = np.random.default_rng(40)
+    for eps in (0.15, 0.45):
+        for iface in IFACES:
+            z = rng.uniform(-0.95, 0.95, 4000)
+            r0 = np.sqrt(1 - z * z)
+            x = r0 * np.sign(rng.uniform(-1, 1, 4000)) * (1 - 10.0 ** rng.uniform(-16, -2, 4000))
+            pts = world(np.stack([x, np.zeros_like(x), z], axis=1))
+            e = fl.layer_thickness(pts, eps, interface=iface)
+            for t in (1e-9, 0.2469517020871717, 1.0):
+                for p0 in (pts, pts * (1 - 1e-12)):
+                    y = fl.flow(p0, P5757, "U", eps, t, interface=iface)
+                    assert np.linalg.norm(y, axis=1).max() <= 1 + 1e-12 and y[:, 1].max() <= 0.0
+                    if t < 1e-6:  # a tiny step: nobody moves far
+                        assert np.abs(y - p0).max() < 1e-6
+            assert e.max() <= eps
+    # on the free surface (y = 0 exactly) the layer streamline is the surface: Y stays ~0
+    # (sa2 = R0^2 - a^2 is computed without cancellation)
+    xs = world(np.stack([np.linspace(-0.9, 0.9, 200), np.zeros(200), np.full(200, 0.2)], axis=1))
+    y = fl.flow(xs, P5757, "U", 0.15, 0.05)
+    inl = fl.in_layer(y, P5757, "U", 0.15)
+    assert np.abs(y[inl, 1]).max() < 1e-15

@@ -316,3 +316,25 @@ def test_coarse_rays_do_not_zero_the_area(islands_5757_015):
     coarse = fl.island_boundary(P, 0.15, i.center, i.period, n_rays=24, n_dist=1, refine=2, d_max=1.0)
     assert np.any(coarse["ray_distances"] == 0) and coarse["ray_area"] == 0.0
     assert abs(coarse["area"] - i.area) < 0.25 * i.area
+
+
+def test_area_error_covers_the_exact_eps0_cells():
+    """At eps = 0 the islands are the PWI cells, whose areas are known exactly: the reported
+    area_error (sampling and resolution band) covers the difference."""
+    cells = [c for c in find_cells(P, max_period=3, min_area=1e-3) if c.period == 3]
+    exact = cells[0].area_float
+    for i in [j for j in fl.find_islands(P, 0.0, max_period=3, grid=4000) if j.kind == "elliptic"]:
+        assert 0 < i.area_error < 0.01 * i.area and not i.below_resolution
+        assert abs(i.area - exact) <= 3 * i.area_error
+    for i in [j for j in fl.find_islands(Protocol(90, 90), 0.0, max_period=2, grid=3000) if j.kind == "elliptic"]:
+        assert abs(i.area - math.pi / 2) <= 3 * i.area_error
+
+
+def test_below_resolution_is_flagged():
+    i = [j for j in fl.find_islands(P, 0.15, max_period=3, grid=3000, boundary=False) if j.kind == "elliptic"][0]
+    # a centre moved off the periodic point by more than the island: no seed is confined
+    b = fl.island_boundary(P, 0.15, 0.9 * _unit(i.center + np.array([0.3, 0.0, 0.0])), i.period,
+                           n_rays=8, n_dist=4, iterations=50, refine=1, d_max=0.05)
+    assert b["below_resolution"] and b["area"] == 0.0
+    good = fl.island_boundary(P, 0.15, i.center, i.period, n_rays=8, n_dist=4, iterations=50, refine=1)
+    assert not good["below_resolution"] and good["area"] > 0

@@ -115,3 +115,14 @@ def test_cli_islands_tubes_json(capsys):
         k = int(np.argmin([abs(x - 0.9) for x in r]))
         assert abs(secs[k]["area"] - i["area"]) < 0.05 * i["area"]
     assert all("tube" not in i for i in out["islands"] if i["kind"] != "elliptic")
+
+
+def test_end_sections_own_the_rest_only_where_the_grid_ends(island_and_tube):
+    a, _ = island_and_tube
+    # a grid that stops at 0.5: the 0.5 section must not own the island's own sphere
+    t = fl.island_tube(P, EPS, a, radii=[0.3, 0.4, 0.5])
+    assert not t.to_wall and not t.contains(a.center[None])[0]
+    # a single requested radius owns a shell about it, not the whole cone
+    t1 = fl.island_tube(P, EPS, a, radii=[0.9])
+    assert not t1.to_wall and not t1.to_centre
+    assert t1.contains(a.center[None])[0] and not t1.contains((0.5 / 0.9) * a.center[None])[0]
