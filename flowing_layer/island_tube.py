@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_eps, check_interface, check_protocol
+from ._validate import check_eps, check_interface, check_points, check_protocol
 from .islands import Island, _check_boundary_params, _follow
 
 __all__ = ["IslandTube", "island_tube"]
@@ -84,7 +84,9 @@ class IslandTube:
         return self.island.kind
 
     def contains(self, points) -> np.ndarray:
-        """Whether points (n, 3) of the half ball are in the island (section of the nearest radius).
+        """Whether points (n, 3) of the lower half ball are in the island (section of the nearest radius).
+
+        Points outside the half ball, NaN or a wrong shape raise ``ValueError``.
 
         Examples
         --------
@@ -97,11 +99,7 @@ class IslandTube:
         >>> bool(a.contains(deep[None])[0]), bool(t.contains(deep[None])[0])
         (True, False)
         """
-        pts = np.asarray(points, dtype=float)
-        if pts.ndim == 1:
-            pts = pts[None, :]
-        if pts.ndim != 2 or pts.shape[1] != 3:
-            raise ValueError(f"points must have shape (n, 3), got {np.shape(points)}")
+        pts, _ = check_points(points)
         out = np.zeros(pts.shape[0], dtype=bool)
         if not len(self.sections):
             return out

@@ -230,7 +230,9 @@ class Island:
             self._poly = (c, e1, e2, gx, gy, float(np.min(u @ c)))
 
     def contains(self, points) -> np.ndarray:
-        """Whether points (n, 3) of the half ball are in the island's cone.
+        """Whether points (n, 3) of the lower half ball are in the island's cone.
+
+        Points outside the half ball, NaN or a wrong shape raise ``ValueError``.
 
         Examples
         --------
@@ -240,11 +242,9 @@ class Island:
         >>> bool(isl[0].contains(isl[0].center[None, :])[0])
         True
         """
-        pts = np.asarray(points, dtype=float)
-        if pts.ndim == 1:
-            pts = pts[None, :]
-        if pts.ndim != 2 or pts.shape[1] != 3:
-            raise ValueError(f"points must have shape (n, 3), got {np.shape(points)}")
+        from ._validate import check_points
+
+        pts, _ = check_points(points)
         if self._poly is None:
             return np.zeros(pts.shape[0], dtype=bool)
         c, e1, e2, gx, gy, cmin = self._poly

@@ -1235,10 +1235,20 @@ def _sim_regions(ctx, tz, tx, eps):
     islands = _islands(ctx, tz, tx, eps)
     if islands is None:
         return None
+    key = ("sim_regions", tz, tx, eps)
+    if key in ctx.cache:
+        return ctx.cache[key]
     io, _ = _island_orbits(islands)
     rank = {o["orbit"]: k for k, o in enumerate(io[:2])}
-    return sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area > 0],
-                  key=lambda i: (rank[i.orbit], i.member))
+    chosen = sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area > 0],
+                    key=lambda i: (rank[i.orbit], i.member))
+    # membership by the cross-section at the tracer's radius (the island tube), as
+    # diffusion.default_regions does, not by the cone through the section sphere
+    from flowing_layer import island_tube
+
+    ctx.progress(f"island tubes ({tz}, {tx}), eps = {eps:g}: {len(chosen)} islands")
+    ctx.cache[key] = [island_tube(ctx.protocol(tz, tx), eps, i) for i in chosen]
+    return ctx.cache[key]
 
 
 def _residence_panel(name, caption):
@@ -1293,7 +1303,8 @@ def _residence_panel(name, caption):
                     ok = bool(est / 3 <= mid <= 3 * est) if np.isfinite(mid) else None
                     claims.append(_claim(name, f"p. 4: a mean residence time of about {est:.0f} "
                                                "iterations is expected in the (57, 57) islands",
-                                         f"eps = {eps:g}: {txt} (verdict: within a factor 3)", ok))
+                                         f"eps = {eps:g}: {txt} (criterion: the model's mean within a "
+                                         f"factor 3 of {est:.0f})", ok))
             ax.set_xticks(xt, xl, fontsize=6)
             ax.set_title(f"({tz}°, {tx}°): mean residence (95% CI)\n* (size/d)^2; "
                          f"{n_tr} simulated tracers", fontsize=8)

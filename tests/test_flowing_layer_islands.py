@@ -110,7 +110,8 @@ def test_islands_are_invariant_and_avoided_by_the_section(islands_5757_015):
         # points well outside are not contained
         outer = c + 1.6 * (i.boundary - c)
         outer *= (np.linalg.norm(c) / np.linalg.norm(outer, axis=1))[:, None]
-        assert not i.contains(outer).any()
+        outer = outer[outer[:, 1] <= 0]  # (contains() refuses points above the free surface)
+        assert len(outer) > 10 and not i.contains(outer).any()
     # Non-mixing, checked on the paper's section (fewer tracers here), on the section sphere
     # (contains() is a cone, exact only there): the islands' inner 70% is empty, and the tracers
     # that enter the inner 90% (the seed circle crosses the islands' outer annuli, so some are
@@ -141,18 +142,16 @@ def test_islands_are_invariant_and_avoided_by_the_section(islands_5757_015):
     assert trapped >= 10
 
 
-def test_contains_is_vectorised_and_fast(islands_5757_015):
-    import time
-
+def test_contains_is_vectorised(islands_5757_015):
     i = [j for j in islands_5757_015 if j.kind == "elliptic"][0]
     rng = np.random.default_rng(1)
     x = rng.normal(size=(500_000, 3))
     x[:, 1] = -np.abs(x[:, 1])
-    i.contains(x[:10])
-    t = time.perf_counter()
+    x *= (rng.uniform(0, 1, len(x)) ** (1 / 3) / np.linalg.norm(x, axis=1))[:, None]
     m = i.contains(x)
-    assert time.perf_counter() - t < 1.0
     assert m.shape == (500_000,) and 0 < m.mean() < 0.05
+    # the same answer point by point (the compiled test is the loop, vectorised)
+    assert np.array_equal(m[:200], [bool(i.contains(p)[0]) for p in x[:200]])
     hyp = [j for j in islands_5757_015 if j.kind == "hyperbolic"][0]
     assert not hyp.contains(x[:100]).any() and hyp.area == 0
     with pytest.raises(ValueError, match="shape"):

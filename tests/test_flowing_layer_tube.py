@@ -126,3 +126,12 @@ def test_end_sections_own_the_rest_only_where_the_grid_ends(island_and_tube):
     t1 = fl.island_tube(P, EPS, a, radii=[0.9])
     assert not t1.to_wall and not t1.to_centre
     assert t1.contains(a.center[None])[0] and not t1.contains((0.5 / 0.9) * a.center[None])[0]
+
+
+def test_contains_checks_its_points(island_and_tube):
+    a, t = island_and_tube
+    for f in (a.contains, t.contains):
+        for bad, match in [([[float("nan"), -0.5, 0.0]], "NaN"), ([[0.0, 0.5, 0.0]], "half ball"),
+                           ([[0.0, -2.7, 0.0]], "half ball"), (np.zeros((2, 2)), "shape")]:
+            with pytest.raises(ValueError, match=match):
+                f(bad)
