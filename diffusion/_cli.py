@@ -13,7 +13,7 @@ def register(subparsers) -> None:
         "residence", help="Monte Carlo residence times of tracers in the islands (collisional diffusion)",
         description="Seed tracers in the islands of a protocol (PWI cells for eps = 0, flowing-layer "
                     "islands for eps > 0), apply one Gaussian kick of rms DIAMETER per layer pass, and "
-                    "report the residence time in each island set with a 95%% confidence interval.")
+                    "report the residence time in each island set with a 95% confidence interval.")
     p.add_argument("theta_z", help="angle of action U (degrees: 57, 57.5 or 115/2)")
     p.add_argument("theta_x", help="angle of action W (degrees)")
     p.add_argument("--eps", type=float, required=True, help="flowing layer thickness, 0 <= E < 0.5 (0: the PWI)")
@@ -47,9 +47,9 @@ def register(subparsers) -> None:
         description="Read a tracer track (CSV: iteration and x, y, z or bottom-view x, z; mm or units of R), "
                     "validate it, classify every iteration into the islands of a protocol and report "
                     "iterations in each island set, visits, mean per visit and residence times.")
-    t.add_argument("file", help="CSV file")
-    t.add_argument("theta_z")
-    t.add_argument("theta_x")
+    t.add_argument("file", help="CSV file of the track")
+    t.add_argument("theta_z", help="angle of action U (degrees: 57, 57.5 or 115/2)")
+    t.add_argument("theta_x", help="angle of action W (degrees)")
     t.add_argument("--eps", type=float, required=True, help="flowing layer thickness (0: PWI cells)")
     t.add_argument("--radius-mm", type=float, default=70.0, help="tumbler radius in mm (default 70)")
     t.add_argument("--units", choices=["mm", "R"], default="mm", help="units of the positions (default mm)")
@@ -60,14 +60,15 @@ def register(subparsers) -> None:
                         "(default) or placed on the rim y = 0 (counted in the output)")
     t.add_argument("--axis-angle", default="90", help="angle of the second axis from z (degrees, default 90)")
     t.add_argument("--sense", choices=("paper", "right"), default="paper", help="rotation senses")
-    t.add_argument("--max-period", type=int, default=4)
-    t.add_argument("--min-area", type=float, default=0.01)
+    t.add_argument("--max-period", type=int, default=4, help="largest island period (default 4)")
+    t.add_argument("--min-area", type=float, default=0.01, help="smallest island area in sr (default 0.01)")
     t.add_argument("--compare", type=int, default=0, metavar="N",
                    help="also run N virtual experiments (same start, same length) and compare")
     t.add_argument("--diameter", type=float, default=None, help="rms per pass for --compare")
-    t.add_argument("--seed", type=int, default=0)
-    t.add_argument("--workers", type=int, default=None)
-    t.add_argument("--json", action="store_true")
+    t.add_argument("--seed", type=int, default=0, help="random seed of --compare (default 0)")
+    t.add_argument("--workers", type=int, default=None, help="local worker processes for --compare "
+                                                             "(default: all CPUs)")
+    t.add_argument("--json", action="store_true", help="print the result as JSON")
     t.add_argument("--plot", default=None, metavar="FILE", help="write the itinerary coloured by island set")
     t.set_defaults(func=run_track)
 
@@ -96,8 +97,8 @@ def run_residence(args) -> int:
     _check_out(args.plot)
     for name in ("tracers", "iterations"):
         v = getattr(args, name)
-        if v < (1 if name == "tracers" else 0):
-            raise ValueError(f"--{name} must be >= {1 if name == 'tracers' else 0}, got {v}")
+        if v < 1:
+            raise ValueError(f"--{name} must be an integer >= 1, got {v}")
     if args.workers is not None and args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if args.seed < 0:
@@ -158,8 +159,12 @@ def run_track(args) -> int:
     from .study import _json_clean, virtual_experiment
     from .tracks import comparison_table, read_track, track_statistics
 
+    import os
+
     prot = _protocol(args)
     _check_out(args.plot)
+    if not os.path.isfile(args.file):
+        raise ValueError(f"FILE: no track file {args.file!r}")
     tr = read_track(args.file, units=args.units, radius_mm=args.radius_mm, shell=args.shell,
                     beyond_shell=args.beyond_shell)
     stats, labels, rs = track_statistics(tr, prot, args.eps, max_period=args.max_period,
@@ -196,7 +201,11 @@ def run_track(args) -> int:
               f"(mean {s['mean_per_visit']:.3g} per visit)")
     print(f"  outside: {out['outside']} iterations")
     for r in out.get("comparison", []):
+        def g(x):
+            return "-" if x is None else format(x, ".4g")
+
         m = r["model_median"]
-        print(f"  {r['quantity']:<28} experiment {r['experiment']:>8.4g}   model median "
-              f"{'-' if m is None else format(m, '.4g'):>8} [5-95%: {r['model_p5']}, {r['model_p95']}]")
+        rng = "" if r["model_p5"] is None and r["model_p95"] is None else \
+            f" [5-95%: {g(r['model_p5'])}, {g(r['model_p95'])}]"
+        print(f"  {r['quantity']:<28} experiment {r['experiment']:>8.4g}   model median {g(m):>8}{rng}")
     return 0

@@ -43,7 +43,8 @@ def register(sub):
     q.add_argument("--max-period", default="4", metavar="P", help="largest period (default 4)")
     q.add_argument("--radius", default="0.9", metavar="R", help="section sphere radius (default 0.9)")
     q.add_argument("--grid", default="6000", metavar="N", help="scan points on the hemisphere (default 6000)")
-    q.add_argument("--cells", action="store_true", help="also start Newton from the PWI cell centres")
+    q.add_argument("--cells", action="store_true",
+                   help="also start Newton from the PWI cell centres (and draw the cells on --plot)")
     q.add_argument("--json", action="store_true", help="print one JSON object")
     q.add_argument("--tubes", action="store_true",
                    help="also follow each elliptic island through the ball (its area on spheres "
@@ -111,7 +112,8 @@ def run_islands(args) -> int:
 
         sec = poincare_section(proto, eps, radius=r if r > eps else 0.9, tracers=500, iterations=300,
                                interface=args.interface)
-        plot_section_figure(sec, args.plot, islands=[i for i in isl if i.kind == "elliptic"])
+        plot_section_figure(sec, args.plot, islands=[i for i in isl if i.kind == "elliptic"],
+                            cells=True if args.cells else None)
     if args.json:
         out = {"protocol": proto.to_dict(), "eps": eps, "interface": args.interface, "radius": r,
                "max_period": P,
@@ -130,10 +132,12 @@ def run_islands(args) -> int:
         return 0
     print(f"{proto!r} eps={eps:g} interface={args.interface}: {len(isl)} periodic points "
           f"(period <= {P}, section sphere r = {r:g})")
-    print(f"{'period':>6} {'orbit':>5} {'kind':>10} {'area/sr':>9} {'radius/rad':>10}  center  [surface]")
+    print(f"{'period':>6} {'orbit':>5} {'kind':>10} {'area/sr':>9} {'+-':>7} {'radius/rad':>10}  center  [surface]")
     for i in isl:
         c = ", ".join(f"{v:+.4f}" for v in i.center)
-        print(f"{i.period:>6} {i.orbit:>5} {i.kind:>10} {i.area:>9.4f} {i.radius:>10.4f}  ({c})  [{i.surface}]")
+        err = f"{i.area_error:>7.4f}" if i.kind == "elliptic" else f"{'':>7}"
+        print(f"{i.period:>6} {i.orbit:>5} {i.kind:>10} {i.area:>9.4f} {err} {i.radius:>10.4f}  ({c})  "
+              f"[{i.surface}]" + ("  (below resolution)" if i.below_resolution else ""))
         if id(i) in tubes:
             t = tubes[id(i)]
             print("         tube: " + ", ".join(f"{r:.2f}: {s.area:.4f}" for r, s in zip(t.radii, t.sections))

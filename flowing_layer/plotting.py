@@ -104,7 +104,7 @@ def _stroboscopic_split(section, iters):
 
 
 def plot_section(section, ax=None, *, view="bed", iterations=None, cells=None, islands=None,
-                 size=0.3, title=True):
+                 size=0.3, title=True, legend=True):
     """Bottom view of a Poincare section (blue and red points).
 
     Parameters
@@ -121,6 +121,8 @@ def plot_section(section, ax=None, *, view="bed", iterations=None, cells=None, i
         PWI cells to overlay (dashed); ``True`` asks ``pwi_geom.find_cells``.
     islands : list of Island, optional
         Island boundaries to overlay.
+    legend : bool
+        Say what blue and red mean (tracers seeded at time 0 and at time 1/2).
 
     Examples
     --------
@@ -154,6 +156,16 @@ def plot_section(section, ax=None, *, view="bed", iterations=None, cells=None, i
         keep = [i for i, l in zip(islands, lay) if l == (view == "layer")]
         if keep:
             plot_islands(keep, ax=ax, annotate=True)
+    if legend:
+        from matplotlib.lines import Line2D
+
+        handles = [Line2D([], [], ls="", marker="o", ms=4, color="tab:blue", label="blue: seeded at t = 0"),
+                   Line2D([], [], ls="", marker="o", ms=4, color="tab:red", label="red: seeded at t = 1/2")]
+        if cells and view == "bed":
+            handles.append(Line2D([], [], ls="--", lw=0.6, color="k", label="PWI cells (eps = 0)"))
+        if islands:
+            handles.append(Line2D([], [], color="k", label="island boundaries"))
+        ax.legend(handles=handles, loc="upper right", fontsize=6, framealpha=0.8)
     t = None
     if title:
         t = (f"{section.protocol!r}  eps={section.eps:g}  r={section.radius:g}  "

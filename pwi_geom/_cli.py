@@ -4,7 +4,7 @@ Each package registers its subcommands through a private ``_cli`` module
 exposing ``register(subparsers)``; heavy imports happen only when a
 subcommand runs, so ``tumbler --help`` is fast.  User errors (bad angles,
 files, ranges) print one readable line and exit with status 2; Ctrl-C exits
-with status 130 and never leaves a partial result file.
+with status 130 and SIGTERM with 143, and neither leaves a partial result file.
 """
 
 from __future__ import annotations
@@ -20,6 +20,15 @@ _PACKAGES = ("pwi_geom._cli_cells", "flowing_layer._cli", "diffusion._cli", "pwi
 
 class UserError(Exception):
     """An error caused by the input, reported as one line without traceback."""
+
+
+class _Terminated(BaseException):
+    """SIGTERM (a scheduler or ``timeout`` stopping the job), raised so that every
+    atomic writer removes its temporary file, as for Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):
+    raise _Terminated()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -45,13 +54,22 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
+    import signal
+    import threading
+
     parser = build_parser()
     args = parser.parse_args(argv)
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
         rc = args.func(args)
     except KeyboardInterrupt:
         print("tumbler: interrupted (no partial result file was left)", file=sys.stderr)
         return 130
+    except _Terminated:
+        print("tumbler: terminated (no partial result file was left)", file=sys.stderr)
+        return 143
     except BrokenPipeError:  # output piped into e.g. `head`
         import os
         devnull = os.open(os.devnull, os.O_WRONLY)
@@ -65,6 +83,9 @@ def main(argv=None) -> int:
         msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
     return int(rc or 0)
 
 

@@ -188,3 +188,16 @@ def test_track_errors_name_the_physical_line_and_catch_units(tmp_path):
     with pytest.raises(ValueError, match="units of R"):
         read_track(g)  # default units mm: a track in units of R is refused, not misread
     assert read_track(g, units="R").positions.shape == (2, 3)
+
+
+def test_cli_small_input_errors(tmp_path, capsys):
+    from pwi_geom._cli import build_parser, main
+
+    assert main(["residence", "57", "57", "--eps", "0", "--iterations", "0"]) == 2
+    assert "--iterations must be an integer >= 1" in capsys.readouterr().err
+    assert main(["track", str(tmp_path / "missing.csv"), "57", "57", "--eps", "0"]) == 2
+    err = capsys.readouterr().err
+    assert "FILE: no track file" in err and len(err.strip().splitlines()) == 1
+    sub = build_parser()._subparsers._group_actions[0].choices
+    assert "95%%" not in sub["residence"].format_help() and "95%" in sub["residence"].format_help()
+    assert all(a.help for a in sub["track"]._actions)  # every option of track is explained

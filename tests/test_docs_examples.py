@@ -28,3 +28,15 @@ def test_page_examples_run(page, tmp_path, monkeypatch):
                            verbose=False)
     assert res.attempted > 0
     assert res.failed == 0, f"{res.failed} of {res.attempted} examples failed in {page}"
+
+
+def test_flowing_layer_api_at_a_glance_runs(tmp_path, monkeypatch):
+    """The code block of docs/flowing_layer.md section 1 runs as written."""
+    import pathlib
+
+    text = (pathlib.Path(__file__).parent.parent / "docs" / "flowing_layer.md").read_text()
+    start = text.index("```python", text.index("## 1. API at a glance")) + len("```python")
+    code = text[start:text.index("```", start)]
+    monkeypatch.chdir(tmp_path)  # it writes s.npz
+    exec(compile(code, "docs/flowing_layer.md", "exec"), {})
+    assert (tmp_path / "s.npz").exists()

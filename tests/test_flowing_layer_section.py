@@ -122,3 +122,24 @@ def test_plots(tmp_path):
     # polygon cells (the quarters of (90, 90)) in the overlay
     sec90 = fl.poincare_section(Protocol(90, 90), 0.1, tracers=20, iterations=10)
     plot_section(sec90, cells=True)
+
+
+def test_sigterm_during_the_npz_write_leaves_no_file(tmp_path, monkeypatch, capsys):
+    """A scheduler's SIGTERM in the middle of writing: exit 143, no result, no temporary file."""
+    import os
+    import signal
+
+    from pwi_geom._cli import main
+
+    real = np.savez_compressed
+
+    def killed(fh, **arrays):
+        real(fh, **arrays)  # part of the file is on disk ...
+        os.kill(os.getpid(), signal.SIGTERM)  # ... when the job is stopped
+
+    monkeypatch.setattr(np, "savez_compressed", killed)
+    out = tmp_path / "s.npz"
+    rc = main(["section", "57", "57", "--eps", "0.1", "--tracers", "20", "--iterations", "3", "--npz", str(out)])
+    assert rc == 143 and "terminated" in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+    assert signal.getsignal(signal.SIGTERM) is not None
