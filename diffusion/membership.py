@@ -144,6 +144,12 @@ def region_size(region) -> float:
     return float("nan")
 
 
+def _is_fl_region(r) -> bool:
+    """A ``flowing_layer`` Island or IslandTube (they have a validated-input ``_contains``)."""
+    mod = type(r).__module__
+    return mod in ("flowing_layer.islands", "flowing_layer.island_tube") and hasattr(r, "_contains")
+
+
 class RegionSet:
     """Integer tables for a list of region objects (see module docstring).
 
@@ -257,11 +263,21 @@ class RegionSet:
         if self._discs is not None:
             make_classify_discs(False)(pts, self._discs[0], self._discs[1], out)
             return out
+        checked = False
         for j, r in enumerate(self.regions):
             free = out < 0
             if not np.any(free):
                 break
-            inside = np.asarray(r.contains(pts[free]), dtype=bool)
+            if _is_fl_region(r):
+                # flowing_layer regions: validate the points once, not once per region
+                if not checked:
+                    from flowing_layer._validate import check_points
+
+                    pts = check_points(pts)[0]
+                    checked = True
+                inside = r._contains(pts[free])
+            else:
+                inside = np.asarray(r.contains(pts[free]), dtype=bool)
             sub = out[free]
             sub[inside] = j
             out[free] = sub

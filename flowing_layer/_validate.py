@@ -112,7 +112,7 @@ def check_points(points, name: str = "points"):
     if a.ndim != 2 or a.shape[1] != 3:
         raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
     a = np.ascontiguousarray(a)
-    if a.shape[0] >= 4096 and _first_bad(a, DOMAIN_TOL) < 0:
+    if a.shape[0] >= 64 and _first_bad(a, DOMAIN_TOL) < 0:
         return a, was_1d  # one compiled pass for large inputs; the messages below otherwise
     if not np.all(np.isfinite(a)):
         i = int(np.argmax(~np.all(np.isfinite(a), axis=1)))

@@ -99,7 +99,10 @@ class IslandTube:
         >>> bool(a.contains(deep[None])[0]), bool(t.contains(deep[None])[0])
         (True, False)
         """
-        pts, _ = check_points(points)
+        return self._contains(check_points(points)[0])
+
+    def _contains(self, pts):
+        """:meth:`contains` for a validated float (n, 3) array."""
         out = np.zeros(pts.shape[0], dtype=bool)
         if not len(self.sections):
             return out
@@ -112,7 +115,7 @@ class IslandTube:
         for k in range(len(self.sections)):
             m = ok & (j == k)
             if np.any(m):
-                out[m] = self.sections[k].contains(pts[m])
+                out[m] = self.sections[k]._contains(pts[m])
         return out
 
     def to_dict(self) -> dict:

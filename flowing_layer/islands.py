@@ -244,7 +244,10 @@ class Island:
         """
         from ._validate import check_points
 
-        pts, _ = check_points(points)
+        return self._contains(check_points(points)[0])
+
+    def _contains(self, pts):
+        """:meth:`contains` for a validated float (n, 3) array."""
         if self._poly is None:
             return np.zeros(pts.shape[0], dtype=bool)
         c, e1, e2, gx, gy, cmin = self._poly
