@@ -412,33 +412,26 @@ def _ray_polygon_distance(lo, phi):
 
 
 def _sector_envelope(c, e1, e2, orb, n_bins, q=0.75):
-    """Boundary polygon from orbits ``orb`` (k, m, 3) about c: (vertices (s, 3), distances (s,)).
+    """Envelope of orbits ``orb`` (k, m, 3) about c: (sector indices (s,), distances (s,)).
 
     In each of ``n_bins`` angular sectors about c, each orbit's farthest point
-    gives one distance; the vertex is at the sector's mid-angle, at the
-    ``q``-quantile of those distances over the orbits that visit the sector.
-    The outermost confined orbits trace nearly the same curve, so the
-    quantile follows it while ignoring the excursions of a few sticky
-    orbits.  Sectors no orbit visits are skipped.
+    gives one distance; the sector's distance is the ``q``-quantile of those
+    over the orbits that visit it.  The outermost confined orbits trace
+    nearly the same curve, so the quantile follows it while ignoring the
+    excursions of a few sticky orbits.  Sectors no orbit visits are left out.
     """
     u = orb / np.linalg.norm(orb, axis=2)[..., None]
     ang = np.arctan2(u @ e2, u @ e1)
     dist = np.arccos(np.clip(u @ c, -1.0, 1.0))
     b = np.minimum(((ang + math.pi) / (2 * math.pi) * n_bins).astype(np.int64), n_bins - 1)
     m = orb.shape[1]
-    far = np.full((n_bins, m), np.nan)
-    cols = np.broadcast_to(np.arange(m), b.shape)
-    flat = b.ravel() * m + cols.ravel()
+    flat = b.ravel() * m + np.broadcast_to(np.arange(m), b.shape).ravel()
     best = np.full(n_bins * m, -1.0)
     np.maximum.at(best, flat, dist.ravel())
     far = best.reshape(n_bins, m)
     far[far < 0] = np.nan
-    seen = np.any(np.isfinite(far), axis=1)
-    if not seen.any():
-        return np.zeros((0, 3)), np.zeros(0)
-    dq = np.nanquantile(far[seen], q, axis=1)
-    mid = -math.pi + (np.arange(n_bins)[seen] + 0.5) * 2 * math.pi / n_bins
-    return cap_points(c, e1, e2, dq, mid), dq
+    seen = np.nonzero(np.any(np.isfinite(far), axis=1))[0]
+    return seen, np.nanquantile(far[seen], q, axis=1) if len(seen) else np.zeros(0)
 
 
 def _check_boundary_params(n_rays, n_dist, iterations, refine, d_max):
@@ -456,9 +449,10 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
 
     Returns a dict with
 
-    * ``boundary`` (m, 3): the polygon through the farthest orbit points of
-      the outermost confined seeds, one per angular sector (``4 n_rays``
-      sectors) about the centre, on the sphere ``|p| = |center|``;
+    * ``boundary`` (m, 3): one vertex per angular sector (``4 n_rays``
+      sectors about the centre, at the sector's mid-angle), at the larger of
+      the ray polygon's distance and the orbits' envelope (see the module
+      docstring), on the sphere ``|p| = |center|``;
     * ``hull_area`` (sr): its solid angle; ``area`` (sr): ``hull_area`` times
       the confined fraction of about ``n_area`` quasi-uniform (golden-angle)
       seeds inside it; ``area_error``: the binomial standard error of that
@@ -527,9 +521,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
     mid = -math.pi + (np.arange(n_bins) + 0.5) * 2 * math.pi / n_bins
     vd = _ray_polygon_distance(lo, mid)
     if orb.shape[1]:
-        ev, ed = _sector_envelope(c, e1, e2, orb, n_bins)
-        ea = np.arctan2(ev @ e2, ev @ e1)
-        kk = np.minimum(((ea + math.pi) / (2 * math.pi) * n_bins).astype(np.int64), n_bins - 1)
+        kk, ed = _sector_envelope(c, e1, e2, orb, n_bins)
         vd[kk] = np.maximum(vd[kk], ed)
     keep = vd > 0
     verts, vd = cap_points(c, e1, e2, vd[keep], mid[keep]), vd[keep]
