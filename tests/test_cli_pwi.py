@@ -8,7 +8,7 @@ import sys
 
 import pytest
 
-from pwi_geom._cli import main
+from tumbler.cli import main
 
 
 def test_help_lists_subcommands(capsys):
@@ -70,7 +70,7 @@ def test_errors_are_one_line(argv, needle, capsys):
 
 
 def test_console_script_runs():
-    r = subprocess.run([sys.executable, "-m", "pwi_geom._cli", "cells", "57", "inf"], capture_output=True, text=True)
+    r = subprocess.run([sys.executable, "-m", "tumbler.cli", "cells", "57", "inf"], capture_output=True, text=True)
     assert r.returncode == 2 and "theta_x" in r.stderr and "Traceback" not in r.stderr
 
 

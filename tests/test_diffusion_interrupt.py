@@ -19,7 +19,7 @@ P = Protocol(57, 57)
 
 
 def _cli(args, **kw):
-    code = "import sys; from pwi_geom._cli import main; sys.exit(main(sys.argv[1:]))"
+    code = "import sys; from tumbler.cli import main; sys.exit(main(sys.argv[1:]))"
     return subprocess.Popen([sys.executable, "-c", code, *args], stdout=subprocess.PIPE,
                             stderr=subprocess.PIPE, text=True, **kw)
 

@@ -125,7 +125,7 @@ def test_study_with_flowing_layer_islands():
 def test_cli_residence_finite_eps(capsys):
     import json
 
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     assert main(["residence", "90", "90", "--eps", "0.15", "--tracers", "8", "--iterations", "10",
                  "--workers", "1", "--json", "--max-period", "2"]) == 0

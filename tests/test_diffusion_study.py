@@ -241,7 +241,7 @@ def test_fused_kernel_equals_step_by_step():
 
 def test_cli_scheduler_option(capsys):
     import distributed
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     args = ["residence", "57", "57", "--eps", "0", "--tracers", "30", "--iterations", "40", "--seed", "2",
             "--json"]

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from pwi_geom import Protocol
-from pwi_geom._cli import main
+from tumbler.cli import main
 
 from diffusion import SequentialExecutor, virtual_experiment
 from diffusion.tracks import comparison_table, read_track, track_statistics
@@ -191,7 +191,7 @@ def test_track_errors_name_the_physical_line_and_catch_units(tmp_path):
 
 
 def test_cli_small_input_errors(tmp_path, capsys):
-    from pwi_geom._cli import build_parser, main
+    from tumbler.cli import build_parser, main
 
     assert main(["residence", "57", "57", "--eps", "0", "--iterations", "0"]) == 2
     assert "--iterations must be an integer >= 1" in capsys.readouterr().err

@@ -205,7 +205,7 @@ def test_bad_island_arguments(kw, exc, match):
 
 # -- CLI -------------------------------------------------------------------------
 def test_cli_islands_json(capsys):
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     assert main(["islands", "57", "57", "--eps", "0.15", "--max-period", "3", "--grid", "3000", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
@@ -220,7 +220,7 @@ def test_cli_islands_json(capsys):
 
 
 def test_cli_section(tmp_path, capsys):
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     npz = tmp_path / "s.npz"
     png = tmp_path / "s.png"
@@ -240,7 +240,7 @@ def test_cli_section(tmp_path, capsys):
     (["islands", "nan", "57", "--eps", "0.1"], "theta_z"),
 ])
 def test_cli_errors(argv, match, capsys):
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     assert main(argv) == 2
     err = capsys.readouterr().err

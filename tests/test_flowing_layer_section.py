@@ -129,7 +129,7 @@ def test_sigterm_during_the_npz_write_leaves_no_file(tmp_path, monkeypatch, caps
     import os
     import signal
 
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     real = np.savez_compressed
 

@@ -100,7 +100,7 @@ def test_tube_falls_back_to_the_island_section(island_and_tube):
 def test_cli_islands_tubes_json(capsys):
     import json
 
-    from pwi_geom._cli import main
+    from tumbler.cli import main
 
     assert main(["islands", "90", "90", "--eps", "0.15", "--max-period", "2", "--grid", "2000", "--json",
                  "--tubes"]) == 0

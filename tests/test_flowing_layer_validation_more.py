@@ -5,7 +5,7 @@ import pytest
 
 import flowing_layer as fl
 from pwi_geom import Protocol
-from pwi_geom._cli import main
+from tumbler.cli import main
 
 P = Protocol(57, 57)
 

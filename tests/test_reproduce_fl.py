@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from pwi_geom import Protocol
-from pwi_geom import _reproduce as R
+from tumbler import reproduce as R
 
 TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
                   min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,

@@ -6,8 +6,8 @@ import math
 import pytest
 
 from pwi_geom import Protocol
-from pwi_geom import _reproduce as R
-from pwi_geom._cli import build_parser, main
+from tumbler import reproduce as R
+from tumbler.cli import build_parser, main
 from pwi_geom.cells import find_cells
 
 TINY = R.Settings(quick=True, pwi_seeds=40, pwi_iterations=60, raster=120, max_period=6, exact_arc_iterations=8,
@@ -43,7 +43,7 @@ def test_cli_unknown_name_exit_2(tmp_path, capsys):
 def test_cli_registered():
     args = build_parser().parse_args(["reproduce", "--quick", "-f", "fig1d", "fig2c", "-f", "fig3"])
     assert args.quick and args.figures == ["fig1d", "fig2c", "fig3"]
-    assert args.func.__module__ == "pwi_geom._cli_reproduce"
+    assert args.func.__module__ == "tumbler.cli.reproduce"
 
 
 def test_out_is_a_file(tmp_path):

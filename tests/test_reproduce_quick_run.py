@@ -6,13 +6,13 @@ import sys
 
 import pytest
 
-from pwi_geom import _reproduce as R
+from tumbler import reproduce as R
 
 
 @pytest.mark.slow
 def test_quick_run_makes_every_panel(tmp_path):
     out = tmp_path / "paper-figures"
-    p = subprocess.run([sys.executable, "-m", "pwi_geom._cli", "reproduce", "--quick", "--out", str(out),
+    p = subprocess.run([sys.executable, "-m", "tumbler.cli", "reproduce", "--quick", "--out", str(out),
                         "--no-progress"], capture_output=True, text=True, timeout=1800)
     assert p.returncode == 0, p.stderr[-3000:]
     js = json.loads((out / "summary.json").read_text())

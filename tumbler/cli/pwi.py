@@ -8,8 +8,8 @@ import math
 import sys
 
 
-from ._cli_common import add_protocol_args as _protocol_args
-from ._cli_common import check_output_path, parse_float, parse_int, protocol_from_args
+from .args import add_protocol_args as _protocol_args
+from .args import check_output_path, parse_float, parse_int, protocol_from_args
 
 
 def register(sub):
@@ -43,8 +43,8 @@ def register(sub):
 
 
 def run_cells(args) -> int:
-    from .cells import CellSearch, coverage_upper
-    from .predicates import predicate_stats
+    from pwi_geom import CellSearch, coverage_upper
+    from pwi_geom import predicate_stats
 
     proto = protocol_from_args(args)
     check_output_path(args.plot, "--plot")
@@ -57,8 +57,8 @@ def run_cells(args) -> int:
     shown = [c for c in cells if c.area_interval[1] >= A]
     cov = coverage_upper(cells)
     if args.plot:
-        from .exceptional import exceptional_set
-        from .plotting import figure_cells
+        from pwi_geom import exceptional_set
+        from pwi_geom import figure_cells
 
         figure_cells(proto, shown, args.plot, exceptional=exceptional_set(proto, N))
     if args.json:
@@ -92,19 +92,19 @@ def run_cells(args) -> int:
 
 
 def run_pwi(args) -> int:
-    from .exceptional import exceptional_set
-    from .plotting import figure_exceptional
+    from pwi_geom import exceptional_set
+    from pwi_geom import figure_exceptional
 
     proto = protocol_from_args(args)
     check_output_path(args.plot, "--plot")
     N = parse_int(args.iterations, "--iterations", 0, 100000)
     cells = None
     if args.cells:
-        from .cells import find_cells
+        from pwi_geom import find_cells
         cells = find_cells(proto, max_period=12, min_area=1e-4)
     if args.method == "points":
-        from .exceptional import exceptional_points
-        from .plotting import figure_exceptional_points
+        from pwi_geom import exceptional_points
+        from pwi_geom.plotting import figure_exceptional_points
 
         S = parse_int(args.seeds, "--seeds", 1, 10 ** 7)
         ex = exceptional_points(proto, max(N, 1), S)

@@ -29,7 +29,7 @@ def register(subparsers) -> None:
 
 
 def run_fn(args) -> int:
-    from . import _reproduce as R
+    from tumbler import reproduce as R
 
     if getattr(args, "list", False):
         for name, panel in R.PANELS.items():

@@ -19,7 +19,7 @@ def add_protocol_args(p, angle_help: str = "U angle in degrees (57, 57.5, 115/2)
 
 
 def protocol_from_args(args):
-    from .protocol import Protocol
+    from pwi_geom import Protocol
 
     return Protocol(args.theta_z, args.theta_x, axis_angle=getattr(args, "axis_angle", 90),
                     sense=getattr(args, "sense", "paper"))

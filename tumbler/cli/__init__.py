@@ -15,7 +15,7 @@ import sys
 
 __all__ = ["main", "build_parser"]
 
-_PACKAGES = ("pwi_geom._cli_cells", "flowing_layer._cli", "diffusion._cli", "pwi_geom._cli_reproduce")
+_PACKAGES = ("tumbler.cli.pwi", "tumbler.cli.flowing_layer", "tumbler.cli.diffusion", "tumbler.cli.reproduce")
 
 
 class UserError(Exception):
@@ -32,7 +32,7 @@ def _on_sigterm(signum, frame):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from . import __version__
+    from .. import __version__
 
     parser = argparse.ArgumentParser(
         prog="tumbler",
@@ -89,5 +89,3 @@ def main(argv=None) -> int:
     return int(rc or 0)
 
 
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import sys
 
-from pwi_geom._cli_common import protocol_from_args
+from .args import protocol_from_args
 
 
 def register(subparsers) -> None:
@@ -89,9 +89,9 @@ def _check_out(path):
 def run_residence(args) -> int:
     import json
 
-    from .executor import connect
-    from .langevin import DEFAULT_DIAMETER
-    from .study import _json_clean, run_study
+    from diffusion.executor import connect
+    from diffusion import DEFAULT_DIAMETER
+    from diffusion.study import _json_clean, run_study
 
     prot = _protocol(args)
     _check_out(args.plot)
@@ -125,7 +125,7 @@ def run_residence(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from .plotting import plot_residence_distribution, save_figure
+        from diffusion.plotting import plot_residence_distribution, save_figure
 
         ax = plot_residence_distribution(res.stats, kind="initial" if args.where == "islands" else "all")
         ax.set_title(f"{prot!r}, eps = {args.eps}, d = {d:.4g}")
@@ -155,9 +155,9 @@ def run_residence(args) -> int:
 def run_track(args) -> int:
     import json
 
-    from .langevin import DEFAULT_DIAMETER
-    from .study import _json_clean, virtual_experiment
-    from .tracks import comparison_table, read_track, track_statistics
+    from diffusion import DEFAULT_DIAMETER
+    from diffusion.study import _json_clean, virtual_experiment
+    from diffusion import comparison_table, read_track, track_statistics
 
     import os
 
@@ -186,7 +186,7 @@ def run_track(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from .plotting import plot_itinerary, save_figure
+        from diffusion.plotting import plot_itinerary, save_figure
 
         ax = plot_itinerary(tr.positions, labels, rs)
         ax.set_title(f"{args.file}: {prot!r}")

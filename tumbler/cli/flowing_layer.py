@@ -8,9 +8,9 @@ import math
 import sys
 
 
-from pwi_geom._cli_common import add_protocol_args, check_output_path, protocol_from_args
-from pwi_geom._cli_common import parse_float as _float
-from pwi_geom._cli_common import parse_int as _int
+from .args import add_protocol_args, check_output_path, protocol_from_args
+from .args import parse_float as _float
+from .args import parse_int as _int
 
 
 def _protocol_args(p):

@@ -17,7 +17,7 @@ first half iteration.  Cell labels follow the map: ``A2 = f(A1)``,
 
 Examples
 --------
->>> from pwi_geom._reproduce import resolve_names
+>>> from tumbler.reproduce import resolve_names
 >>> resolve_names(["fig2"])
 ['fig2a', 'fig2b', 'fig2c', 'fig2d']
 >>> resolve_names(["fig9"])  # doctest: +ELLIPSIS
@@ -240,12 +240,15 @@ def sampled_exceptional_set(protocol, n_seeds, n_iter, raster, progress=None):
     view (pixel ``[i, j]``: ``z`` row ``i`` from the bottom, ``x`` column
     ``j``).  Uses the float map :func:`pwi_geom.forward` (one step at a time).
     """
-    from .pwi_map import _apply_action_float
+    from pwi_geom import action_map
+
+    def _act(which, pts):
+        return action_map(protocol, pts, which, validate=False)
 
     U, W = protocol.actions
     blue = _cut_seeds(U.cut_normal, n_seeds) if not U.identity else np.zeros((0, 3))
     red = _cut_seeds(W.cut_normal, n_seeds) if not W.identity else np.zeros((0, 3))
-    red = _apply_action_float(W, red)
+    red = _act("W", red)
     imgs = [np.zeros((raster, raster), dtype=bool) for _ in range(2)]
 
     def hit(img, pts):
@@ -256,8 +259,8 @@ def sampled_exceptional_set(protocol, n_seeds, n_iter, raster, progress=None):
     for k in range(n_iter + 1):
         hit(imgs[0], blue)
         hit(imgs[1], red)
-        blue = _apply_action_float(W, _apply_action_float(U, blue))
-        red = _apply_action_float(W, _apply_action_float(U, red))
+        blue = _act("W", _act("U", blue))
+        red = _act("W", _act("U", red))
         # keep the float orbit on the sphere (the map is an isometry)
         if k % 64 == 63:
             blue /= np.linalg.norm(blue, axis=1)[:, None]
@@ -290,7 +293,7 @@ def _draw_raster(ax, blue, red):
 def order_orbits(protocol, cells):
     """Group cells by orbit, each orbit in map order (``f`` of item i is item
     i+1), orbits sorted by decreasing area; returns ``[(letter, [cells])]``."""
-    from .pwi_map import forward
+    from pwi_geom import forward
 
     by_orbit: dict[int, list] = {}
     for c in cells:
@@ -351,7 +354,7 @@ class Context:
     cache: dict = field(default_factory=dict)
 
     def protocol(self, tz, tx):
-        from .protocol import Protocol
+        from pwi_geom import Protocol
 
         return Protocol(tz, tx)
 
@@ -359,7 +362,7 @@ class Context:
         """Exact cells (cached per protocol)."""
         key = ("cells", tz, tx)
         if key not in self.cache:
-            from .cells import find_cells
+            from pwi_geom import find_cells
 
             s = self.settings
             self.progress(f"exact cells of ({tz}, {tx}): periods <= {s.max_period}, "
@@ -390,7 +393,7 @@ class Context:
 
 def _cells_numbers(ctx, tz, tx):
     """The numbers behind a PWI panel: every exact cell, grouped by orbit."""
-    from .cells import coverage_upper
+    from pwi_geom import coverage_upper
 
     s = ctx.settings
     p = ctx.protocol(tz, tx)
@@ -471,7 +474,7 @@ def _pwi_claims(name, tz, tx, nums, ctx):
 
 def _pwi_panel(name, tz, tx, caption):
     def make(ctx, out_dir):
-        from . import exceptional_set, plot_exceptional  # noqa: F401  (the models used)
+        from pwi_geom import exceptional_set, plot_exceptional  # noqa: F401  (the models used)
 
         p = ctx.protocol(tz, tx)
         cells = ctx.cells(tz, tx)
@@ -752,7 +755,7 @@ def _fl_claims(name, tz, tx, isl):
 
 def _fl_panel(name, tz, tx, caption, *, half=False):
     def make(ctx, out_dir):
-        from .pwi_map import half_map
+        from pwi_geom import half_map
 
         s = ctx.settings
         p = ctx.protocol(tz, tx)
@@ -1563,7 +1566,7 @@ def reproduce(names=None, out_dir="paper-figures", quick=False, progress=True,
     settings : Settings, optional
         Overrides the parameters chosen by ``quick``.
     """
-    from . import __version__
+    from tumbler import __version__
 
     panels = resolve_names(names)
     s = settings if settings is not None else Settings.for_mode(bool(quick))
