@@ -229,7 +229,8 @@ def figures(outdir):
 
     from pwi_geom import Protocol
     import flowing_layer as fl
-    from flowing_layer.plotting import plot_eps_continuation, plot_section_figure, save_figure
+    from flowing_layer.plotting import plot_eps_continuation, plot_section_figure
+    from pwi_geom import save_figure
 
     os.makedirs(outdir, exist_ok=True)
     for tz, tx in ((57, 57), (90, 90), (45, 45)):

@@ -36,12 +36,12 @@ def main():
     pts /= np.linalg.norm(pts, axis=1)[:, None]
     pts[:, 1] = -np.abs(pts[:, 1])
     n = 20
-    forward_fast(p, pts[:10], 1)  # compile
+    forward_fast(pts[:10], p, 1)  # compile
     t = time.perf_counter()
-    a = forward(p, pts, n)
+    a = forward(pts, p, n)
     t_np = time.perf_counter() - t
     t = time.perf_counter()
-    b = forward_fast(p, pts, n)
+    b = forward_fast(pts, p, n)
     t_nb = time.perf_counter() - t
     assert np.allclose(a, b, atol=1e-12)
     print(f"RESULT pwi_map_numpy_points_per_s {len(pts) * n / t_np:.4g} point-iterations/s")

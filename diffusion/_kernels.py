@@ -26,7 +26,7 @@ from functools import lru_cache
 
 import numba
 
-from pwi_geom._numba_util import njit_variant
+from pwi_geom import njit_variant
 import numpy as np
 
 from ._rng import _normal_pair

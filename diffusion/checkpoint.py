@@ -31,41 +31,11 @@ from __future__ import annotations
 import json
 import os
 import zipfile
-import tempfile
 
 import numpy as np
+from pwi_geom.io import atomic_write_bytes, atomic_write_text
 
-__all__ = ["Checkpoint", "atomic_write_bytes", "atomic_write_text"]
-
-
-def _umask() -> int:
-    m = os.umask(0)
-    os.umask(m)
-    return m
-
-
-def atomic_write_bytes(path, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (temp file in the same folder, then ``os.replace``)."""
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    fd, tmp = tempfile.mkstemp(prefix=".tmp-", dir=d)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600 files; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
-        raise
-
-
-def atomic_write_text(path, text: str) -> None:
-    atomic_write_bytes(path, text.encode("utf-8"))
+__all__ = ["Checkpoint"]
 
 
 def _canon(x):
@@ -129,7 +99,7 @@ class Checkpoint:
 
         buf = io.BytesIO()
         np.savez(buf, **arrays)
-        atomic_write_bytes(self._path(start, stop), buf.getvalue())
+        atomic_write_bytes(self._path(start, stop), buf.getvalue(), fsync=True)
 
     def load(self, start: int, stop: int) -> dict:
         path = self._path(start, stop)

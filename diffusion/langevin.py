@@ -48,19 +48,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from flowing_layer import INTERFACES, check_eps
 
 from . import _kernels as K
 from ._rng import tracer_keys
 
 __all__ = ["DEFAULT_DIAMETER", "StochasticModel", "TracerState", "rms_from_diffusivity",
-           "diffusivity_from_rms", "check_eps", "check_diameter"]
+           "diffusivity_from_rms", "check_diameter"]
 
 DEFAULT_DIAMETER = 1.89 / 70
 """Default particle diameter (glass beads of the experiment, 1.89 mm, R = 70 mm)."""
 
 MAX_RMS = 0.25
-EPS_MAX = 0.5
-INTERFACES = ("paper", "balanced", "conservative")
 
 
 def _number(x, name):
@@ -70,14 +69,6 @@ def _number(x, name):
     if not math.isfinite(x):
         raise ValueError(f"{name} must be finite, got {x!r}")
     return x
-
-
-def check_eps(eps) -> float:
-    """Validate the layer thickness ``eps`` in ``[0, 0.5)``."""
-    e = _number(eps, "eps")
-    if not 0 <= e < EPS_MAX:
-        raise ValueError(f"eps (flowing layer thickness) must be in [0, {EPS_MAX}), got {e!r}")
-    return e
 
 
 def check_diameter(d, name="diameter") -> float:
@@ -220,7 +211,7 @@ class StochasticModel:
     >>> x = np.array([[0.6, -0.6, 0.2]]) / np.linalg.norm([0.6, -0.6, 0.2])
     >>> st = TracerState.at(x, seed=0)
     >>> StochasticModel(Protocol(57, 57), 0.0, diameter=0.0).advance(st, 2)
-    >>> bool(np.allclose(st.positions, forward(Protocol(57, 57), x, 2)))
+    >>> bool(np.allclose(st.positions, forward(x, Protocol(57, 57), 2)))
     True
     >>> StochasticModel(Protocol(57, 57), eps=0.15).radial
     'free'
@@ -328,7 +319,7 @@ class StochasticModel:
 
         pts = np.asarray(unit_vectors, dtype=float).reshape(-1, 3)
         if self.eps == 0:
-            return pwi_geom.forward(self.protocol, pts, 1)
+            return pwi_geom.forward(pts, self.protocol, 1)
         import flowing_layer as fl
 
         r = 0.9

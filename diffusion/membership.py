@@ -271,7 +271,7 @@ class RegionSet:
             if _is_fl_region(r):
                 # flowing_layer regions: validate the points once, not once per region
                 if not checked:
-                    from flowing_layer._validate import check_points
+                    from flowing_layer import check_points
 
                     pts = check_points(pts)[0]
                     checked = True

@@ -20,8 +20,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["plot_residence_distribution", "plot_scaling", "plot_itinerary", "itinerary",
-           "save_figure"]
+__all__ = ["plot_residence_distribution", "plot_scaling", "plot_itinerary", "itinerary"]
 
 SET_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 
@@ -150,19 +149,3 @@ def plot_itinerary(positions, labels, regions, ax=None, lines: bool = True):
     return ax
 
 
-def save_figure(ax, path) -> None:
-    """Save the figure of ``ax`` atomically (temp file then rename)."""
-    import io
-    import os
-
-    from .checkpoint import atomic_write_bytes
-
-    fmt = os.path.splitext(os.fspath(path))[1].lstrip(".").lower() or "png"
-    buf = io.BytesIO()
-    fig = ax.figure
-    fig.tight_layout()
-    fig.savefig(buf, format=fmt, dpi=120)
-    atomic_write_bytes(path, buf.getvalue())
-    import matplotlib.pyplot as plt
-
-    plt.close(fig)

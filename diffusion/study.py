@@ -27,7 +27,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .langevin import (DEFAULT_DIAMETER, StochasticModel, TracerState, check_diameter, check_eps,
+from flowing_layer import check_eps
+
+from .langevin import (DEFAULT_DIAMETER, StochasticModel, TracerState, check_diameter,
                        check_seed)
 from .membership import RegionSet, region_disc
 from .sojourns import SojournRecorder, SojournStats
@@ -353,7 +355,7 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     See the module docstring.
     """
     from .checkpoint import Checkpoint
-    from .executor import SequentialExecutor, as_executor, default_workers
+    from .executor import SequentialExecutor, as_executor
 
     if not hasattr(protocol, "actions"):
         raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
@@ -551,7 +553,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     >>> len(out["points"]), out["fit"]["n"]
     (4, 4)
     """
-    from .executor import SequentialExecutor, as_executor, default_workers
+    from .executor import SequentialExecutor, as_executor
 
     nw = workers or _n_workers(executor)
     own = executor is None and nw > 1

@@ -220,7 +220,9 @@ def track_statistics(track: Track, protocol, eps: float = 0.0, regions=None, *, 
 
     Returns ``(stats, labels, regions)``.
     """
-    from .langevin import StochasticModel, check_eps
+    from flowing_layer import check_eps
+
+    from .langevin import StochasticModel
     from .membership import RegionSet
     from .sojourns import sojourns_from_labels
     from .study import default_regions

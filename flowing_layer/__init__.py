@@ -27,6 +27,7 @@ from .flow import (PAPER_DT, fl_half_map, fl_inverse, fl_map, flow, in_layer, ja
 from .islands import (Island, barrier_orbit, continue_islands, find_barrier, find_islands, island_boundary,
                       periodic_orbit)
 from .island_tube import IslandTube, island_tube
+from .validation import EPS_MAX, INTERFACES, check_eps, check_interface, check_points, check_protocol
 from .section import Section, load_section, poincare_section, save_section, section_seeds
 
 __all__ = [
@@ -38,4 +39,6 @@ __all__ = [
     # islands
     "Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
     "barrier_orbit", "find_barrier", "IslandTube", "island_tube",
+    # input checks (shared with the packages built on this one)
+    "INTERFACES", "EPS_MAX", "check_eps", "check_interface", "check_points", "check_protocol",
 ]

@@ -33,7 +33,7 @@ import math
 
 import numba as nb
 
-from pwi_geom._numba_util import njit_variant
+from pwi_geom import njit_variant
 import numpy as np
 
 

@@ -39,7 +39,7 @@ import math
 import numpy as np
 
 from . import _kernels as K
-from ._validate import (check_action, check_duration, check_eps, check_interface, check_n,
+from .validation import (check_action, check_duration, check_eps, check_interface, check_n,
                         check_points, check_protocol)
 
 __all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow",
@@ -173,7 +173,7 @@ def layer_transit_time(a, z, eps, *, interface="paper"):
     """
     eps = check_eps(eps)
     iface = check_interface(interface)
-    from ._validate import check_real
+    from .validation import check_real
 
     z = check_real(z, "z", -1.0, 1.0)
     a = check_real(a, "a", 0.0, 1.0, lo_open=False, hi_open=False)
@@ -198,7 +198,7 @@ def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     >>> from pwi_geom import Protocol, forward
     >>> p = Protocol(57, 57)
     >>> x = np.array([[0.6, -0.7, 0.3]]); x /= np.linalg.norm(x)
-    >>> bool(np.allclose(fl_map(x, p, 0.0, 3), forward(p, x, 3)))
+    >>> bool(np.allclose(fl_map(x, p, 0.0, 3), forward(x, p, 3)))
     True
     """
     check_protocol(protocol)

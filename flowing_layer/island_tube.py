@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ._validate import check_eps, check_interface, check_points, check_protocol
+from .validation import check_eps, check_interface, check_points, check_protocol
 from .islands import Island, _check_boundary_params, _follow
 
 __all__ = ["IslandTube", "island_tube"]

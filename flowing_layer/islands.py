@@ -56,7 +56,7 @@ import numpy as np
 from . import _kernels as K
 from ._geometry import (cap_points, cap_radius_of_area, fibonacci_hemisphere, gnomonic, points_in_polygon,
                         polygon_solid_angle, tangent_basis)
-from ._validate import check_eps, check_interface, check_n, check_protocol
+from .validation import check_eps, check_interface, check_n, check_protocol
 from .flow import _frames
 
 __all__ = ["Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
@@ -242,7 +242,7 @@ class Island:
         >>> bool(isl[0].contains(isl[0].center[None, :])[0])
         True
         """
-        from ._validate import check_points
+        from .validation import check_points
 
         return self._contains(check_points(points)[0])
 
@@ -348,7 +348,7 @@ def periodic_orbit(protocol, eps, start, period, *, radius=None, interface="pape
     p = check_n(period, "period")
     if p < 1:
         raise ValueError(f"period must be >= 1, got {period!r}")
-    from ._validate import check_points, check_real
+    from .validation import check_points, check_real
 
     s, _ = check_points(start, "start")
     if s.shape[0] != 1:
@@ -436,7 +436,7 @@ def _sector_envelope(c, e1, e2, orb, n_bins, q=0.75):
 
 def _check_boundary_params(n_rays, n_dist, iterations, refine, d_max):
     """Validated resolution parameters of the boundary search."""
-    from ._validate import check_int, check_real
+    from .validation import check_int, check_real
 
     return (check_int(n_rays, "n_rays", 3), check_int(n_dist, "n_dist", 1),
             check_int(iterations, "iterations", 1), check_int(refine, "refine", 0),
@@ -470,7 +470,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
       came within 5% of the cap -- then the island may be larger than
       reported; raise ``d_max``), ``surface`` and ``method``.
     """
-    from ._validate import check_int, check_points, check_real
+    from .validation import check_int, check_points
 
     check_protocol(protocol)
     eps = check_eps(eps)
@@ -616,7 +616,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
     P = check_n(max_period, "max_period")
     if P < 1:
         raise ValueError(f"max_period must be >= 1, got {max_period!r}")
-    from ._validate import check_int, check_real
+    from .validation import check_int, check_real
 
     radius = check_real(radius, "radius", 0.0, 1.0)
     grid = check_int(grid, "grid", 50)
@@ -627,7 +627,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
             if p <= P:
                 cands[p] = np.concatenate([v, cands.get(p, np.zeros((0, 3)))])
     if seeds is not None:
-        from ._validate import check_points
+        from .validation import check_points
 
         s, _ = check_points(seeds, "seeds")
         for p in range(1, P + 1):
@@ -805,7 +805,7 @@ def barrier_orbit(protocol, eps, seed_point, iterations=500, *, interface="paper
     eps = check_eps(eps)
     iface = check_interface(interface)
     n = check_n(iterations, "iterations")
-    from ._validate import check_points
+    from .validation import check_points
 
     s, _ = check_points(seed_point, "seed_point")
     if s.shape[0] != 1:

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._io import atomic_write
+from pwi_geom.io import save_figure
 
 __all__ = ["plot_section", "plot_layer_view", "plot_section_figure", "plot_islands",
-           "plot_eps_continuation", "pwi_cells_for_overlay", "save_figure"]
+           "plot_eps_continuation", "pwi_cells_for_overlay"]
 
 
 def _ax(ax):
@@ -195,15 +195,6 @@ def plot_section_figure(section, path=None, *, cells=None, islands=None, dpi=150
         save_figure(fig, path, dpi=dpi)
         plt.close(fig)
     return fig
-
-
-def save_figure(fig, path, dpi=150):
-    """``fig.savefig`` through a temporary file (atomic)."""
-    import os
-
-    ext = os.path.splitext(os.fspath(path))[1]
-    fmt = ext[1:] if ext else "png"
-    return atomic_write(path, lambda tmp: fig.savefig(tmp, dpi=dpi, format=fmt), suffix=ext)
 
 
 def plot_islands(islands, ax=None, *, annotate=True, colour="k"):

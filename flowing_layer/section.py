@@ -18,8 +18,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import _kernels as K
-from ._io import atomic_write
-from ._validate import check_eps, check_interface, check_n, check_protocol
+from pwi_geom.io import atomic_write
+from .validation import check_eps, check_interface, check_n, check_protocol
 from .flow import _frames, _interface_c
 
 __all__ = ["Section", "section_seeds", "poincare_section", "save_section", "load_section"]
@@ -162,7 +162,7 @@ def poincare_section(protocol, eps, *, radius=0.9, tracers=1000, iterations=500,
     >>> blue.shape, red.dtype
     ((6, 10, 3), dtype('float32'))
     """
-    from ._validate import check_int
+    from .validation import check_int
 
     chunk = check_int(chunk, "chunk", 1)
     check_protocol(protocol)

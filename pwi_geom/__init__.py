@@ -13,6 +13,9 @@ from .partition import Atom, ExactRotations, Partition
 from .cells import Cell, CellSearch, coverage_upper, find_cells
 from .exceptional import Arc, cut_arcs, exceptional_points, exceptional_set, push_arcs
 from .plotting import figure_cells, figure_exceptional, plot_cells, plot_exceptional, project
+from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
+                 check_output_paths, dumps_json, json_value, save_figure, write_json)
+from .numba_cache import njit_variant
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
@@ -34,4 +37,9 @@ __all__ = [
     # exceptional set and figures
     "Arc", "cut_arcs", "exceptional_set", "exceptional_points", "push_arcs",
     "project", "plot_cells", "plot_exceptional", "figure_cells", "figure_exceptional",
+    # result files (shared by every package of the project)
+    "atomic_write", "atomic_write_bytes", "atomic_write_text", "json_value", "dumps_json", "write_json",
+    "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
+    # compiled kernels
+    "njit_variant",
 ]

@@ -12,7 +12,7 @@ import numpy as np
 def make_forward_kernel(parallel: bool = True):
     import numba
 
-    from ._numba_util import njit_variant
+    from .numba_cache import njit_variant
 
     def kernel(pts, n, cuts, mats, ident):
         out = np.empty_like(pts)

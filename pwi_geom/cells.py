@@ -47,7 +47,7 @@ from flint import arb
 from .field import _Precision, _euler_phi
 from .partition import Partition, _exact_mul
 from .polygon import SphericalPolygon
-from .predicates import LazyVec, exact_cross, exact_dot, exact_sign
+from .predicates import LazyVec, exact_dot, exact_sign
 
 __all__ = ["Cell", "CellSearch", "find_cells", "coverage_upper"]
 

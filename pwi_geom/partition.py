@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import math
 
-from .polygon import SphericalPolygon, lower_hemisphere
+from .polygon import lower_hemisphere
 from .predicates import LazyVec, side
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
@@ -244,7 +244,7 @@ class Partition:
         v = p.exact
         word = []
         for k in range(self.half_steps):
-            v = exact_action(self.protocol, v, "UW"[k % 2], piece=word)
+            v = exact_action(v, self.protocol, "UW"[k % 2], piece=word)
         word = tuple(word)
         for at in on_boundary:
             if at.word == word:

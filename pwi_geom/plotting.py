@@ -18,12 +18,11 @@ Examples
 
 from __future__ import annotations
 
-import os
-import tempfile
-
 import numpy as np
 
-__all__ = ["project", "plot_cells", "plot_exceptional", "plot_rim", "save_figure",
+from .io import save_figure
+
+__all__ = ["project", "plot_cells", "plot_exceptional", "plot_rim",
            "figure_cells", "figure_exceptional", "figure_exceptional_points", "PROJECTIONS"]
 
 PROJECTIONS = ("bottom", "lambert")
@@ -77,25 +76,6 @@ def plot_exceptional(ax, arcs, color: str, projection: str = "bottom", lw: float
     plot_rim(ax, projection)
 
 
-def save_figure(fig, path) -> None:
-    """Save atomically: a failed or interrupted save leaves no partial file."""
-    path = os.fspath(path)
-    d = os.path.dirname(os.path.abspath(path))
-    ext = os.path.splitext(path)[1] or ".png"
-    fd, tmp = tempfile.mkstemp(dir=d, suffix=ext, prefix=".tmp-")
-    os.close(fd)
-    try:
-        fig.savefig(tmp, dpi=fig.dpi if fig.dpi else 150, bbox_inches="tight")
-        umask = os.umask(0)
-        os.umask(umask)
-        os.chmod(tmp, 0o666 & ~umask)  # mkstemp creates 0600 files; give the usual mode
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-
-
 def figure_cells(protocol, cells, path, exceptional=None, title: str | None = None):
     """Bottom view of the exceptional set with the cells filled and labelled."""
     import matplotlib
@@ -110,7 +90,7 @@ def figure_cells(protocol, cells, path, exceptional=None, title: str | None = No
     ax.set_title(title or f"PWI cells of {protocol!r} (bottom view)")
     ax.set_xlim(-1.05, 1.05)
     ax.set_ylim(-1.05, 1.05)
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=fig.dpi or 150, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -135,7 +115,7 @@ def figure_exceptional(protocol, exceptional, path, cells=None):
         ax.set_title(f"{'bottom view' if proj == 'bottom' else 'Lambert equal-area view'}, "
                      f"N = {exceptional['n_iter']}")
     fig.suptitle(f"PWI exceptional set of {protocol!r}: U cut (blue), W cut (red)")
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=fig.dpi or 150, bbox_inches="tight")
     plt.close(fig)
 
 
@@ -165,5 +145,5 @@ def figure_exceptional_points(protocol, ex, path, cells=None):
         ax.set_title(f"{'bottom view' if proj == 'bottom' else 'Lambert equal-area view'}, "
                      f"{n_iter} iterations")
     fig.suptitle(f"PWI tracers seeded on the U cut (blue) and W cut (red), {protocol!r}")
-    save_figure(fig, path)
+    save_figure(fig, path, dpi=fig.dpi or 150, bbox_inches="tight")
     plt.close(fig)

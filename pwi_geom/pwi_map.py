@@ -21,7 +21,7 @@ Examples
 >>> from pwi_geom import Protocol
 >>> p = Protocol(90, 90)
 >>> q = np.array([[1.0, -1.0, 1.0]]) / np.sqrt(3)
->>> np.round(forward(p, q, 2), 12).tolist() == np.round(q, 12).tolist()
+>>> np.round(forward(q, p, 2), 12).tolist() == np.round(q, 12).tolist()
 True
 """
 
@@ -96,16 +96,28 @@ def _apply_action_inverse_float(act, pts):
     return out
 
 
-def action_map(protocol, points, which: str = "U", *, validate: bool = True) -> np.ndarray:
+def action_map(points, protocol, which: str = "U", *, validate: bool = True) -> np.ndarray:
     """Apply one action (``"U"`` or ``"W"``) to float points, shape ``(n, 3)``."""
+    _check_protocol(protocol)
     pts = validate_points(points) if validate else np.asarray(points, float)
     return _apply_action_float(protocol.actions[_which(which)], pts)
 
 
-def action_inverse(protocol, points, which: str = "U", *, validate: bool = True) -> np.ndarray:
+def action_inverse(points, protocol, which: str = "U", *, validate: bool = True) -> np.ndarray:
     """Inverse of one action on float points."""
+    _check_protocol(protocol)
     pts = validate_points(points) if validate else np.asarray(points, float)
     return _apply_action_inverse_float(protocol.actions[_which(which)], pts)
+
+
+def _check_protocol(protocol):
+    """Every map of the package takes ``(points, protocol, ...)``: points first."""
+    from .protocol import Protocol
+
+    if not isinstance(protocol, Protocol):
+        hint = (" (the maps take the points first: forward(points, protocol, n))"
+                if isinstance(protocol, (np.ndarray, list, tuple)) else "")
+        raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}{hint}")
 
 
 def _which(which):
@@ -120,13 +132,14 @@ def _check_n(n):
     return int(n)
 
 
-def half_map(protocol, points) -> np.ndarray:
+def half_map(points, protocol) -> np.ndarray:
     """The half iteration U on float points."""
-    return action_map(protocol, points, "U")
+    return action_map(points, protocol, "U")
 
 
-def forward(protocol, points, n: int = 1) -> np.ndarray:
+def forward(points, protocol, n: int = 1) -> np.ndarray:
     """``f^n`` on float points of shape ``(3,)`` or ``(n, 3)``."""
+    _check_protocol(protocol)
     n = _check_n(n)
     pts = validate_points(points)
     U, W = protocol.actions
@@ -135,18 +148,20 @@ def forward(protocol, points, n: int = 1) -> np.ndarray:
     return pts
 
 
-def forward_fast(protocol, points, n: int = 1, parallel: bool = True) -> np.ndarray:
+def forward_fast(points, protocol, n: int = 1, parallel: bool = True) -> np.ndarray:
     """``f^n`` on float points with a compiled (numba) kernel, parallel over
     points; same results as :func:`forward` (identical arithmetic)."""
     from ._kernels import forward_arrays, make_forward_kernel
 
+    _check_protocol(protocol)
     n = _check_n(n)
     pts = validate_points(points)
     return make_forward_kernel(bool(parallel))(np.ascontiguousarray(pts), n, *forward_arrays(protocol))
 
 
-def inverse(protocol, points, n: int = 1) -> np.ndarray:
+def inverse(points, protocol, n: int = 1) -> np.ndarray:
     """``f^-n`` on float points."""
+    _check_protocol(protocol)
     n = _check_n(n)
     pts = validate_points(points)
     U, W = protocol.actions
@@ -165,6 +180,7 @@ def _matTvec(M, v):
 
 
 def _exact_point(protocol, p):
+    _check_protocol(protocol)
     K = protocol.field
     if len(p) != 3:
         raise ValueError(f"an exact point must have 3 coordinates, got {len(p)}")
@@ -176,7 +192,7 @@ def _exact_point(protocol, p):
     return v
 
 
-def exact_action(protocol, p, which: str = "U", *, piece: list | None = None):
+def exact_action(p, protocol, which: str = "U", *, piece: list | None = None):
     """Apply one action exactly to a ray ``p`` (3 field elements).
 
     If ``piece`` is a list, the piece index used (0 or 1) is appended.
@@ -193,7 +209,7 @@ def exact_action(protocol, p, which: str = "U", *, piece: list | None = None):
     return _matvec(act.rotation if k == 0 else act.flipped, p)
 
 
-def exact_action_inverse(protocol, p, which: str = "U"):
+def exact_action_inverse(p, protocol, which: str = "U"):
     act = protocol.exact_actions[_which(which)]
     if act.identity:
         return tuple(p)
@@ -204,36 +220,36 @@ def exact_action_inverse(protocol, p, which: str = "U"):
     return _matTvec(act.flipped if s > 0 else act.rotation, p)
 
 
-def exact_half_map(protocol, p):
+def exact_half_map(p, protocol):
     """U exactly on one ray."""
-    return exact_action(protocol, _exact_point(protocol, p), "U")
+    return exact_action(_exact_point(protocol, p), protocol, "U")
 
 
-def exact_forward(protocol, p, n: int = 1):
+def exact_forward(p, protocol, n: int = 1):
     """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
     n = _check_n(n)
     v = _exact_point(protocol, p)
     for _ in range(n):
-        v = exact_action(protocol, exact_action(protocol, v, "U"), "W")
+        v = exact_action(exact_action(v, protocol, "U"), protocol, "W")
     return v
 
 
-def exact_inverse(protocol, p, n: int = 1):
+def exact_inverse(p, protocol, n: int = 1):
     """``f^-n`` exactly on one ray."""
     n = _check_n(n)
     v = _exact_point(protocol, p)
     for _ in range(n):
-        v = exact_action_inverse(protocol, exact_action_inverse(protocol, v, "W"), "U")
+        v = exact_action_inverse(exact_action_inverse(v, protocol, "W"), protocol, "U")
     return v
 
 
-def itinerary(protocol, p, n: int) -> tuple[int, ...]:
+def itinerary(p, protocol, n: int) -> tuple[int, ...]:
     """Exact itinerary of a ray over ``n`` iterations: the piece (0/1) of
     each half step, length ``2 n``."""
     n = _check_n(n)
     v = _exact_point(protocol, p)
     word: list[int] = []
     for _ in range(n):
-        v = exact_action(protocol, v, "U", piece=word)
-        v = exact_action(protocol, v, "W", piece=word)
+        v = exact_action(v, protocol, "U", piece=word)
+        v = exact_action(v, protocol, "W", piece=word)
     return tuple(word)

@@ -10,7 +10,7 @@ import pwi_geom
 from pwi_geom import Protocol
 
 from diffusion import DEFAULT_DIAMETER, StochasticModel, TracerState
-from diffusion._kernels import make_advance_pwi, make_kick_rows
+from diffusion._kernels import make_kick_rows
 from diffusion._rng import normals, tracer_keys
 
 
@@ -44,7 +44,7 @@ def test_deterministic_limit_is_the_pwi_map():
     m = StochasticModel(p, 0.0, diameter=0.0)
     st = TracerState.at(u, seed=1)
     m.advance(st, 4)
-    ref = pwi_geom.forward(p, u, 4)
+    ref = pwi_geom.forward(u, p, 4)
     err = np.linalg.norm(st.positions - ref, axis=1)
     assert np.quantile(err, 0.999) < 1e-12
     # passes = jumps: each action jumps a point exactly when it uses piece 1
@@ -54,7 +54,7 @@ def test_deterministic_limit_is_the_pwi_map():
     for _ in range(4):
         for act, name in ((U, "U"), (W, "W")):
             jumps += (q @ act.cut_normal <= 0)
-            q = pwi_geom.action_map(p, q, name)
+            q = pwi_geom.action_map(q, p, name)
     agree = np.mean(jumps == st.passes)
     assert agree > 0.999
 
@@ -182,7 +182,7 @@ def test_any_protocol_deterministic_limit_and_domain(tz, tx, G, sense, seed):
     u = _hemisphere(300, seed % 1000)
     st0 = TracerState.at(u, seed=seed)
     StochasticModel(p, 0.0, diameter=0.0).advance(st0, 3)
-    ref = pwi_geom.forward(p, u, 3)
+    ref = pwi_geom.forward(u, p, 3)
     assert np.quantile(np.linalg.norm(st0.positions - ref, axis=1), 0.99) < 1e-12
     s = TracerState.at(0.95 * u, seed=seed)
     StochasticModel(p, 0.0, diameter=0.1, radial="free").advance(s, 5)

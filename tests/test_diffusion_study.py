@@ -271,7 +271,8 @@ def test_plots(tmp_path):
     import matplotlib
 
     matplotlib.use("Agg")
-    from diffusion.plotting import plot_itinerary, plot_residence_distribution, plot_scaling, save_figure
+    from diffusion.plotting import plot_itinerary, plot_residence_distribution, plot_scaling
+    from pwi_geom import save_figure
 
     pts = [{"size": s, "diameter": 0.03, "mean_residence": 0.5 * (s / 0.03) ** 2,
             "ci95": [0.4 * (s / 0.03) ** 2, 0.6 * (s / 0.03) ** 2], "n_sojourns": 100} for s in (0.1, 0.2, 0.4)]
@@ -280,17 +281,17 @@ def test_plots(tmp_path):
           "paper_estimate_5757": 350.0}
     ax = plot_scaling(sc)
     assert len(ax.get_lines()) >= 3
-    save_figure(ax, tmp_path / "s.png")
+    save_figure(ax.figure, tmp_path / "s.png", close=True)
     assert (tmp_path / "s.png").stat().st_size > 1000 and not list(tmp_path.glob(".tmp-*"))
     r = run_study(P, 0.0, n_tracers=12, n_iter=30, seed=1, executor=SequentialExecutor(),
                   progress=False, record=True)
-    save_figure(plot_residence_distribution(r.stats), tmp_path / "d.pdf")
+    save_figure(plot_residence_distribution(r.stats).figure, tmp_path / "d.pdf", close=True)
     from diffusion.plotting import itinerary
 
     start = seed_positions(r.regions, 12, 1)[0]  # tracer 0's initial position in the run
     pos, lab = itinerary(P, 0.0, start, 30, seed=1, index=0, regions=r.regions)
     assert np.array_equal(lab, r.labels[0])  # the same stream as tracer 0 of the run
-    save_figure(plot_itinerary(pos, lab, r.regions), tmp_path / "i.png")
+    save_figure(plot_itinerary(pos, lab, r.regions).figure, tmp_path / "i.png", close=True)
 
 
 def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):

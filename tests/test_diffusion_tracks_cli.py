@@ -29,10 +29,10 @@ def _cell_track(n=30, shell=0.9):
     from pwi_geom.cells import find_cells
 
     c = [x for x in find_cells(P, max_period=3) if x.orbit == 0][0].center_float
-    pts = pwi_geom.forward(P, c, 0)
+    pts = pwi_geom.forward(c, P, 0)
     out = [pts[0]]
     for _ in range(n - 1):
-        out.append(pwi_geom.forward(P, out[-1], 1)[0])
+        out.append(pwi_geom.forward(out[-1], P, 1)[0])
     out = np.array(out)
     out[-5:] = np.array([0.0, -0.3, 1.0]) / np.hypot(0.3, 1.0)  # outside A and B
     return shell * out

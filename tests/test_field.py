@@ -110,7 +110,6 @@ def test_bad_inputs(K120):
 
 
 def test_field_degree_guard_and_hash():
-    from pwi_geom.field import MAX_DEGREE
     with pytest.raises(ValueError, match="degree"):
         field_for_angles("57.01")
     K = RealCyclotomicField(120)

@@ -42,26 +42,26 @@ def world(c, action="U"):
 @pytest.mark.parametrize("prot", PROTOCOLS, ids=repr)
 def test_eps0_is_pwi_float_map(prot):
     x = shell(3000, 1)
-    assert np.abs(fl.fl_map(x, prot, 0.0, 4) - forward(prot, x, 4)).max() < 1e-11
-    assert np.abs(fl.fl_half_map(x, prot, 0.0) - half_map(prot, x)).max() < 1e-12
+    assert np.abs(fl.fl_map(x, prot, 0.0, 4) - forward(x, prot, 4)).max() < 1e-11
+    assert np.abs(fl.fl_half_map(x, prot, 0.0) - half_map(x, prot)).max() < 1e-12
     for k, name in enumerate("UW"):
         got = fl.flow(x, prot, name, 0.0, prot.actions[k].theta)
-        assert np.abs(got - action_map(prot, x, name)).max() < 1e-12
+        assert np.abs(got - action_map(x, prot, name)).max() < 1e-12
 
 
 def _cut_distance(prot, x):
     """Distance of x and U(x) to the cuts of U and W, and of the images to the rim."""
     U, W = prot.actions
-    ux = half_map(prot, x)
+    ux = half_map(x, prot)
     d = np.minimum(np.abs(x @ U.cut_normal), np.abs(ux @ W.cut_normal))
-    return np.minimum(d, np.minimum(np.abs(ux[:, 1]), np.abs(forward(prot, x, 1)[:, 1])))
+    return np.minimum(d, np.minimum(np.abs(ux[:, 1]), np.abs(forward(x, prot, 1)[:, 1])))
 
 
 @pytest.mark.parametrize("prot", PROTOCOLS[:4], ids=repr)
 def test_eps_to_zero_converges_linearly_to_pwi(prot):
     x = shell(4000, 2)
     x = x[_cut_distance(prot, x) > 0.05]
-    ref = forward(prot, x, 1)
+    ref = forward(x, prot, 1)
     errs = np.array([np.abs(fl.fl_map(x, prot, e, 1) - ref).max() for e in (1e-2, 1e-3, 1e-4)])
     assert errs[-1] < 1e-3
     assert np.all(errs < 2 * math.pi * np.array([1e-2, 1e-3, 1e-4]))

@@ -14,7 +14,7 @@ import textwrap
 MODULE = textwrap.dedent('''
     import numpy as np
     import numba
-    from pwi_geom._numba_util import njit_variant
+    from pwi_geom import njit_variant
 
     def ids(n):
         out = np.empty(n, np.int64)

@@ -66,11 +66,11 @@ def test_cells_are_invariant_under_float_map(cells5757):
         if pts is None:
             continue
         # f maps the cell into another member of its orbit
-        img = forward(Protocol(57, 57), pts, 1)
+        img = forward(pts, Protocol(57, 57), 1)
         members = by_orbit[c.orbit]
         assert any(np.all(m.contains(img)) for m in members)
         # f^p maps the cell onto itself, rotating by rotation_deg about the centre
-        back = forward(Protocol(57, 57), pts, c.period)
+        back = forward(pts, Protocol(57, 57), c.period)
         assert np.all(c.contains(back))
         d0 = pts @ c.center_float
         assert np.allclose(back @ c.center_float, d0, atol=1e-9)
@@ -89,13 +89,13 @@ def test_disc_radius_is_maximal(cells5757):
     for c in cells5757[:6]:
         pts = _disc_points(c, 4000, 1.02, rng)
         pts = pts[pts[:, 1] < 0]
-        after = forward(p, pts, c.period)
+        after = forward(pts, p, c.period)
         moved = np.abs(after @ c.center_float - pts @ c.center_float) > 1e-9
         # an isometry of the cell keeps the distance to the centre; a point that
         # took another branch generically does not
         assert moved.any()
         inner = _disc_points(c, 4000, 0.999, rng)
-        after = forward(p, inner, c.period)
+        after = forward(inner, p, c.period)
         assert np.allclose(after @ c.center_float, inner @ c.center_float, atol=1e-9)
 
 
@@ -121,10 +121,10 @@ def test_symmetry_S_o_U_maps_A_to_B(cells5757):
     o0 = [c for c in small if c.orbit == small[0].orbit]
     others = [c for c in small if c.orbit != small[0].orbit]
     for c in o0:
-        img = half_map(p, c.center_float[None]) @ S.T
+        img = half_map(c.center_float[None], p) @ S.T
         assert any(np.allclose(img[0], d.center_float, atol=1e-12) for d in others)
         # the half map alone sends A onto the mirror image S(B), not onto B
-        h = half_map(p, c.center_float[None])[0]
+        h = half_map(c.center_float[None], p)[0]
         assert not any(np.allclose(h, d.center_float, atol=1e-6) for d in others)
 
 
@@ -185,7 +185,7 @@ def test_random_protocol_cells_are_invariant(tz, tx, G, sense):
             pts = w @ V + 1e-3 * c.center_float
             pts /= np.linalg.norm(pts, axis=1)[:, None]
         pts = pts[pts[:, 1] < 0]
-        back = forward(p, pts, c.period)
+        back = forward(pts, p, c.period)
         assert np.all(c.contains(back))
 
 

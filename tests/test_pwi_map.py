@@ -1,14 +1,12 @@
 """The PWI map: float vs exact, inverse, known exact cases, symmetries, bad input."""
 
-import math
 import random
 from fractions import Fraction
 
 import numpy as np
 import pytest
 
-from pwi_geom import (Protocol, exact_forward, exact_inverse, forward, half_map, inverse, itinerary,
-                      validate_points)
+from pwi_geom import (Protocol, exact_forward, exact_inverse, forward, inverse, itinerary)
 
 
 def _random_points(n, seed=0):
@@ -34,8 +32,8 @@ def _unit(v):
 def test_float_and_exact_maps_agree(angles):
     p = Protocol(*angles)
     for q in _exact_random_points(8, seed=hash(angles) % 1000):
-        fx = _unit(exact_forward(p, q, 3))
-        ff = forward(p, _unit(q), 3)[0]
+        fx = _unit(exact_forward(q, p, 3))
+        ff = forward(_unit(q), p, 3)[0]
         assert np.allclose(fx, ff, atol=1e-12)
 
 
@@ -44,7 +42,7 @@ def test_float_and_exact_maps_agree(angles):
 def test_inverse_exact_and_float(angles, G, sense):
     p = Protocol(*angles, axis_angle=G, sense=sense)
     for q in _exact_random_points(6, seed=3):
-        back = exact_inverse(p, exact_forward(p, q, 4), 4)
+        back = exact_inverse(exact_forward(q, p, 4), p, 4)
         # same ray: cross product exactly zero, positive dot
         K = p.field
         qq = tuple(K(x) for x in q)
@@ -52,18 +50,18 @@ def test_inverse_exact_and_float(angles, G, sense):
         assert all(c.is_zero() for c in cr)
         assert (back[0] * qq[0] + back[1] * qq[1] + back[2] * qq[2]).sign() > 0
     pts = _random_points(500)
-    assert np.allclose(inverse(p, forward(p, pts, 5), 5), pts, atol=1e-10)
+    assert np.allclose(inverse(forward(pts, p, 5), p, 5), pts, atol=1e-10)
 
 
 def test_9090_exact_structure():
     p = Protocol(90, 90)
     half_turn = np.diag([-1.0, 1.0, -1.0])  # about the vertical y axis
     pts = _random_points(1000, 1)
-    assert np.allclose(forward(p, pts, 3), pts @ half_turn.T, atol=1e-12)
-    assert np.allclose(forward(p, pts, 6), pts, atol=1e-12)
-    assert not np.allclose(forward(p, pts, 2), pts, atol=1e-3)
+    assert np.allclose(forward(pts, p, 3), pts @ half_turn.T, atol=1e-12)
+    assert np.allclose(forward(pts, p, 6), pts, atol=1e-12)
+    assert not np.allclose(forward(pts, p, 2), pts, atol=1e-3)
     for q in _exact_random_points(5, 2):
-        r = exact_forward(p, q, 6)
+        r = exact_forward(q, p, 6)
         K = p.field
         assert all((a - K(b)).is_zero() for a, b in zip(r, q))  # orthogonal matrices with 0/±1 entries
 
@@ -71,7 +69,7 @@ def test_9090_exact_structure():
 def test_itinerary_word_matches_float_pieces():
     p = Protocol(57, 57)
     q = (Fraction(3), Fraction(-5), Fraction(2))
-    w = itinerary(p, q, 5)
+    w = itinerary(q, p, 5)
     assert len(w) == 10 and set(w) <= {0, 1}
     x = _unit(q)[None]
     U, W = p.actions
@@ -88,10 +86,10 @@ def test_cut_point_is_owned_by_piece_1():
     K = p.field
     c = p.exact_actions[0]
     q = tuple(-K.cos_deg(60) * c.downstream[i] + c.sigma * K.sin_deg(60) * c.E[i] for i in range(3))
-    assert itinerary(p, q, 1)[0] == 1
+    assert itinerary(q, p, 1)[0] == 1
     # its image is on the rim, at the downstream end (x > 0)
     from pwi_geom.pwi_map import exact_action
-    u = exact_action(p, q, "U")
+    u = exact_action(q, p, "U")
     assert u[1].is_zero() and u[0].sign() > 0
 
 
@@ -101,24 +99,24 @@ def test_mirror_symmetries_orthogonal_axes():
         p = Protocol(tz, tx)
         Mx = np.diag([-1.0, 1.0, 1.0])
         Mz = np.diag([1.0, 1.0, -1.0])
-        a = forward(p.mirror_x_protocol, pts @ Mx, 2) @ Mx
-        b = forward(p.mirror_z_protocol, pts @ Mz, 2) @ Mz
-        ref = forward(p, pts, 2)
+        a = forward(pts @ Mx, p.mirror_x_protocol, 2) @ Mx
+        b = forward(pts @ Mz, p.mirror_z_protocol, 2) @ Mz
+        ref = forward(pts, p, 2)
         assert np.allclose(a, ref, atol=1e-9)
         assert np.allclose(b, ref, atol=1e-9)
 
 
 def test_sense_right_equals_supplementary_angle_for_U():
     pts = _random_points(1000, 9)
-    a = forward(Protocol(57, 40, sense="right"), pts, 3)
-    b = forward(Protocol(123, 40), pts, 3)
+    a = forward(pts, Protocol(57, 40, sense="right"), 3)
+    b = forward(pts, Protocol(123, 40), 3)
     assert np.allclose(a, b, atol=1e-9)
 
 
 def test_angles_reduced_mod_180_and_identity():
     pts = _random_points(100, 2)
-    assert np.allclose(forward(Protocol(237, -123), pts, 2), forward(Protocol(57, 57), pts, 2))
-    assert np.allclose(forward(Protocol(180, 0), pts, 3), pts)
+    assert np.allclose(forward(pts, Protocol(237, -123), 2), forward(pts, Protocol(57, 57), 2))
+    assert np.allclose(forward(pts, Protocol(180, 0), 3), pts)
 
 
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), "abc", None, True, "1/0"])
@@ -139,19 +137,19 @@ def test_bad_protocol_options():
 def test_bad_points():
     p = Protocol(57, 57)
     with pytest.raises(ValueError, match="shape"):
-        forward(p, np.zeros((4, 2)))
+        forward(np.zeros((4, 2)), p)
     with pytest.raises(ValueError, match="NaN"):
-        forward(p, np.array([[np.nan, -1, 0]]))
+        forward(np.array([[np.nan, -1, 0]]), p)
     with pytest.raises(ValueError, match="unit sphere"):
-        forward(p, np.array([[0.0, -0.5, 0.0]]))
+        forward(np.array([[0.0, -0.5, 0.0]]), p)
     with pytest.raises(ValueError, match="lower hemisphere"):
-        forward(p, np.array([[0.0, 1.0, 0.0]]))
+        forward(np.array([[0.0, 1.0, 0.0]]), p)
     with pytest.raises(ValueError, match="iterations"):
-        forward(p, np.array([[0.0, -1.0, 0.0]]), -1)
+        forward(np.array([[0.0, -1.0, 0.0]]), p, -1)
     with pytest.raises(ValueError, match="lower hemisphere"):
-        exact_forward(p, (0, 1, 0))
+        exact_forward((0, 1, 0), p)
     with pytest.raises(ValueError, match="zero"):
-        exact_forward(p, (0, 0, 0))
+        exact_forward((0, 0, 0), p)
 
 
 def test_compiled_map_matches_numpy():
@@ -159,5 +157,5 @@ def test_compiled_map_matches_numpy():
 
     p = Protocol(57, 57)
     pts = _random_points(2000, 11)
-    assert np.allclose(forward_fast(p, pts, 7), forward(p, pts, 7), atol=1e-12)
-    assert np.allclose(forward_fast(p, pts, 7, parallel=False), forward(p, pts, 7), atol=1e-12)
+    assert np.allclose(forward_fast(pts, p, 7), forward(pts, p, 7), atol=1e-12)
+    assert np.allclose(forward_fast(pts, p, 7, parallel=False), forward(pts, p, 7), atol=1e-12)

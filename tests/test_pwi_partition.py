@@ -52,7 +52,7 @@ def test_partition_invariants(angles, G, sense):
     words = np.array([a.word for a in P.atoms], dtype=np.int8)
     assert np.array_equal(words[idx], fw)
     # the accumulated rotation is f^6 on the atom
-    img = forward(p, pts, 6)
+    img = forward(pts, p, 6)
     R = np.array([np.array(a.R).reshape(3, 3) for a in P.atoms])
     assert np.allclose(np.einsum("nij,nj->ni", R[idx], pts), img, atol=1e-10)
     # Monte Carlo areas agree with the certified areas
@@ -97,8 +97,6 @@ def test_exact_points_on_cuts_and_vertices_have_one_owner():
     """Points exactly on cut lines and atom vertices: at most one 2-D atom owns
     each (points on dropped lower-dimensional pieces own none), and the owner's
     word is the exact itinerary of the point."""
-    from pwi_geom import itinerary
-    from pwi_geom.predicates import LazyVec
 
     for angles in [(57, 57), (90, 90), (90, 45), (60, 60)]:
         _check_owners(Protocol(*angles))
@@ -106,7 +104,6 @@ def test_exact_points_on_cuts_and_vertices_have_one_owner():
 
 def _check_owners(p):
     from pwi_geom import itinerary
-    from pwi_geom.predicates import LazyVec
 
     P = Partition(p)
     P.iterate(3)
@@ -121,7 +118,7 @@ def _check_owners(p):
         owner = P.locate(v)
         if owner is not None:
             owned += 1
-            assert owner.word == itinerary(p, v, 3)
+            assert owner.word == itinerary(v, p, 3)
         else:  # on a dropped lower-dimensional piece: no 2-D atom has its word
-            assert itinerary(p, v, 3) not in {a.word for a in P.atoms}
+            assert itinerary(v, p, 3) not in {a.word for a in P.atoms}
     assert owned > 0

@@ -178,7 +178,7 @@ def test_reference_map_is_forward(args, kw):
     P = Protocol(*args, **kw)
     X = sample_hemisphere(np.random.default_rng(7), 3000)
     Y, _ = ref_orbit(P, X, 6)
-    assert np.abs(Y - forward(P, X, 6)).max() < 1e-12
+    assert np.abs(Y - forward(X, P, 6)).max() < 1e-12
 
 
 @pytest.mark.parametrize("args,kw", PROTOCOLS, ids=IDS)

@@ -105,7 +105,7 @@ def test_summary_numbers_are_the_models(run):
     assert A["period"] == 3 and A["n_cells"] == 3
     p = Protocol(57, 57)
     seq = [c for c in R.order_orbits(p, cs)][0][1]
-    assert seq[1].contains(forward(p, seq[0].center_float))[0]
+    assert seq[1].contains(forward(seq[0].center_float, p))[0]
     claims = {c["figure"]: c for c in res["claims"]}
     assert claims["fig1d"]["verdict"] == "consistent"
     assert claims["fig2c"]["verdict"] == "consistent"

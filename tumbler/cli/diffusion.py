@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
 import sys
 
 from .args import protocol_from_args
@@ -87,11 +86,11 @@ def _check_out(path):
 
 
 def run_residence(args) -> int:
-    import json
 
     from diffusion.executor import connect
     from diffusion import DEFAULT_DIAMETER
-    from diffusion.study import _json_clean, run_study
+    from diffusion import run_study
+    from pwi_geom import dumps_json
 
     prot = _protocol(args)
     _check_out(args.plot)
@@ -125,13 +124,15 @@ def run_residence(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from diffusion.plotting import plot_residence_distribution, save_figure
+        from diffusion.plotting import plot_residence_distribution
+        from pwi_geom import save_figure
 
         ax = plot_residence_distribution(res.stats, kind="initial" if args.where == "islands" else "all")
         ax.set_title(f"{prot!r}, eps = {args.eps}, d = {d:.4g}")
-        save_figure(ax, args.plot)
+        ax.figure.tight_layout()
+        save_figure(ax.figure, args.plot, dpi=120, close=True)
     if args.json:
-        print(json.dumps(_json_clean(out), indent=1))
+        print(dumps_json(out, indent=1))
         return 0
     print(f"{prot!r}  eps = {out['eps']}  d = {out['diameter']:.4g} R  tracers = {out['n_tracers']}  "
           f"iterations = {out['n_iter']}  seed = {out['seed']}  passes/iteration = "
@@ -153,10 +154,10 @@ def run_residence(args) -> int:
 
 
 def run_track(args) -> int:
-    import json
 
     from diffusion import DEFAULT_DIAMETER
-    from diffusion.study import _json_clean, virtual_experiment
+    from diffusion import virtual_experiment
+    from pwi_geom import dumps_json
     from diffusion import comparison_table, read_track, track_statistics
 
     import os
@@ -186,13 +187,15 @@ def run_track(args) -> int:
         import matplotlib
 
         matplotlib.use("Agg")
-        from diffusion.plotting import plot_itinerary, save_figure
+        from diffusion.plotting import plot_itinerary
+        from pwi_geom import save_figure
 
         ax = plot_itinerary(tr.positions, labels, rs)
         ax.set_title(f"{args.file}: {prot!r}")
-        save_figure(ax, args.plot)
+        ax.figure.tight_layout()
+        save_figure(ax.figure, args.plot, dpi=120, close=True)
     if args.json:
-        print(json.dumps(_json_clean(out), indent=1))
+        print(dumps_json(out, indent=1))
         return 0
     print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {prot!r}, eps = {args.eps}"
           + (f" ({tr.n_on_rim} points beyond the shell placed on the rim)" if tr.n_on_rim else ""))

@@ -30,13 +30,11 @@ from __future__ import annotations
 
 import dataclasses
 import importlib
-import json
 import math
 import os
 import platform
 import string
 import sys
-import tempfile
 import time
 import traceback
 from dataclasses import dataclass, field
@@ -44,6 +42,9 @@ from pathlib import Path
 from typing import Callable
 
 import numpy as np
+
+from pwi_geom.io import atomic_write, atomic_write_text, dumps_json
+from pwi_geom.io import save_figure as _save_figure
 
 __all__ = ["Settings", "Panel", "PANELS", "GROUPS", "resolve_names", "reproduce",
            "model_available", "bottom_view"]
@@ -139,43 +140,14 @@ def _missing(needs) -> str | None:
 # --------------------------------------------------------------------------------------
 # atomic output
 # --------------------------------------------------------------------------------------
-def _atomic_path(path: Path):
-    """A temporary path in the same directory (same suffix) for ``path``."""
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=path.suffix, dir=path.parent)
-    os.close(fd)
-    os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600; give the usual mode
-    return Path(tmp)
-
-
-def _umask() -> int:
-    old = os.umask(0o22)
-    os.umask(old)
-    return old
-
-
-_UMASK = _umask()
-
-
 def save_figure(fig, path: Path, **kw) -> Path:
-    """Save a matplotlib figure atomically (temporary file, then ``os.replace``)."""
-    tmp = _atomic_path(path)
-    try:
-        fig.savefig(tmp, **kw)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    """Save a matplotlib figure atomically (:func:`pwi_geom.save_figure`)."""
+    _save_figure(fig, path, **kw)
     return path
 
 
 def write_text(path: Path, text: str) -> Path:
-    tmp = _atomic_path(path)
-    try:
-        tmp.write_text(text, encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_write_text(path, text)
     return path
 
 
@@ -243,7 +215,7 @@ def sampled_exceptional_set(protocol, n_seeds, n_iter, raster, progress=None):
     from pwi_geom import action_map
 
     def _act(which, pts):
-        return action_map(protocol, pts, which, validate=False)
+        return action_map(pts, protocol, which, validate=False)
 
     U, W = protocol.actions
     blue = _cut_seeds(U.cut_normal, n_seeds) if not U.identity else np.zeros((0, 3))
@@ -303,7 +275,7 @@ def order_orbits(protocol, cells):
         seq = [cs[0]]
         rest = cs[1:]
         while rest:
-            nxt = forward(protocol, seq[-1].center_float, 1)
+            nxt = forward(seq[-1].center_float, protocol, 1)
             hit = [c for c in rest if c.contains(nxt)[0]]
             if not hit:  # float failure near a tiny cell: keep the found order
                 seq.extend(rest)
@@ -824,7 +796,7 @@ def _fl_panel(name, tz, tx, caption, *, half=False):
             # the tracer-free regions of the FL section follow
             moved = {}
             for letter, seq in orb:
-                ims = half_map(p, np.array([c.center_float for c in seq]))
+                ims = half_map(np.array([c.center_float for c in seq]), p)
                 moved[letter] = {L2: int(sum(bool(c2.contains(q[None])[0]) for q in ims for c2 in seq2))
                                  for L2, seq2 in orb}
             both = np.concatenate([blue.reshape(-1, 3), red.reshape(-1, 3)])
@@ -1107,13 +1079,7 @@ def _video_panel(name, tz, tx, caption):
         fig.tight_layout()
         anim = FuncAnimation(fig, draw, frames=len(frames), blit=False)
         path = out_dir / f"{name}.gif"
-        tmp = _atomic_path(path)
-        try:
-            anim.save(tmp, writer=PillowWriter(fps=8))
-            os.replace(tmp, path)
-        finally:
-            if tmp.exists():
-                tmp.unlink()
+        atomic_write(path, lambda tmp: anim.save(tmp, writer=PillowWriter(fps=8)))
         return {"files": [path.name], "numbers": {"protocol": [tz, tx], "eps": s.eps,
                                                   "frames": len(frames), "points": int(len(pts)),
                                                   "iterations": s.video_iterations}, "claims": []}
@@ -1617,7 +1583,7 @@ def reproduce(names=None, out_dir="paper-figures", quick=False, progress=True,
     result["residence"] = ctx.cache.get("residence") or \
         "not computed in this run (needs the panel 'residence')"
     result["seconds"] = time.perf_counter() - t_start
-    write_text(out / "summary.json", json.dumps(result, indent=1, default=str) + "\n")
+    write_text(out / "summary.json", dumps_json(result, indent=1, default=str) + "\n")
     write_text(out / "summary.md", _summary_md(result))
     say(f"summary: {out / 'summary.md'}")
     return result

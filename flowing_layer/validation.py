@@ -1,4 +1,18 @@
-"""Input checks shared by the public functions (private)."""
+"""Input checks of the flowing-layer model, shared by its functions and by the
+packages built on it (``diffusion``, ``tumbler``).
+
+Each raises ``TypeError`` (wrong kind) or ``ValueError`` (out of range) with a
+message naming the parameter and its accepted range.
+
+>>> check_eps(0.15)
+0.15
+>>> check_eps(0.5)
+Traceback (most recent call last):
+...
+ValueError: eps (layer thickness) must be in [0, 0.5), got 0.5
+>>> check_interface("balanced")
+1
+"""
 
 from __future__ import annotations
 
@@ -8,7 +22,14 @@ import numbers
 import numba as nb
 import numpy as np
 
+__all__ = ["INTERFACES", "EPS_MAX", "check_protocol", "check_eps", "check_interface", "check_points",
+           "check_n", "check_int", "check_real"]
+
+#: The layer-interface variants: the paper's, the balanced (thinner, area-preserving)
+#: and the conservative one (see :func:`flowing_layer.layer_thickness`).
 INTERFACES = ("paper", "balanced", "conservative")
+#: Layer thickness eps is accepted in [0, EPS_MAX).
+EPS_MAX = 0.5
 DOMAIN_TOL = 1e-9
 
 
