@@ -30,7 +30,7 @@ _EXPORTS = {
                  "rms_from_diffusivity"],
     "membership": ["DiscRegion", "RegionSet", "region_size"],
     "sojourns": ["SojournRecorder", "SojournStats", "mean_residence", "sojourns_from_labels"],
-    "study": ["PAPER_ESTIMATE_5757", "PAPER_EXPERIMENTS", "StudyResult", "default_regions",
+    "study": ["StudyResult", "default_regions",
               "fit_power_law", "run_study", "scaling_study", "seed_positions", "virtual_experiment"],
     "tracks": ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"],
 }

@@ -60,9 +60,10 @@ def plot_residence_distribution(stats, ax=None, kind: str = "all"):
     return ax
 
 
-def plot_scaling(scaling, ax=None):
+def plot_scaling(scaling, ax=None, *, reference=None):
     """Mean residence against ``size/d`` with 95 % intervals, the fitted power
-    law, the diffusive estimate ``(size/d)^2`` and the paper's 350 iterations."""
+    law, the diffusive estimate ``(size/d)^2`` and, if given, a horizontal
+    ``reference = (value, label)`` line (e.g. a published estimate)."""
     ax = _ax(ax)
     pts = [p for p in scaling["points"] if p["n_sojourns"] > 0 and p["diameter"] > 0]
     if pts:
@@ -77,8 +78,9 @@ def plot_scaling(scaling, ax=None):
         if f:
             ax.plot(xx, f["prefactor"] * xx ** f["exponent"], "C1-",
                     label=f"fit {f['prefactor']:.3g} (size/d)^{f['exponent']:.2f} +- {f['exponent_err']:.2f}")
-    ax.axhline(scaling.get("paper_estimate_5757", 350.0), color="gray", lw=0.8,
-               label="paper's estimate for (57, 57): 350")
+    if reference is not None:
+        value, text = reference
+        ax.axhline(value, color="gray", lw=0.8, label=text)
     ax.set_xscale("log")
     ax.set_yscale("log")
     ax.set_xlabel("island size / d")

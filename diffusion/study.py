@@ -35,19 +35,7 @@ from .membership import RegionSet, region_disc
 from .sojourns import SojournRecorder, SojournStats
 
 __all__ = ["run_study", "StudyResult", "default_regions", "seed_positions", "scaling_study",
-           "fit_power_law", "virtual_experiment", "PAPER_EXPERIMENTS", "PAPER_ESTIMATE_5757"]
-
-PAPER_ESTIMATE_5757 = 350.0
-"""The paper's diffusive estimate of the mean residence time in the (57, 57) islands."""
-
-PAPER_EXPERIMENTS = {
-    "57,57 run 1": {"protocol": (57, 57), "n_iter": 500, "in": {"A": 500, "B": 0}, "outside": 0},
-    "57,57 run 2": {"protocol": (57, 57), "n_iter": 500, "in": {"A": 326, "B": 101}, "outside": 73},
-    "90,90": {"protocol": (90, 90), "n_iter": 500, "in": {"A": 263, "B": 46},
-              "mean_per_visit": {"A": 37.6, "B": 11.5}},
-}
-"""Experimental bookkeeping of the paper (Figs. 1b and 2a), 500 iterations each."""
-
+           "fit_power_law", "virtual_experiment"]
 
 def _posint(x, name, lo=1):
     if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < lo:
@@ -542,7 +530,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
         ``points``: one per (case, island set) with ``size``, ``diameter``,
         ``mean_residence``, ``ci95``, ``diffusive_estimate``; ``fit``: the
         power law ``T = C (size/d)^b`` (:func:`fit_power_law`, weights from
-        the CIs); ``diffusive_exponent`` 2; ``paper_estimate_5757``.
+        the CIs); ``diffusive_exponent`` 2.
 
     Examples
     --------
@@ -584,8 +572,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
         y = [p["mean_residence"] for p in ok]
         err = [max((p["ci95"][1] - p["ci95"][0]) / (2 * 1.96), 1e-12) for p in ok]
         fit = fit_power_law(x, y, err)
-    return {"points": points, "fit": fit, "diffusive_exponent": 2.0,
-            "paper_estimate_5757": PAPER_ESTIMATE_5757}
+    return {"points": points, "fit": fit, "diffusive_exponent": 2.0}
 
 
 def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: int = 200,

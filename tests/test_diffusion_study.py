@@ -195,7 +195,6 @@ def test_residence_grows_with_island_size_over_diameter():
     means = [p["mean_residence"] for p in out["points"] if p["name"] == "A"]
     assert means[0] > means[1] > means[2]
     assert 1.3 < out["fit"]["exponent"] < 2.7
-    assert out["paper_estimate_5757"] == 350.0
 
 
 def test_virtual_experiment_bookkeeping():
@@ -278,8 +277,8 @@ def test_plots(tmp_path):
             "ci95": [0.4 * (s / 0.03) ** 2, 0.6 * (s / 0.03) ** 2], "n_sojourns": 100} for s in (0.1, 0.2, 0.4)]
     sc = {"points": pts, "fit": fit_power_law([p["size"] / 0.03 for p in pts],
                                               [p["mean_residence"] for p in pts]),
-          "paper_estimate_5757": 350.0}
-    ax = plot_scaling(sc)
+          }
+    ax = plot_scaling(sc, reference=(350.0, "paper's estimate for (57, 57): 350"))
     assert len(ax.get_lines()) >= 3
     save_figure(ax.figure, tmp_path / "s.png", close=True)
     assert (tmp_path / "s.png").stat().st_size > 1000 and not list(tmp_path.glob(".tmp-*"))

@@ -8,6 +8,7 @@ import pytest
 
 from pwi_geom import Protocol
 from tumbler import reproduce as R
+from tumbler.reproduce.paper import PAPER_EXPERIMENTS
 
 TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
                   min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,
@@ -102,9 +103,8 @@ def test_residence_panel(tmp_path):
     for d in st:
         lo, hi = d["ci95"]
         assert lo <= d["mean_residence"] <= hi
-    import diffusion
     keys = {k.split(", eps = ")[0] for k in res["residence"]["virtual_experiments"]}
-    assert keys == set(diffusion.PAPER_EXPERIMENTS)
+    assert keys == set(PAPER_EXPERIMENTS)
     assert any("350" in c["paper"] for c in res["claims"])
 
 

@@ -46,6 +46,8 @@ import numpy as np
 from pwi_geom.io import atomic_write, atomic_write_text, dumps_json
 from pwi_geom.io import save_figure as _save_figure
 
+from .paper import PAPER_ESTIMATE_5757, PAPER_EXPERIMENTS
+
 __all__ = ["Settings", "Panel", "PANELS", "GROUPS", "resolve_names", "reproduce",
            "model_available", "bottom_view"]
 
@@ -1192,7 +1194,7 @@ def _sim_panel(name, tz, tx, run, caption):
 
 
 RES_NEEDS = ("diffusion.run_study", "diffusion.virtual_experiment", "diffusion.SequentialExecutor",
-             "diffusion.PAPER_EXPERIMENTS", "diffusion.PAPER_ESTIMATE_5757")
+             )
 
 
 def _sim_regions(ctx, tz, tx, eps):
@@ -1236,7 +1238,7 @@ def _residence_panel(name, caption):
         numbers = {"eps": eps_list, "diameter": D.DEFAULT_DIAMETER, "tracers": n_tr,
                    "iterations": n_it, "studies": {}, "virtual_experiments": {}}
         claims = []
-        est = D.PAPER_ESTIMATE_5757
+        est = PAPER_ESTIMATE_5757
         for ax, (tz, tx) in zip(axes, ((57, 57), (90, 90))):
             p = ctx.protocol(tz, tx)
             xt, xl = [], []
@@ -1282,7 +1284,7 @@ def _residence_panel(name, caption):
                      fontsize=9)
         fig.tight_layout()
         path = save_figure(fig, out_dir / f"{name}.png")
-        for key, exp in D.PAPER_EXPERIMENTS.items():
+        for key, exp in PAPER_EXPERIMENTS.items():
             p = ctx.protocol(*exp["protocol"])
             for eps in eps_list:
                 regions = _sim_regions(ctx, *exp["protocol"], eps)
