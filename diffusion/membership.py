@@ -94,10 +94,33 @@ class DiscRegion:
         """Solid angle of the cap (steradians)."""
         return 2 * math.pi * (1 - math.cos(self.angular_radius))
 
-    def contains(self, points) -> np.ndarray:
-        pts = np.asarray(points, dtype=float).reshape(-1, 3)
+    # the region interface (see pwi_geom.Region)
+    member = None
+
+    @property
+    def center_float(self) -> np.ndarray:
+        return self.center
+
+    @property
+    def area_sr(self) -> float:
+        return self.area
+
+    @property
+    def radius_deg(self) -> float:
+        return math.degrees(self.angular_radius)
+
+    def contains(self, points, *, validate: bool = True) -> np.ndarray:
+        pts = np.atleast_2d(np.asarray(points, dtype=float))
+        if validate and (pts.ndim != 2 or pts.shape[1] != 3 or not np.all(np.isfinite(pts))):
+            raise ValueError(f"points must be a finite array of shape (n, 3), got shape {np.shape(points)}")
+        pts = pts.reshape(-1, 3)
         r = np.linalg.norm(pts, axis=1)
         return (pts @ self.center >= math.cos(self.angular_radius) * r) & (r > 0)
+
+    def to_dict(self) -> dict:
+        return {"period": self.period, "orbit": _jsonable(self.orbit), "shape": "disc",
+                "center": [float(v) for v in self.center], "area_sr": self.area_sr,
+                "radius_deg": self.radius_deg}
 
 
 def region_disc(region):

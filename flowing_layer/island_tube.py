@@ -83,10 +83,25 @@ class IslandTube:
     def kind(self) -> str:
         return self.island.kind
 
-    def contains(self, points) -> np.ndarray:
+    # the region interface (see pwi_geom.Region): the island's own section
+    @property
+    def center_float(self) -> np.ndarray:
+        return self.island.center_float
+
+    @property
+    def area_sr(self) -> float:
+        """Area of the island's own cross-section (steradians, on ``island.surface``)."""
+        return self.island.area_sr
+
+    @property
+    def radius_deg(self) -> float | None:
+        return self.island.radius_deg
+
+    def contains(self, points, *, validate: bool = True) -> np.ndarray:
         """Whether points (n, 3) of the lower half ball are in the island (section of the nearest radius).
 
-        Points outside the half ball, NaN or a wrong shape raise ``ValueError``.
+        Points outside the half ball, NaN or a wrong shape raise ``ValueError``
+        (``validate=False``: the caller has checked them).
 
         Examples
         --------
@@ -99,10 +114,9 @@ class IslandTube:
         >>> bool(a.contains(deep[None])[0]), bool(t.contains(deep[None])[0])
         (True, False)
         """
-        return self._contains(check_points(points)[0])
+        return self._contains(check_points(points)[0] if validate else points)
 
     def _contains(self, pts):
-        """:meth:`contains` for a validated float (n, 3) array."""
         out = np.zeros(pts.shape[0], dtype=bool)
         if not len(self.sections):
             return out
@@ -119,9 +133,13 @@ class IslandTube:
         return out
 
     def to_dict(self) -> dict:
-        return {"island": self.island.to_dict(), "spacing": float(self.spacing),
-                "sections": [{"radius": float(r), "center": [float(v) for v in s.center], "area": float(s.area),
-                              "area_error": float(s.area_error), "capped": bool(s.capped)}
+        """Strict-JSON-able description: the island, then one cross-section per sphere radius."""
+        d = self.island.to_dict()
+        return {"period": d["period"], "orbit": d["orbit"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
+                "island": d, "spacing": float(self.spacing),
+                "sections": [{"radius": float(r), "center": [float(v) for v in s.center], "area_sr": float(s.area),
+                              "area_error_sr": float(s.area_error), "radius_deg": s.radius_deg,
+                              "capped": bool(s.capped)}
                              for r, s in zip(self.radii, self.sections)]}
 
     def __repr__(self):

@@ -229,10 +229,11 @@ class Island:
             gx, gy, _ = gnomonic(c, e1, e2, u)
             self._poly = (c, e1, e2, gx, gy, float(np.min(u @ c)))
 
-    def contains(self, points) -> np.ndarray:
+    def contains(self, points, *, validate: bool = True) -> np.ndarray:
         """Whether points (n, 3) of the lower half ball are in the island's cone.
 
-        Points outside the half ball, NaN or a wrong shape raise ``ValueError``.
+        Points outside the half ball, NaN or a wrong shape raise ``ValueError``
+        (``validate=False``: the caller has checked them).
 
         Examples
         --------
@@ -242,12 +243,29 @@ class Island:
         >>> bool(isl[0].contains(isl[0].center[None, :])[0])
         True
         """
-        from .validation import check_points
+        if validate:
+            from .validation import check_points
 
-        return self._contains(check_points(points)[0])
+            points = check_points(points)[0]
+        return self._contains(points)
+
+    # the region interface (see pwi_geom.Region)
+    @property
+    def center_float(self) -> np.ndarray:
+        """Unit vector of the periodic point."""
+        return self.center / np.linalg.norm(self.center)
+
+    @property
+    def area_sr(self) -> float:
+        """:attr:`area` (steradians)."""
+        return float(self.area)
+
+    @property
+    def radius_deg(self) -> float | None:
+        """:attr:`radius` in degrees; ``None`` for a hyperbolic orbit (no island)."""
+        return None if self.kind != "elliptic" else math.degrees(self.radius)
 
     def _contains(self, pts):
-        """:meth:`contains` for a validated float (n, 3) array."""
         if self._poly is None:
             return np.zeros(pts.shape[0], dtype=bool)
         c, e1, e2, gx, gy, cmin = self._poly
@@ -260,16 +278,18 @@ class Island:
         return points_in_polygon(px, py, gx, gy, mask)
 
     def to_dict(self) -> dict:
-        """JSON-friendly description."""
+        """Strict-JSON-able description (angles in degrees, areas in steradians;
+        ``null`` where a value is not defined, e.g. ``radius_deg`` of a hyperbolic orbit)."""
         return {
             "period": int(self.period), "orbit": int(self.orbit), "member": int(self.member),
             "center": [float(v) for v in self.center], "kind": self.kind,
-            "area": float(self.area), "area_error": float(self.area_error),
-            "below_resolution": bool(self.below_resolution), "radius": float(self.radius),
+            "area_sr": float(self.area), "area_error_sr": float(self.area_error),
+            "below_resolution": bool(self.below_resolution), "radius_deg": self.radius_deg,
             "surface": self.surface,
             "rotation_deg": None if self.rotation_deg is None else float(self.rotation_deg),
             "eigenvalues": [[float(z.real), float(z.imag)] for z in self.eigenvalues],
-            "residual": float(self.residual), "resolution": float(self.resolution),
+            "residual": float(self.residual),
+            "resolution_deg": math.degrees(self.resolution) if math.isfinite(self.resolution) else None,
             "method": self.method, "capped": bool(self.capped),
             "boundary_points": 0 if self.boundary is None else int(len(self.boundary)),
         }

@@ -10,6 +10,7 @@ from .predicates import LazyVec, orient, predicate_stats, reset_predicate_stats,
 from .protocol import Action, Protocol
 from .polygon import SphericalPolygon, lower_hemisphere
 from .partition import Atom, ExactRotations, Partition
+from .region import Region, cap_area_sr, cap_radius_deg
 from .cells import Cell, CellSearch, coverage_upper, find_cells
 from .exceptional import Arc, cut_arcs, exceptional_points, exceptional_set, push_arcs
 from .plotting import figure_cells, figure_exceptional, plot_cells, plot_exceptional, project
@@ -34,6 +35,8 @@ __all__ = [
     # geometry, partition, cells
     "SphericalPolygon", "lower_hemisphere", "Atom", "ExactRotations", "Partition",
     "Cell", "CellSearch", "find_cells", "coverage_upper",
+    # the region interface (cells, islands, discs)
+    "Region", "cap_radius_deg", "cap_area_sr",
     # exceptional set and figures
     "Arc", "cut_arcs", "exceptional_set", "exceptional_points", "push_arcs",
     "project", "plot_cells", "plot_exceptional", "figure_cells", "figure_exceptional",

@@ -124,7 +124,18 @@ class Cell:
 
     @property
     def radius_deg(self) -> float | None:
+        """Angular radius of a disc cell (degrees); ``None`` for a polygon."""
         return None if self.radius_float is None else math.degrees(self.radius_float)
+
+    @property
+    def area_sr(self) -> float:
+        """Area (steradians): the midpoint of the certified :attr:`area_interval`."""
+        return self.area_float
+
+    @property
+    def member(self) -> None:
+        """Cells are not ordered along their orbit (see :class:`pwi_geom.Region`)."""
+        return None
 
     def vertices_float(self) -> np.ndarray:
         """Polygon vertices (unit vectors), empty for discs."""
@@ -132,12 +143,16 @@ class Cell:
             return np.zeros((0, 3))
         return np.array(self.polygon.vertices_float())
 
-    def contains(self, points) -> np.ndarray:
-        """Vectorised float membership test for unit vectors ``(n, 3)``
-        (interior of the cell; for sampling and tracer bookkeeping)."""
+    def contains(self, points, *, validate: bool = True) -> np.ndarray:
+        """Vectorised float membership test for points ``(n, 3)`` of the ball
+        (only their direction matters): interior of the cell, for sampling and
+        tracer bookkeeping.  ``validate=False`` skips the shape/finiteness check."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        if pts.shape[-1] != 3:
-            raise ValueError(f"points must have shape (n, 3), got {np.shape(points)}")
+        if validate:
+            if pts.ndim != 2 or pts.shape[-1] != 3:
+                raise ValueError(f"points must have shape (n, 3), got {np.shape(points)}")
+            if not np.all(np.isfinite(pts)):
+                raise ValueError("points must be finite (found NaN or infinity)")
         nrm = np.linalg.norm(pts, axis=1)
         u = pts / np.where(nrm > 0, nrm, 1)[:, None]
         if self.shape == "disc":

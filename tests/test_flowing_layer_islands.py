@@ -208,12 +208,21 @@ def test_cli_islands_json(capsys):
     from tumbler.cli import main
 
     assert main(["islands", "57", "57", "--eps", "0.15", "--max-period", "3", "--grid", "3000", "--json"]) == 0
-    out = json.loads(capsys.readouterr().out)
+    text = capsys.readouterr().out
+
+    def refuse(token):
+        raise AssertionError(f"non-strict JSON token {token}")
+
+    out = json.loads(text, parse_constant=refuse)  # strict: no NaN/Infinity tokens
     assert out["protocol"] == P.to_dict() and out["eps"] == 0.15
     ell = [i for i in out["islands"] if i["kind"] == "elliptic"]
     assert len(ell) == 6
     for i in out["islands"]:
-        assert {"period", "orbit", "center", "kind", "area", "radius", "surface"} <= set(i)
+        assert {"period", "orbit", "center", "kind", "area_sr", "radius_deg", "surface"} <= set(i)
+        assert (i["radius_deg"] is None) == (i["kind"] != "elliptic")
+    for i in ell:  # the cap of the same solid angle
+        assert math.isclose(2 * math.pi * (1 - math.cos(math.radians(i["radius_deg"]))), i["area_sr"],
+                            rel_tol=1e-9, abs_tol=1e-12)
         assert len(i["center"]) == 3 and all(isinstance(v, float) for v in i["center"])
     assert len({i["orbit"] for i in ell}) == 2
     assert all(i["surface"].startswith("sphere") for i in ell)

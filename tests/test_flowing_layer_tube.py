@@ -111,9 +111,9 @@ def test_cli_islands_tubes_json(capsys):
         secs = i["tube"]
         assert len(secs) >= 3
         r = [s["radius"] for s in secs]
-        assert r == sorted(r) and all(0 < s["area"] < 2 * math.pi for s in secs)
+        assert r == sorted(r) and all(0 < s["area_sr"] < 2 * math.pi for s in secs)
         k = int(np.argmin([abs(x - 0.9) for x in r]))
-        assert abs(secs[k]["area"] - i["area"]) < 0.05 * i["area"]
+        assert abs(secs[k]["area_sr"] - i["area_sr"]) < 0.05 * i["area_sr"]
     assert all("tube" not in i for i in out["islands"] if i["kind"] != "elliptic")
 
 

@@ -116,9 +116,10 @@ def run_islands(args) -> int:
     if args.json:
         out = {"protocol": proto.to_dict(), "eps": eps, "interface": args.interface, "radius": r,
                "max_period": P,
-               "size_measure": {"area": "solid angle (steradians) of the island cross-section on the named "
-                                        "surface (area on that sphere / its radius^2)",
-                                "radius": "angular radius (radians) of the cap of equal solid angle"},
+               "size_measure": {"area_sr": "solid angle (steradians) of the island cross-section on the named "
+                                           "surface (area on that sphere / its radius^2)",
+                                "radius_deg": "angular radius (degrees) of the cap of equal solid angle; "
+                                              "null for hyperbolic orbits"},
                "islands": [i.to_dict() for i in isl]}
         if args.tubes:
             out["size_measure"]["tube"] = ("cross-sections of the island on spheres |p| = radius (area as "
@@ -126,8 +127,9 @@ def run_islands(args) -> int:
             for d, i in zip(out["islands"], isl):
                 if id(i) in tubes:
                     d["tube"] = tubes[id(i)].to_dict()["sections"]
-        json.dump(out, sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        from pwi_geom import dumps_json
+
+        sys.stdout.write(dumps_json(out, indent=1) + "\n")
         return 0
     print(f"{proto!r} eps={eps:g} interface={args.interface}: {len(isl)} periodic points "
           f"(period <= {P}, section sphere r = {r:g})")
