@@ -45,7 +45,8 @@ import numpy as np
 from flint import arb
 
 from .field import _Precision, _euler_phi
-from .partition import Partition, _exact_mul
+from .exact_linalg import is_identity, matmul, matpow
+from .partition import Partition
 from .polygon import SphericalPolygon
 from .predicates import LazyVec, exact_dot, exact_sign
 
@@ -270,24 +271,10 @@ def rotation_axis(R):
     w = (R[2][1] - R[1][2], R[0][2] - R[2][0], R[1][0] - R[0][1])
     if not all(x.is_zero() for x in w):
         return "generic", w
-    if _is_identity(R):
+    if is_identity(R):
         return "identity", None
     cols = [tuple(R[i][j] + (1 if i == j else 0) for i in range(3)) for j in range(3)]
     return "halfturn", next(col for col in cols if not all(x.is_zero() for x in col))
-
-
-def _mat_pow(R, m, I):
-    out, base = I, R
-    while m:
-        if m & 1:
-            out = _exact_mul(base, out)
-        base = _exact_mul(base, base)
-        m >>= 1
-    return out
-
-
-def _is_identity(R):
-    return all((R[i][j] - (1 if i == j else 0)).is_zero() for i in range(3) for j in range(3))
 
 
 def _primitive_period(word):
@@ -448,7 +435,7 @@ class CellSearch:
                 Rj = I
                 normals = [m.exact for m in at.poly.edges]
                 for _ in range(order - 1):
-                    Rj = _exact_mul(R, Rj)
+                    Rj = matmul(R, Rj)
                     for m in normals:
                         mj = tuple(Rj[i][0] * m[0] + Rj[i][1] * m[1] + Rj[i][2] * m[2] for i in range(3))
                         polygon = polygon.intersect(LazyVec.from_exact(mj), closed=False)
@@ -479,7 +466,7 @@ class CellSearch:
             x = m * t
             if abs(x - round(x)) > 1e-9 * m + 1e-12:
                 continue  # float proves cos(m phi) != 1 (phi error < 1e-13)
-            if _is_identity(_mat_pow(R, m, I)):
+            if is_identity(matpow(R, m, I)):
                 k = round(x) % m
                 frac = Fraction(k, m) * sin_sign
                 return m, frac

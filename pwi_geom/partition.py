@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 
+from .exact_linalg import matmul
 from .polygon import lower_hemisphere
 from .predicates import LazyVec, side
 
@@ -45,11 +46,6 @@ def _mul(A, B):
             A[3] * B[2] + A[4] * B[5] + A[5] * B[8],
             A[6] * B[0] + A[7] * B[3] + A[8] * B[6], A[6] * B[1] + A[7] * B[4] + A[8] * B[7],
             A[6] * B[2] + A[7] * B[5] + A[8] * B[8])
-
-
-def _exact_mul(A, B):
-    return tuple(tuple(A[i][0] * B[0][j] + A[i][1] * B[1][j] + A[i][2] * B[2][j] for j in range(3))
-                 for i in range(3))
 
 
 class ExactRotations:
@@ -74,7 +70,7 @@ class ExactRotations:
             k -= 1
         R = self._memo[word[:k]]
         for j in range(k, len(word)):
-            R = _exact_mul(self.pieces[j % 2][word[j]], R)
+            R = matmul(self.pieces[j % 2][word[j]], R)
             self._memo[word[:j + 1]] = R
         return R
 

@@ -23,6 +23,10 @@ from __future__ import annotations
 
 import math
 
+from .exact_linalg import cross as exact_cross
+from .exact_linalg import det as exact_det
+from .exact_linalg import dot as exact_dot
+
 __all__ = [
     "LazyVec", "orient", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
     "exact_dot", "exact_cross", "exact_det", "exact_sign", "exact_is_zero",
@@ -52,16 +56,6 @@ def reset_predicate_stats() -> None:
     _STATS["exact"] = 0
 
 
-def exact_dot(a, b):
-    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-
-
-def exact_cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
-
-
-def exact_det(a, b, c):
-    return exact_dot(a, exact_cross(b, c))
 
 
 def exact_sign(x) -> int:

@@ -28,6 +28,7 @@ from functools import cached_property
 import numpy as np
 
 from .angles import format_degrees, parse_degrees, reduce_mod_180
+from .exact_linalg import cross
 
 __all__ = ["Protocol", "Action"]
 
@@ -73,10 +74,6 @@ class ExactAction:
     rotation: tuple
     flipped: tuple
     identity: bool
-
-
-def _cross(a, b):
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def _rodrigues(axis, c, s, one, zero):
@@ -207,9 +204,9 @@ class Protocol:
         out = []
         for name, (theta, sigma), a in zip("UW", self._angles(), axes):
             y = (zero, one, zero)
-            ya = _cross(y, a)
+            ya = cross(y, a)
             D = tuple(-sigma * v for v in ya)
-            E = _cross(a, D)
+            E = cross(a, D)
             st, ct = K.sin_deg(theta), K.cos_deg(theta)
             n = tuple(st * D[i] + sigma * ct * E[i] for i in range(3))
             R = _rodrigues(a, ct, sigma * st, one, zero)

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .exact_linalg import matTvec, matvec
 from .predicates import sign_dot
 
 __all__ = [
@@ -171,14 +172,6 @@ def inverse(points, protocol, n: int = 1) -> np.ndarray:
 
 
 # -- exact ------------------------------------------------------------------
-def _matvec(M, v):
-    return tuple(M[i][0] * v[0] + M[i][1] * v[1] + M[i][2] * v[2] for i in range(3))
-
-
-def _matTvec(M, v):
-    return tuple(M[0][i] * v[0] + M[1][i] * v[1] + M[2][i] * v[2] for i in range(3))
-
-
 def _exact_point(protocol, p):
     _check_protocol(protocol)
     K = protocol.field
@@ -206,7 +199,7 @@ def exact_action(p, protocol, which: str = "U", *, piece: list | None = None):
     k = 0 if s > 0 else 1
     if piece is not None:
         piece.append(k)
-    return _matvec(act.rotation if k == 0 else act.flipped, p)
+    return matvec(act.rotation if k == 0 else act.flipped, p)
 
 
 def exact_action_inverse(p, protocol, which: str = "U"):
@@ -217,7 +210,7 @@ def exact_action_inverse(p, protocol, which: str = "U"):
     st, ct = K.sin_deg(act.theta_deg), K.cos_deg(act.theta_deg)
     m = tuple(st * act.downstream[i] - act.sigma * ct * act.E[i] for i in range(3))
     s = sign_dot(m, p)
-    return _matTvec(act.flipped if s > 0 else act.rotation, p)
+    return matTvec(act.flipped if s > 0 else act.rotation, p)
 
 
 def exact_half_map(p, protocol):

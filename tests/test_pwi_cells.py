@@ -203,7 +203,7 @@ def test_rotation_axis_kinds_and_orders():
     """The half-turn and finite-order branches on matrices built exactly."""
     from pwi_geom.cells import _possible_orders, rotation_axis
     from pwi_geom.field import RealCyclotomicField
-    from pwi_geom.partition import _exact_mul
+    from pwi_geom.exact_linalg import matmul
 
     K = RealCyclotomicField(4)
     a = (K(1), K(-1), K(1))  # axis (1,-1,1)/sqrt 3: R = (2/3) a a^T - I is rational
@@ -213,7 +213,7 @@ def test_rotation_axis_kinds_and_orders():
     assert all((v[i] * a[(i + 1) % 3] - v[(i + 1) % 3] * a[i]).is_zero() for i in range(3))  # v parallel to a
     I = tuple(tuple(K(1 if i == j else 0) for j in range(3)) for i in range(3))
     assert rotation_axis(I) == ("identity", None)
-    assert rotation_axis(_exact_mul(H, H))[0] == "identity"
+    assert rotation_axis(matmul(H, H))[0] == "identity"
     # a rotation by 120 degrees about (1,1,1): cyclic permutation, order 3
     P = tuple(tuple(K(1 if j == (i + 2) % 3 else 0) for j in range(3)) for i in range(3))
     kind, w = rotation_axis(P)
