@@ -8,7 +8,9 @@ import pytest
 
 from pwi_geom import Protocol
 from tumbler import reproduce as R
+from tumbler.reproduce.drawing import hit_image
 from tumbler.reproduce.paper import PAPER_EXPERIMENTS
+from tumbler.reproduce.sampling import empty_fraction
 
 TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_period=4,
                   min_area=1e-3, exact_arc_iterations=4, fl_seeds=60, fl_iterations=40,
@@ -16,19 +18,27 @@ TINY = R.Settings(quick=True, pwi_seeds=30, pwi_iterations=40, raster=100, max_p
                   video_iterations=1, island_grid=800, island_max_period=2,
                   residence_tracers=20, residence_iterations=60, virtual_repeats=4)
 
-FL = R._missing(R.FL_NEEDS)
-SIM = R._missing(R.SIM_NEEDS)
 
 
-def test_fl_seeds_on_layer_boundary():
+def test_sections_seeded_on_layer_boundary():
+    """The sections come from flowing_layer.poincare_section, seeded on the layer
+    boundary of the r = 0.9 shell; the drawn points drop the seeds, in float64."""
     import flowing_layer as fl
-    assert not FL, FL
+    s = R.Settings(fl_seeds=50, fl_iterations=3)
     for eps in (0.05, 0.15, 0.2):
-        p = R.fl_seeds(eps, 50)
-        assert np.allclose(np.linalg.norm(p, axis=1), 0.9)
-        assert np.allclose(-p[:, 1], fl.layer_thickness(p, eps))
-    with pytest.raises(ValueError):
-        R.fl_seeds(0.95, 3)
+        ctx = R.Context(s)
+        sec = ctx.poincare(57, 57, eps)
+        p = np.asarray(sec.blue[0], float)
+        assert p.shape == (50, 3)
+        assert np.allclose(np.linalg.norm(p, axis=1), 0.9, atol=1e-6)
+        assert np.allclose(-p[:, 1], fl.layer_thickness(p, eps), atol=1e-6)
+        blue, red = ctx.section(57, 57, eps)
+        assert blue.dtype == np.float64 and blue.shape == (3, 50, 3)
+        assert np.array_equal(blue, np.asarray(sec.blue[1:], float))
+        assert np.array_equal(red, np.asarray(sec.red[1:], float))
+        assert ctx.section(57, 57, eps) is ctx.section(57, 57, eps)  # cached
+    with pytest.raises(ValueError, match="eps"):
+        R.Context(s).poincare(57, 57, 0.95)
 
 
 def test_indicator_raster_bounds():
@@ -55,15 +65,14 @@ def test_fl_panels(tmp_path):
     for v in van["indicator"].values():
         series = dict(v["empty_fraction_by_eps"])
         assert series[0.0] > 0.9  # the sampled PWI picture leaves the quarters tracer-free
-    if "branches" in van:  # flowing_layer.continue_islands: the quarters' islands persist
-        assert van["branches"] and all(b["vanishes_at"] is None for b in van["branches"])
-        assert claims["fig5b"]["verdict"] == "consistent"
+    # flowing_layer.continue_islands: the quarters' islands persist
+    assert van["branches"] and all(b["vanishes_at"] is None for b in van["branches"])
+    assert claims["fig5b"]["verdict"] == "consistent"
     js = json.loads((tmp_path / "summary.json").read_text())
     assert "(90, 90), eps = 0.15" in js["islands"]
-    if "fl_islands" in res["panels"]["fig2b"]["numbers"]:
-        orbits = res["panels"]["fig2b"]["numbers"]["fl_islands"]["elliptic_orbits"]
-        assert [o["period"] for o in orbits[:2]] == [2, 2]
-        assert claims["fig2b"]["verdict"] == "consistent"
+    orbits = res["panels"]["fig2b"]["numbers"]["fl_islands"]["elliptic_orbits"]
+    assert [o["period"] for o in orbits[:2]] == [2, 2]
+    assert claims["fig2b"]["verdict"] == "consistent"
     views = res["panels"]["fig6b"]["numbers"]["points_shown"]
     assert sum(views.values()) > 0
 
@@ -76,11 +85,11 @@ def test_empty_fraction_detects_an_avoided_cell():
     pts = rng.normal(size=(20000, 3))
     pts /= np.linalg.norm(pts, axis=1)[:, None]
     pts[:, 1] = -np.abs(pts[:, 1])
-    img_all = R._hits(pts, 60)
+    img_all = hit_image(pts, 60)
     keep = ~cells[0].contains(pts)
-    img_avoid = R._hits(pts[keep], 60)
-    assert R._empty_fraction(img_all, cells[0]) < 0.2
-    assert R._empty_fraction(img_avoid, cells[0]) > 0.6  # boundary pixels are shared
+    img_avoid = hit_image(pts[keep], 60)
+    assert empty_fraction(img_all, cells[0]) < 0.2
+    assert empty_fraction(img_avoid, cells[0]) > 0.6  # boundary pixels are shared
 
 
 def test_simulated_panel_labelled(tmp_path):
@@ -91,8 +100,6 @@ def test_simulated_panel_labelled(tmp_path):
     assert nums["simulated"] is True
     assert sum(nums["iterations_in"].values()) + nums["iterations_outside"] == TINY.experiment_iterations
 
-
-RES = R._missing(R.RES_NEEDS)
 
 
 def test_residence_panel(tmp_path):
@@ -108,5 +115,8 @@ def test_residence_panel(tmp_path):
     assert any("350" in c["paper"] for c in res["claims"])
 
 
-def test_every_model_the_reproduce_job_needs_is_available():
-    assert FL is None and SIM is None and RES is None, (FL, SIM, RES)
+def test_panel_kinds():
+    kinds = {p.kind for p in R.PANELS.values()}
+    assert kinds == {"pwi", "fl", "fl_half", "series", "views", "video", "sim", "residence"}
+    with pytest.raises(ValueError, match="kind must be one of"):
+        R.Panel("x", "x", (57, 57), "nope", lambda ctx, out: {})

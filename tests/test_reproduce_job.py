@@ -49,14 +49,8 @@ def test_cli_registered():
 def test_out_is_a_file(tmp_path):
     f = tmp_path / "file"
     f.write_text("x")
-    with pytest.raises(ValueError, match="directory"):
+    with pytest.raises(ValueError, match="out_dir .*not a folder"):
         R.reproduce(["fig2c"], out_dir=f, settings=TINY, progress=False)
-
-
-def test_model_available():
-    assert R.model_available("pwi_geom.cells.find_cells") is None
-    assert "not implemented" in R.model_available("pwi_geom.cells.no_such_function")
-    assert "not implemented" in R.model_available("flowing_layer.__no_such_api__")
 
 
 @pytest.fixture(scope="module")
@@ -78,16 +72,11 @@ def test_files_and_summary(run):
     assert not list(out.glob(".*"))  # no temporary files left
 
 
-def test_unavailable_panels_are_reported_not_drawn(run):
+def test_every_panel_is_drawn(run):
     out, res = run
     for n in ("fig1c", "fig1a"):
-        panel = R.PANELS[n]
-        why = R._missing(panel.needs)
-        if why is None and panel.make is not None:
-            assert res["panels"][n]["status"] == "done"
-        else:
-            assert res["panels"][n]["status"].startswith("not available: ")
-            assert not (out / f"{n}.png").exists()
+        assert res["panels"][n]["status"] == "done", res["panels"][n]["status"]
+        assert (out / f"{n}.png").stat().st_size > 1000
 
 
 def test_summary_numbers_are_the_models(run):

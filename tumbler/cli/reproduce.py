@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+import argparse
+
 __all__ = ["register", "run_fn"]
 
 _HELP = """\
-Regenerate every figure of Zaman et al. (2018) that the models compute, with
-the paper's parameters, into DIR (PNG files, GIF animations for the SI videos),
-plus summary.md and summary.json: the numbers behind each figure next to the
-paper's statement they check.  Panels whose model is not implemented yet are
-listed as "not available: <reason>".  Names: panels (fig1d, fig5a, ed1c,
-video1, ...) or groups (fig1 ... fig6, ed1, videos, all); see --list.
+Regenerate every figure of Zaman et al., Nat. Commun. 9, 3122 (2018) that the
+models compute, with the paper's parameters, into DIR (PNG files, GIF
+animations for the SI videos), plus summary.md and summary.json: the numbers
+behind each figure next to the paper's statement they check.  Names: panels
+(fig1d, fig5a, ed1c, video1, ...) or groups (fig1 ... fig6, ed1, videos, all);
+see --list.  The output folder and the memory the run needs are checked
+before anything is computed.
 """
 
 
@@ -20,31 +23,36 @@ def register(subparsers) -> None:
     p.add_argument("--figure", "-f", dest="figures", metavar="NAME", action="extend", nargs="+",
                    help="panel or group to make (repeatable; default: all)")
     p.add_argument("--out", "-o", default="paper-figures", metavar="DIR",
-                   help="output directory (default: ./paper-figures)")
+                   help="output directory, created if its parent exists (default: ./paper-figures)")
     p.add_argument("--quick", action="store_true",
                    help="reduced tracer counts: a few minutes on a laptop")
     p.add_argument("--list", action="store_true", help="list the panels and exit")
-    p.add_argument("--no-progress", action="store_true", help="do not print progress lines")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True,
+                   help="print progress lines to standard error (default: yes)")
     p.set_defaults(func=run_fn)
 
 
 def run_fn(args) -> int:
+    import os
+
+    from pwi_geom import check_output_path
+
     from tumbler import reproduce as R
 
     if getattr(args, "list", False):
         for name, panel in R.PANELS.items():
-            why = R._missing(panel.needs) or (None if panel.make else "drawing code not written yet")
-            state = "ready" if why is None else f"not available: {why}"
-            print(f"{name:8s} {str(panel.protocol):10s} {panel.title}  [{state}]")
+            print(f"{name:9s} {str(panel.protocol):10s} {panel.title}")
         print("groups: " + ", ".join(sorted(R.GROUPS)))
         return 0
     names = R.resolve_names(args.figures)
-    result = R.reproduce(names, out_dir=args.out, quick=args.quick,
-                         progress=not args.no_progress)
+    check_output_path(args.out, "--out", directory=True)
+    settings = R.Settings.for_mode(bool(args.quick))
+    R.check_memory(settings, names)
+    result = R.reproduce(names, out_dir=args.out, settings=settings, progress=args.progress)
     failed = [n for n, r in result["panels"].items() if r["status"].startswith("failed")]
     done = [n for n, r in result["panels"].items() if r["status"] == "done"]
     print(f"{len(done)} of {len(result['panels'])} panels made in {args.out}; "
-          f"summary: {args.out}/summary.md")
+          f"summary: {os.path.join(args.out, 'summary.md')}")
     if failed:
         print(f"failed: {', '.join(failed)}")
         return 1
