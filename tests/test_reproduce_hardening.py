@@ -171,3 +171,24 @@ def test_progress_flags():
     assert p.parse_args(["reproduce"]).progress is True
     assert p.parse_args(["reproduce", "--progress"]).progress is True
     assert p.parse_args(["reproduce", "--no-progress"]).progress is False
+
+
+@pytest.mark.parametrize("kw, exc, msg", [
+    ({"fl_seeds": 0}, ValueError, r"Settings.fl_seeds must be an integer >= 1, got 0"),
+    ({"fl_seeds": 2.5}, TypeError, r"Settings.fl_seeds must be an integer"),
+    ({"raster": 2}, ValueError, r"Settings.raster must be an integer >= 8"),
+    ({"eps": 0.7}, ValueError, r"Settings.eps must be a number in \(0, 0.5\)"),
+    ({"eps": float("nan")}, ValueError, r"Settings.eps"),
+    ({"radius": 1.5}, ValueError, r"Settings.radius"),
+    ({"eps_series": (0.0, 0.6)}, ValueError, r"Settings.eps_series must be a number in \[0, 0.5\)"),
+    ({"eps_series": ()}, TypeError, r"Settings.eps_series"),
+    ({"min_area": 0}, ValueError, r"Settings.min_area"),
+])
+def test_settings_checked(kw, exc, msg):
+    with pytest.raises(exc, match=msg):
+        R.Settings(**kw)
+
+
+def test_settings_eps_series_as_floats():
+    s = R.Settings(eps_series=[0, 0.1])
+    assert s.eps_series == (0.0, 0.1) and s.to_dict()["eps_series"] == [0.0, 0.1]

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 from dataclasses import dataclass
 
 from .paper import (PAPER_EPS, PAPER_EPS_SERIES, PAPER_FL_ITERATIONS, PAPER_PWI_ITERATIONS,
@@ -47,6 +48,35 @@ class Settings:
     video_frames_per_action: int = 12
     video_iterations: int = PAPER_VIDEO_ITERATIONS
     seed: int = 20180101
+
+    def __post_init__(self):
+        ints = {"pwi_seeds": 1, "pwi_iterations": 0, "raster": 8, "exact_arc_iterations": 0,
+                "max_period": 1, "fl_seeds": 1, "fl_iterations": 1, "island_max_period": 1,
+                "island_grid": 1, "residence_tracers": 1, "residence_iterations": 1,
+                "virtual_repeats": 1, "experiment_iterations": 1, "experiment_runs": 1,
+                "video_frames_per_action": 1, "video_iterations": 1, "seed": 0}
+        for name, lo in ints.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int):
+                raise TypeError(f"Settings.{name} must be an integer >= {lo}, got {v!r}")
+            if v < lo:
+                raise ValueError(f"Settings.{name} must be an integer >= {lo}, got {v}")
+
+        def number(name, v, ok, rng):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise TypeError(f"Settings.{name} must be a number in {rng}, got {v!r}")
+            if not (math.isfinite(v) and ok(v)):
+                raise ValueError(f"Settings.{name} must be a number in {rng}, got {v!r}")
+
+        number("min_area", self.min_area, lambda v: 0 < v < 2 * math.pi, "(0, 2 pi)")
+        number("eps", self.eps, lambda v: 0 < v < 0.5, "(0, 0.5)")
+        number("radius", self.radius, lambda v: 0 < v <= 1, "(0, 1]")
+        if not isinstance(self.eps_series, (tuple, list)) or not self.eps_series:
+            raise TypeError(f"Settings.eps_series must be a non-empty tuple of numbers in [0, 0.5), "
+                            f"got {self.eps_series!r}")
+        for e in self.eps_series:
+            number("eps_series", e, lambda v: 0 <= v < 0.5, "[0, 0.5)")
+        object.__setattr__(self, "eps_series", tuple(float(e) for e in self.eps_series))
 
     @classmethod
     def for_mode(cls, quick: bool) -> "Settings":
