@@ -52,3 +52,27 @@ def test_package_notes_are_included(tmp_path):
     assert "Marker-text-fl-1234" in fl
     d = (tmp_path / "out" / "html" / "models" / "diffusion.html").read_text(encoding="utf-8")
     assert "not written yet" in d
+
+
+def test_optional_automodule_lists_a_module_only_when_it_exists(tmp_path):
+    """``.. optional-automodule::`` (docs/_ext/tumbler_docs.py) documents an
+    importable module under its title and leaves out a missing one without a
+    warning, so the API page needs no edit when a module of the application
+    is merged."""
+    src = tmp_path / "src"
+    src.mkdir()
+    (src / "conf.py").write_text(
+        "import sys\n"
+        f"sys.path.insert(0, {str(DOCS / '_ext')!r})\n"
+        "extensions = ['sphinx.ext.autodoc', 'tumbler_docs']\n"
+        "exclude_patterns = ['_build']\n")
+    (src / "index.rst").write_text(
+        "Test\n====\n\n"
+        ".. optional-automodule:: json\n   :title: Present-module-title-5678\n\n"
+        ".. optional-automodule:: no_such_module_of_tumbler_0000\n   :title: Missing-module-title-9012\n")
+    r = _build(src, tmp_path / "out")
+    assert r.returncode == 0, r.stderr[-4000:]
+    html = (tmp_path / "out" / "html" / "index.html").read_text(encoding="utf-8")
+    assert "Present-module-title-5678" in html
+    assert "dumps" in html  # the module's members are documented
+    assert "Missing-module-title-9012" not in html

@@ -1,15 +1,28 @@
-"""Local Sphinx extension: ``.. package-notes:: FILE.md``.
+"""Local Sphinx extension of the tumbler documentation.
 
-Includes a Markdown page written by a package's authors (``docs/FILE.md``):
-parsed with MyST when ``myst_parser`` is installed, otherwise shown verbatim
-in a literal block.  A page that does not exist yet gives a short note
-instead (no warning), so the site builds while the packages are written.
+``.. package-notes:: FILE.md``
+   Includes a Markdown page written by a package's authors (``docs/FILE.md``):
+   parsed with MyST when ``myst_parser`` is installed, otherwise shown
+   verbatim in a literal block.  A page that does not exist yet gives a short
+   note instead (no warning), so the site builds while the packages are
+   written.
+
+``.. optional-automodule:: MODULE``
+   With the option ``:title:`` (a section title, underlined with ``~``): the
+   section and ``automodule:: MODULE`` with its ``__all__`` members when
+   ``MODULE`` can be imported; nothing, and no warning, otherwise.  The API
+   page thus lists a module of the application as soon as it is merged, with
+   no edit of the page.  A module that is found but fails to import still
+   fails the build (through ``automodule``).  (The ``automodule`` text is made
+   here, not written in the page, so that autosummary's scan of the sources
+   does not try to import a missing module.)
 """
 
+import importlib.util
 import os
 
 from docutils import nodes
-from docutils.parsers.rst import Directive
+from docutils.parsers.rst import Directive, directives
 
 
 class PackageNotes(Directive):
@@ -45,6 +58,31 @@ class PackageNotes(Directive):
                                      "myst-parser to render it):"), block]
 
 
+def _importable(name: str) -> bool:
+    try:
+        return importlib.util.find_spec(name) is not None
+    except (ImportError, ValueError):  # a missing parent package
+        return False
+
+
+class OptionalAutomodule(Directive):
+    required_arguments = 1
+    has_content = False
+    option_spec = {"title": directives.unchanged_required}
+
+    def run(self):
+        name = self.arguments[0]
+        if not _importable(name):
+            return []
+        title = self.options.get("title", f"``{name}``")
+        lines = [title, "~" * len(title), "", f".. automodule:: {name}", "   :members:",
+                 "   :imported-members:", ""]
+        source = self.state_machine.get_source(self.lineno)
+        self.state_machine.insert_input(lines, source)
+        return []
+
+
 def setup(app):
     app.add_directive("package-notes", PackageNotes)
+    app.add_directive("optional-automodule", OptionalAutomodule)
     return {"version": "1", "parallel_read_safe": True, "parallel_write_safe": True}
