@@ -2,7 +2,7 @@
 
 Every protocol angle is a rational number of degrees, hence a rational
 multiple of pi.  This module turns user input (int, decimal string, fraction
-string, :class:`fractions.Fraction`, float) into an exact
+string, :class:`fractions.Fraction`, :class:`decimal.Decimal`, float) into an exact
 :class:`fractions.Fraction` of degrees, with clear errors for bad input.
 
 A float is read by its shortest decimal representation (``57.3`` means
@@ -11,6 +11,7 @@ A float is read by its shortest decimal representation (``57.3`` means
 
 from __future__ import annotations
 
+import decimal
 import math
 import numbers
 from fractions import Fraction
@@ -23,8 +24,9 @@ def parse_degrees(value, name: str = "angle") -> Fraction:
 
     Parameters
     ----------
-    value : int, float, str, Fraction
-        ``57``, ``57.5``, ``"57.5"``, ``"115/2"``, ``Fraction(115, 2)``.
+    value : int, float, str, Fraction or Decimal
+        ``57``, ``57.5``, ``"57.5"``, ``"115/2"``, ``Fraction(115, 2)``,
+        ``Decimal("57.5")`` (read exactly).
     name : str
         Parameter name used in error messages.
 
@@ -36,6 +38,9 @@ def parse_degrees(value, name: str = "angle") -> Fraction:
     Fraction(115, 2)
     >>> parse_degrees(57.3)
     Fraction(573, 10)
+    >>> from decimal import Decimal
+    >>> parse_degrees(Decimal("57.5"))
+    Fraction(115, 2)
     >>> parse_degrees(float("nan"))
     Traceback (most recent call last):
     ...
@@ -47,6 +52,10 @@ def parse_degrees(value, name: str = "angle") -> Fraction:
         raise TypeError(f"{name} {accepted}, got the boolean {value!r}")
     if isinstance(value, Fraction):
         return value
+    if isinstance(value, decimal.Decimal):
+        if not value.is_finite():
+            raise ValueError(f"{name} {accepted}, got Decimal({str(value)!r})")
+        return Fraction(value)
     if isinstance(value, numbers.Integral):
         return Fraction(int(value))
     if isinstance(value, numbers.Real) and not isinstance(value, numbers.Rational):

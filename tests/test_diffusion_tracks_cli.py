@@ -194,7 +194,7 @@ def test_cli_small_input_errors(tmp_path, capsys):
     from tumbler.cli import build_parser, main
 
     assert main(["residence", "57", "57", "--eps", "0", "--iterations", "0"]) == 2
-    assert "--iterations must be an integer >= 1" in capsys.readouterr().err
+    assert "--iterations must be an integer in [1," in capsys.readouterr().err
     assert main(["track", str(tmp_path / "missing.csv"), "57", "57", "--eps", "0"]) == 2
     err = capsys.readouterr().err
     assert "FILE: no track file" in err and len(err.strip().splitlines()) == 1

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -20,6 +21,31 @@ _PACKAGES = ("tumbler.cli.pwi", "tumbler.cli.flowing_layer", "tumbler.cli.diffus
 
 class UserError(Exception):
     """An error caused by the input, reported as one line without traceback."""
+
+
+class _UsageError(Exception):
+    """An argparse error (unknown option, missing or malformed argument)."""
+
+    def __init__(self, prog: str, message: str):
+        super().__init__(message)
+        self.prog = prog
+
+
+# Negative numbers are arguments, not options: "-57", "-1e300", "-115/2", "-inf"
+# (argparse alone reads only "-57" and "-5.7" so).  No tumbler option has a
+# single dash followed by a digit, "." or "inf"/"nan".
+_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and negative numbers read as values."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message):
+        raise _UsageError(self.prog, message)
 
 
 class _Terminated(BaseException):
@@ -34,7 +60,7 @@ def _on_sigterm(signum, frame):
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tumbler",
         description="Mixing in a half-filled spherical tumbler rotated about two axes: "
                     "exact piecewise-isometry cells, flowing-layer model, collisional diffusion.",
@@ -58,7 +84,11 @@ def main(argv=None) -> int:
     import threading
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        print(f"{exc.prog}: error: {exc} (see {exc.prog} --help)", file=sys.stderr)
+        return 2
     old = None
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)

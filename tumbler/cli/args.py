@@ -1,39 +1,172 @@
-"""Argument helpers shared by every ``tumbler`` subcommand: the protocol
-arguments and range-checked numbers (errors name the option and its range)."""
+"""Argument helpers shared by every ``tumbler`` subcommand.
+
+One parser for each kind of argument, so that every subcommand reads it the
+same way and reports a bad value in one line naming the option and its range
+(numbers are parsed here, never with argparse ``type=``, which would print the
+whole usage message):
+
+* the protocol: ``THETA_Z THETA_X [--axis-angle G] [--sense paper|right]``,
+  angles exact (``57``, ``57.5``, ``115/2``, negative numbers too), reduced
+  modulo 180 degrees with a note on stderr when that changes an angle;
+* the model: ``--eps E`` and ``--interface``;
+* ``--shell R``: the radius of the sphere the tracers live on (``--radius``
+  is a deprecated alias kept for old scripts);
+* ``--seed S``: an integer ``0 <= S < 2**63``, default 0, in every
+  subcommand that draws random numbers; the same seed gives the same
+  numbers whatever ``--workers``;
+* ``--progress/--no-progress`` (default: a bar when stderr is a terminal);
+* ``--workers N``: at most the CPUs this process may use;
+* output paths, all checked together before any computation
+  (:func:`check_outputs`).
+"""
 
 from __future__ import annotations
 
+import argparse
 import math
+import sys
+from fractions import Fraction
 
-__all__ = ["add_protocol_args", "protocol_from_args", "parse_int", "parse_float", "check_output_path"]
+__all__ = ["add_protocol_args", "add_model_args", "add_shell_arg", "add_seed_arg", "add_progress_arg",
+           "add_workers_arg", "add_yes_arg", "protocol_from_args", "parse_int", "parse_float",
+           "parse_seed", "parse_workers", "progress_from_args", "check_outputs", "check_output_path",
+           "SEED_RULE", "INTERFACES"]
+
+SEED_RULE = "random seed, an integer 0 <= S < 2^63 (default 0; the same seed gives the same numbers " \
+            "whatever --workers)"
+
+#: Layer interface variants of the flowing-layer model (``flowing_layer`` checks them again).
+INTERFACES = ("paper", "balanced", "conservative")
 
 
-def add_protocol_args(p, angle_help: str = "U angle in degrees (57, 57.5, 115/2)") -> None:
+def add_protocol_args(p, angle_help: str = "angle of action U in degrees (57, 57.5, 115/2; reduced modulo 180)"
+                      ) -> None:
     """``THETA_Z THETA_X [--axis-angle G] [--sense paper|right]``."""
     p.add_argument("theta_z", metavar="THETA_Z", help=angle_help)
-    p.add_argument("theta_x", metavar="THETA_X", help="W angle in degrees")
+    p.add_argument("theta_x", metavar="THETA_X", help="angle of action W in degrees")
     p.add_argument("--axis-angle", default="90", metavar="G",
                    help="angle of the second axis (sin G, 0, cos G) from z, degrees, 0 < G < 180 (default 90)")
     p.add_argument("--sense", choices=("paper", "right"), default="paper",
-                   help="rotation senses: 'paper' (MODEL.md) or 'right' (both right-handed)")
+                   help="rotation senses: 'paper' (U by -THETA_Z about +z, W by +THETA_X about the "
+                        "second axis, as Zaman et al. 2018; default) or 'right' (both right-handed)")
+
+
+def add_model_args(p, eps_help: str = "flowing layer thickness, 0 <= E < 0.5 (0: the piecewise isometry)"
+                   ) -> None:
+    """``--eps E`` (required) and ``--interface``."""
+    p.add_argument("--eps", required=True, metavar="E", help=eps_help)
+    p.add_argument("--interface", choices=INTERFACES, default="paper",
+                   help="layer interface variant of the flowing-layer model (default: the paper's)")
+
+
+class _DeprecatedAlias(argparse.Action):
+    """A hidden old spelling of an option: works, and says so on stderr."""
+
+    def __init__(self, option_strings, dest, new: str = "", **kw):
+        self.new = new
+        super().__init__(option_strings, dest, **kw)
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        print(f"{parser.prog}: note: {option_string} is deprecated, use {self.new}", file=sys.stderr)
+        setattr(namespace, self.dest, values)
+
+
+def add_shell_arg(p, help: str, default: str = "0.9", old: tuple = ()) -> None:
+    """``--shell R`` (units of the tumbler radius); ``old`` spellings stay as hidden aliases."""
+    p.add_argument("--shell", default=default, metavar="R", help=help)
+    for name in old:
+        p.add_argument(name, dest="shell", metavar="R", action=_DeprecatedAlias, new="--shell",
+                       help=argparse.SUPPRESS)
+
+
+def add_seed_arg(p, what: str = "") -> None:
+    p.add_argument("--seed", default="0", metavar="S", help=SEED_RULE + (f"; {what}" if what else ""))
+
+
+def add_progress_arg(p) -> None:
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar on stderr (default: when stderr is a terminal)")
+
+
+def add_workers_arg(p, what: str = "local worker processes") -> None:
+    p.add_argument("--workers", default=None, metavar="N",
+                   help=f"{what}, at most the CPUs this process may use (default: all of them)")
+
+
+def add_yes_arg(p) -> None:
+    p.add_argument("--yes", action="store_true",
+                   help="run even when the estimated time is over a day on this machine")
+
+
+def progress_from_args(args) -> bool:
+    """``--progress``/``--no-progress``; by default a bar when stderr is a terminal."""
+    v = getattr(args, "progress", None)
+    return sys.stderr.isatty() if v is None else bool(v)
+
+
+def _user_text(s) -> str:
+    return str(s).strip()
 
 
 def protocol_from_args(args):
-    from pwi_geom import Protocol
+    """The protocol of ``THETA_Z THETA_X --axis-angle --sense``.
 
-    return Protocol(args.theta_z, args.theta_x, axis_angle=getattr(args, "axis_angle", 90),
-                    sense=getattr(args, "sense", "paper"))
+    Angles outside ``[0, 180)`` are reduced modulo 180 degrees (a rotation by
+    180 degrees is the identity map) and a note on stderr says to what.  Sets
+    ``args.protocol_label``: the protocol with the angles as the user wrote
+    them where they were not reduced (``Protocol(57.5, 57)``).
+    """
+    from pwi_geom import Protocol, format_degrees, parse_degrees
+
+    prog = f"tumbler {getattr(args, 'command', '')}".strip()
+    labels = []
+    for name in ("theta_z", "theta_x"):
+        text = _user_text(getattr(args, name))
+        value = parse_degrees(text, name)
+        reduced = value - 180 * (value // 180)
+        if reduced != value:
+            shown = text if len(text) <= 40 else text[:37] + "..."
+            print(f"{prog}: note: {name} {shown} reduced modulo 180 to {format_degrees(reduced)}",
+                  file=sys.stderr)
+            labels.append(format_degrees(reduced))
+        else:
+            labels.append(text)
+    proto = Protocol(args.theta_z, args.theta_x, axis_angle=_user_text(getattr(args, "axis_angle", "90")),
+                     sense=getattr(args, "sense", "paper"))
+    extra = ""
+    if proto.axis_angle != 90:
+        extra += f", axis_angle={_user_text(args.axis_angle)}"
+    if proto.sense != "paper":
+        extra += f", sense={proto.sense!r}"
+    args.protocol_label = f"Protocol({labels[0]}, {labels[1]}{extra})"
+    return proto
+
+
+def _number(s):
+    """``s`` as an exact Fraction (accepts ``1e6``, ``7``, ``0.5``), or None."""
+    if isinstance(s, (int, Fraction)) and not isinstance(s, bool):
+        return Fraction(s)
+    try:
+        return Fraction(str(s).strip())
+    except (ValueError, ZeroDivisionError):
+        return None
+
+
+def _fmt_bound(x) -> str:
+    if isinstance(x, int) and abs(x) >= 10 ** 5 and x == 10 ** round(math.log10(abs(x))):
+        return f"10^{round(math.log10(x))}"
+    return str(x)
 
 
 def parse_int(s, name: str, lo: int, hi: int) -> int:
-    """An integer in ``[lo, hi]``."""
-    try:
-        v = int(s)
-    except (TypeError, ValueError):
-        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {s!r}") from None
+    """An integer in ``[lo, hi]`` (``1e6`` is read as 1000000)."""
+    v = _number(s)
+    rng = f"[{_fmt_bound(lo)}, {_fmt_bound(hi)}]"
+    if v is None or v.denominator != 1:
+        raise ValueError(f"{name} must be an integer in {rng}, got {s!r}")
     if not lo <= v <= hi:
-        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v}")
-    return v
+        raise ValueError(f"{name} must be an integer in {rng}, got {s}")
+    return int(v)
 
 
 def parse_float(s, name: str, lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = True) -> float:
@@ -50,15 +183,53 @@ def parse_float(s, name: str, lo: float, hi: float, *, lo_open: bool = False, hi
     return v
 
 
-def check_output_path(path, name: str = "output file"):
-    """Fail before a long computation if ``path`` cannot be written."""
-    import os
+def parse_seed(s, name: str = "--seed") -> int:
+    return parse_int(s, name, 0, 2 ** 63 - 1)
 
-    if path is None:
+
+def parse_workers(s, name: str = "--workers"):
+    """``None`` (all usable CPUs) or an integer in ``[1, usable CPUs]``."""
+    if s is None:
         return None
-    d = os.path.dirname(os.path.abspath(os.fspath(path)))
-    if not os.path.isdir(d):
-        raise ValueError(f"{name} {path!r}: directory {d!r} does not exist")
-    if not os.access(d, os.W_OK):
-        raise ValueError(f"{name} {path!r}: directory {d!r} is not writable")
-    return path
+    from .resources import usable_cpus
+
+    n = usable_cpus()
+    v = _number(s)
+    if v is not None and v.denominator == 1 and v > n:
+        raise ValueError(f"{name} {s}: this machine lets this process use {n} CPU"
+                         f"{'s' if n != 1 else ''}; use --workers 1 .. {n}")
+    return parse_int(s, name, 1, n)
+
+
+def check_outputs(args=None, *, figures=(), files=None, folders=()) -> None:
+    """Check every output path of a command before it computes anything.
+
+    ``figures``: option names (``"--plot"``) whose paths must end in one of
+    :data:`pwi_geom.FIGURE_SUFFIXES`; ``files``: ``{option: suffixes}`` for
+    other files; ``folders``: options naming a folder (may not exist yet if
+    its parent is writable).  Paths are read from ``args`` (``--plot`` from
+    ``args.plot``).  Raises ValueError naming the option: empty path, missing
+    or unwritable folder, unknown format, two options naming one file.
+    """
+    from pwi_geom import FIGURE_SUFFIXES, check_output_path, check_output_paths
+
+    def value(opt):
+        return getattr(args, opt.lstrip("-").replace("-", "_"), None)
+
+    paths, suffixes = {}, {}
+    for opt in figures:
+        paths[opt] = value(opt)
+        suffixes[opt] = FIGURE_SUFFIXES
+    for opt, suf in (files or {}).items():
+        paths[opt] = value(opt)
+        suffixes[opt] = suf
+    check_output_paths(paths, suffixes)
+    for opt in folders:
+        check_output_path(value(opt), opt, directory=True)
+
+
+def check_output_path(path, name: str = "output file"):
+    """One output path (see :func:`pwi_geom.check_output_path`)."""
+    from pwi_geom import check_output_path as check
+
+    return check(path, name)

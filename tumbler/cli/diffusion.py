@@ -1,10 +1,18 @@
-"""``tumbler residence`` and ``tumbler track`` (registered by ``pwi_geom._cli``)."""
+"""``tumbler residence`` and ``tumbler track`` (collisional diffusion)."""
 
 from __future__ import annotations
 
-import sys
+import math
 
-from .args import protocol_from_args
+from .args import add_model_args, add_progress_arg, add_protocol_args, add_seed_arg, add_shell_arg, add_workers_arg
+from .args import add_yes_arg, check_outputs, parse_float, parse_int, parse_seed, parse_workers
+from .args import progress_from_args, protocol_from_args
+
+
+def _island_args(p):
+    p.add_argument("--max-period", default="4", metavar="P", help="largest island period (default 4)")
+    p.add_argument("--min-area", default="0.01", metavar="A",
+                   help="smallest island area in steradians, 0 <= A < 2 pi (default 0.01)")
 
 
 def register(subparsers) -> None:
@@ -13,32 +21,28 @@ def register(subparsers) -> None:
         description="Seed tracers in the islands of a protocol (PWI cells for eps = 0, flowing-layer "
                     "islands for eps > 0), apply one Gaussian kick of rms DIAMETER per layer pass, and "
                     "report the residence time in each island set with a 95% confidence interval.")
-    p.add_argument("theta_z", help="angle of action U (degrees: 57, 57.5 or 115/2)")
-    p.add_argument("theta_x", help="angle of action W (degrees)")
-    p.add_argument("--eps", type=float, required=True, help="flowing layer thickness, 0 <= E < 0.5 (0: the PWI)")
-    p.add_argument("--diameter", type=float, default=None,
+    add_protocol_args(p)
+    add_model_args(p)
+    p.add_argument("--diameter", default=None, metavar="D",
                    help="rms displacement per layer pass in units of R (default 1.89/70)")
-    p.add_argument("--tracers", type=int, default=1000, help="number of tracers (default 1000)")
-    p.add_argument("--iterations", type=int, default=500, help="iterations per tracer (default 500)")
-    p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
-    p.add_argument("--workers", type=int, default=None, help="local worker processes (default: all CPUs)")
+    p.add_argument("--tracers", default="1000", metavar="N", help="number of tracers (default 1000)")
+    p.add_argument("--iterations", default="500", metavar="N", help="iterations per tracer (default 500)")
+    add_seed_arg(p)
+    add_workers_arg(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="dask scheduler address (tcp://host:port) to run the chunks on a cluster")
     p.add_argument("--checkpoint", default=None, metavar="DIR",
                    help="checkpoint directory: an interrupted run resumes from it")
     p.add_argument("--where", choices=["islands", "everywhere"], default="islands",
                    help="seed tracers uniformly in the islands (default) or on the whole shell")
-    p.add_argument("--shell", type=float, default=0.9, help="tracer radius in units of R (default 0.9)")
+    add_shell_arg(p, "radius of the tracers' shell |p| = R, units of the tumbler radius (default 0.9)")
     p.add_argument("--radial", choices=["fixed", "free"], default=None,
                    help="kick tangentially keeping the radius, or in 3-D (default: fixed at eps=0, free otherwise)")
-    p.add_argument("--max-period", type=int, default=4, help="largest island period (default 4)")
-    p.add_argument("--min-area", type=float, default=0.01, help="smallest island area in sr (default 0.01)")
-    p.add_argument("--axis-angle", default="90", help="angle of the second axis from z (degrees, default 90)")
-    p.add_argument("--sense", choices=("paper", "right"), default="paper",
-                   help="rotation senses: 'paper' (MODEL.md) or 'right' (both right-handed)")
+    _island_args(p)
     p.add_argument("--json", action="store_true", help="print the result as JSON")
     p.add_argument("--plot", default=None, metavar="FILE", help="write the residence-time distributions")
-    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_progress_arg(p)
+    add_yes_arg(p)
     p.set_defaults(func=run_residence)
 
     t = subparsers.add_parser(
@@ -46,72 +50,78 @@ def register(subparsers) -> None:
         description="Read a tracer track (CSV: iteration and x, y, z or bottom-view x, z; mm or units of R), "
                     "validate it, classify every iteration into the islands of a protocol and report "
                     "iterations in each island set, visits, mean per visit and residence times.")
-    t.add_argument("file", help="CSV file of the track")
-    t.add_argument("theta_z", help="angle of action U (degrees: 57, 57.5 or 115/2)")
-    t.add_argument("theta_x", help="angle of action W (degrees)")
-    t.add_argument("--eps", type=float, required=True, help="flowing layer thickness (0: PWI cells)")
-    t.add_argument("--radius-mm", type=float, default=70.0, help="tumbler radius in mm (default 70)")
+    t.add_argument("file", metavar="FILE", help="CSV file of the track")
+    add_protocol_args(t)
+    add_model_args(t)
+    t.add_argument("--radius-mm", default="70", metavar="MM", help="tumbler radius in mm (default 70)")
     t.add_argument("--units", choices=["mm", "R"], default="mm", help="units of the positions (default mm)")
-    t.add_argument("--shell", type=float, default=0.9,
-                   help="radius (units of R) a bottom-view point is lifted onto (default 0.9)")
+    add_shell_arg(t, "radius (units of R) a bottom-view point is lifted onto (default 0.9)")
     t.add_argument("--beyond-shell", choices=["error", "rim"], default="error",
                    help="bottom view: a point outside the shell's horizontal radius is an error "
                         "(default) or placed on the rim y = 0 (counted in the output)")
-    t.add_argument("--axis-angle", default="90", help="angle of the second axis from z (degrees, default 90)")
-    t.add_argument("--sense", choices=("paper", "right"), default="paper", help="rotation senses")
-    t.add_argument("--max-period", type=int, default=4, help="largest island period (default 4)")
-    t.add_argument("--min-area", type=float, default=0.01, help="smallest island area in sr (default 0.01)")
-    t.add_argument("--compare", type=int, default=0, metavar="N",
-                   help="also run N virtual experiments (same start, same length) and compare")
-    t.add_argument("--diameter", type=float, default=None, help="rms per pass for --compare")
-    t.add_argument("--seed", type=int, default=0, help="random seed of --compare (default 0)")
-    t.add_argument("--workers", type=int, default=None, help="local worker processes for --compare "
-                                                             "(default: all CPUs)")
+    _island_args(t)
+    t.add_argument("--compare", default="0", metavar="N",
+                   help="also run N virtual experiments (same start, same length) and compare (default 0)")
+    t.add_argument("--diameter", default=None, metavar="D", help="rms per pass for --compare (units of R)")
+    add_seed_arg(t, "of --compare")
+    add_workers_arg(t, "local worker processes for --compare")
     t.add_argument("--json", action="store_true", help="print the result as JSON")
     t.add_argument("--plot", default=None, metavar="FILE", help="write the itinerary coloured by island set")
+    add_progress_arg(t)
+    add_yes_arg(t)
     t.set_defaults(func=run_track)
 
 
-def _protocol(args):
-    return protocol_from_args(args)
+def _model_numbers(args):
+    """``--eps``, ``--max-period``, ``--min-area``, ``--diameter`` (None: the library's default)."""
+    eps = parse_float(args.eps, "--eps", 0.0, 0.5)
+    P = parse_int(args.max_period, "--max-period", 1, 50)
+    A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
+    # the upper bound is the library's (diffusion checks --diameter before computing)
+    d = None if args.diameter is None else parse_float(args.diameter, "--diameter", 0.0, math.inf)
+    return eps, P, A, d
 
 
-def _check_out(path):
-    import os
+def _check_run(what, n_tracers, n_iter, workers, yes):
+    """Memory and time of ``n_tracers x n_iter`` tracer-iterations on ``workers`` processes."""
+    from .resources import (BASE_BYTES, RESIDENCE_TRACER_BYTES, RESIDENCE_TRACER_ITERATIONS_PER_S, WORKER_BYTES,
+                            check_memory, check_time, usable_cpus)
 
-    if path is not None:
-        d = os.path.dirname(os.path.abspath(path)) or "."
-        if not os.path.isdir(d):
-            raise ValueError(f"--plot: folder {d!r} does not exist")
+    nw = workers or usable_cpus()
+    check_memory(BASE_BYTES + RESIDENCE_TRACER_BYTES * n_tracers + (WORKER_BYTES * nw if nw > 1 else 0), what,
+                 "reduce --tracers or --workers")
+    check_time(n_tracers * n_iter / (RESIDENCE_TRACER_ITERATIONS_PER_S * nw), what, yes)
 
 
 def run_residence(args) -> int:
+    prot = protocol_from_args(args)
+    check_outputs(args, figures=["--plot"], folders=["--checkpoint"])
+    eps, P, A, d = _model_numbers(args)
+    n_tracers = parse_int(args.tracers, "--tracers", 1, 10 ** 9)
+    n_iter = parse_int(args.iterations, "--iterations", 1, 10 ** 15)
+    seed = parse_seed(args.seed)
+    shell = parse_float(args.shell, "--shell", 0.0, 1.0, lo_open=True, hi_open=False)
+    workers = None if args.scheduler else parse_workers(args.workers)
+    if args.scheduler and args.workers is not None:
+        workers = parse_int(args.workers, "--workers", 1, 10 ** 6)
+    _check_run(f"--tracers {args.tracers} --iterations {args.iterations}", n_tracers, n_iter,
+               1 if args.scheduler else workers, args.yes)
 
+    import concurrent.futures as cf
+
+    from diffusion import DEFAULT_DIAMETER, run_study
     from diffusion.executor import connect
-    from diffusion import DEFAULT_DIAMETER
-    from diffusion import run_study
     from pwi_geom import dumps_json
 
-    prot = _protocol(args)
-    _check_out(args.plot)
-    for name in ("tracers", "iterations"):
-        v = getattr(args, name)
-        if v < 1:
-            raise ValueError(f"--{name} must be an integer >= 1, got {v}")
-    if args.workers is not None and args.workers < 1:
-        raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if args.seed < 0:
-        raise ValueError(f"--seed must be >= 0, got {args.seed}")
-    d = DEFAULT_DIAMETER if args.diameter is None else args.diameter
-    import concurrent.futures as cf
+    d = DEFAULT_DIAMETER if d is None else d
 
     client = connect(args.scheduler) if args.scheduler else None
     try:
-        res = run_study(prot, args.eps, diameter=d, n_tracers=args.tracers, n_iter=args.iterations,
-                        seed=args.seed, where=args.where, shell=args.shell, radial=args.radial,
-                        executor=client, workers=args.workers, checkpoint=args.checkpoint,
-                        progress=not (args.no_progress or args.json) and sys.stderr.isatty(),
-                        max_period=args.max_period, min_area=args.min_area)
+        res = run_study(prot, eps, diameter=d, n_tracers=n_tracers, n_iter=n_iter,
+                        seed=seed, where=args.where, shell=shell, radial=args.radial,
+                        executor=client, workers=workers, checkpoint=args.checkpoint,
+                        progress=progress_from_args(args), max_period=P, min_area=A,
+                        interface=args.interface)
     except cf.BrokenExecutor as exc:
         hint = f"; rerun the same command to resume from {args.checkpoint}" if args.checkpoint else \
             "; use --checkpoint DIR to make runs resumable"
@@ -128,23 +138,24 @@ def run_residence(args) -> int:
         from pwi_geom import save_figure
 
         ax = plot_residence_distribution(res.stats, kind="initial" if args.where == "islands" else "all")
-        ax.set_title(f"{prot!r}, eps = {args.eps}, d = {d:.4g}")
+        ax.set_title(f"{args.protocol_label}, eps = {eps:g}, d = {d:.4g}")
         ax.figure.tight_layout()
         save_figure(ax.figure, args.plot, dpi=120, close=True)
     if args.json:
         print(dumps_json(out, indent=1))
         return 0
-    print(f"{prot!r}  eps = {out['eps']}  d = {out['diameter']:.4g} R  tracers = {out['n_tracers']}  "
+    print(f"{args.protocol_label}  eps = {out['eps']}  d = {out['diameter']:.4g} R  tracers = {out['n_tracers']}  "
           f"iterations = {out['n_iter']}  seed = {out['seed']}  passes/iteration = "
           f"{out['passes_per_iteration']:.3f}")
     if not out["islands"]:
         print("no islands")
     print(f"{'set':>4} {'period':>6} {'size':>7} {'mean_res':>9} {'ci95':>21} {'n':>6} {'cens':>6} "
           f"{'escape/it':>9} {'(size/d)^2':>10}")
+    size_key = "size_R" if out["islands"] and "size_R" in out["islands"][0] else "size"
     for isl in out["islands"]:
         ci = isl["ci95"]
         fmt = lambda x: "inf" if x is None else f"{x:.4g}"
-        print(f"{isl['name']:>4} {isl['period']:>6} {isl['size']:>7.4f} {fmt(isl['mean_residence']):>9} "
+        print(f"{isl['name']:>4} {isl['period']:>6} {isl[size_key]:>7.4f} {fmt(isl['mean_residence']):>9} "
               f"{'[' + fmt(ci[0]) + ', ' + fmt(ci[1]) + ']':>21} {isl['n_sojourns']:>6} "
               f"{isl['n_censored']:>6} {fmt(isl['escape_rate']):>9} {fmt(isl['diffusive_estimate']):>10}")
     for isl in out["islands"]:
@@ -154,34 +165,43 @@ def run_residence(args) -> int:
 
 
 def run_track(args) -> int:
-
-    from diffusion import DEFAULT_DIAMETER
-    from diffusion import virtual_experiment
-    from pwi_geom import dumps_json
-    from diffusion import comparison_table, read_track, track_statistics
-
     import os
 
-    prot = _protocol(args)
-    _check_out(args.plot)
+    prot = protocol_from_args(args)
+    check_outputs(args, figures=["--plot"])
+    eps, P, A, d = _model_numbers(args)
+    radius_mm = parse_float(args.radius_mm, "--radius-mm", 0.0, 1e6, lo_open=True)
+    shell = parse_float(args.shell, "--shell", 0.0, 1.0, lo_open=True, hi_open=False)
+    n_compare = parse_int(args.compare, "--compare", 0, 10 ** 7)
+    seed = parse_seed(args.seed)
+    workers = parse_workers(args.workers)
     if not os.path.isfile(args.file):
         raise ValueError(f"FILE: no track file {args.file!r}")
-    tr = read_track(args.file, units=args.units, radius_mm=args.radius_mm, shell=args.shell,
+
+    import numpy as np
+
+    from diffusion import DEFAULT_DIAMETER, comparison_table, read_track, track_statistics, virtual_experiment
+    from pwi_geom import dumps_json
+
+    tr = read_track(args.file, units=args.units, radius_mm=radius_mm, shell=shell,
                     beyond_shell=args.beyond_shell)
-    stats, labels, rs = track_statistics(tr, prot, args.eps, max_period=args.max_period,
-                                         min_area=args.min_area)
+    if n_compare:
+        _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", n_compare, tr.n_iter,
+                   workers, args.yes)
+    stats, labels, rs = track_statistics(tr, prot, eps, max_period=P, min_area=A)
     summ = stats.summary("all")
-    out = {"file": args.file, "protocol": prot.to_dict(), "eps": args.eps, "view": tr.view,
+    out = {"file": args.file, "protocol": prot.to_dict(), "eps": eps, "view": tr.view,
            "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
-           "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size": d["size"] * args.shell}
+           "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size": d["size"] * shell}
                        for s, d in zip(summ, rs.describe())],
            "labels": [int(x) for x in labels]}
-    if args.compare:
-        d = DEFAULT_DIAMETER if args.diameter is None else args.diameter
-        ve = virtual_experiment(prot, args.eps, rs, n_repeats=args.compare, n_iter=tr.n_iter,
-                                start=tr.positions[0], shell=float(__import__("numpy").linalg.norm(tr.positions[0])),
-                                seed=args.seed, diameter=d, workers=args.workers, progress=False)
+    if n_compare:
+        d = DEFAULT_DIAMETER if d is None else d
+        ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, n_iter=tr.n_iter,
+                                start=tr.positions[0], shell=float(np.linalg.norm(tr.positions[0])),
+                                seed=seed, diameter=d, workers=workers, progress=progress_from_args(args),
+                                interface=args.interface)
         out["comparison"] = comparison_table(stats, ve)
     if args.plot:
         import matplotlib
@@ -197,7 +217,7 @@ def run_track(args) -> int:
     if args.json:
         print(dumps_json(out, indent=1))
         return 0
-    print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {prot!r}, eps = {args.eps}"
+    print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {args.protocol_label}, eps = {eps:g}"
           + (f" ({tr.n_on_rim} points beyond the shell placed on the rim)" if tr.n_on_rim else ""))
     for s in out["islands"]:
         print(f"  {s['name']} (period {s['period']}): {s['time_in']} iterations in {s['visits']} visits "

@@ -2,14 +2,12 @@
 
 from __future__ import annotations
 
-import argparse
-import json
 import math
 import sys
 
-
+from .args import add_progress_arg, add_seed_arg, add_yes_arg, check_outputs, parse_float, parse_int, parse_seed
 from .args import add_protocol_args as _protocol_args
-from .args import check_output_path, parse_float, parse_int, protocol_from_args
+from .args import progress_from_args, protocol_from_args
 
 
 def register(sub):
@@ -24,8 +22,7 @@ def register(sub):
                    help="iterations of the exceptional set drawn with --plot (default 40)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE", help="bottom view of the exceptional set with the cells")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar (default: on when stderr is a terminal)")
+    add_progress_arg(p)
     p.set_defaults(func=run_cells)
 
     q = sub.add_parser("pwi", help="the PWI exceptional set (blue/red), as the paper's Fig. 1d",
@@ -39,6 +36,9 @@ def register(sub):
                    help="'arcs': exact images of the cuts (default); 'points': the paper's float "
                         "picture, tracers seeded on the cuts and iterated (use for N in the thousands)")
     q.add_argument("--seeds", default="2000", metavar="S", help="tracers per cut for --method points")
+    add_seed_arg(q, "where --method points places its tracers on the cuts")
+    add_progress_arg(q)
+    add_yes_arg(q)
     q.set_defaults(func=run_pwi)
 
 
@@ -47,12 +47,12 @@ def run_cells(args) -> int:
     from pwi_geom import predicate_stats
 
     proto = protocol_from_args(args)
-    check_output_path(args.plot, "--plot")
+    check_outputs(args, figures=["--plot"])
     P = parse_int(args.max_period, "--max-period", 1, 100000)
     A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
     N = parse_int(args.iterations, "--iterations", 0, 100000)
     search = CellSearch(proto, max_period=P, min_area=A)
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = progress_from_args(args)
     cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
     shown = [c for c in cells if c.area_interval[1] >= A]
     cov = coverage_upper(cells)
@@ -74,10 +74,11 @@ def run_cells(args) -> int:
             "atoms_final": len(search.partition.atoms),
             "predicates": predicate_stats(),
         }
-        json.dump(out, sys.stdout, indent=1)
-        sys.stdout.write("\n")
+        from pwi_geom import dumps_json
+
+        sys.stdout.write(dumps_json(out, indent=1) + "\n")
     else:
-        print(f"{proto!r}: {len(shown)} cells of period <= {P} with area >= {A} sr "
+        print(f"{args.protocol_label}: {len(shown)} cells of period <= {P} with area >= {A} sr "
               f"(complete); coverage <= {cov:.6f}")
         print(f"{'period':>6} {'orbit':>5} {'shape':>7} {'radius_deg':>10} {'area_sr':>12} "
               f"{'rotation_deg':>12}  center")
@@ -95,9 +96,19 @@ def run_pwi(args) -> int:
     from pwi_geom import exceptional_set
     from pwi_geom import figure_exceptional
 
+    from .resources import BASE_BYTES, PWI_POINTS_BYTES, PWI_POINTS_PER_S, check_memory, check_time
+
     proto = protocol_from_args(args)
-    check_output_path(args.plot, "--plot")
-    N = parse_int(args.iterations, "--iterations", 0, 100000)
+    check_outputs(args, figures=["--plot"])
+    if args.method == "points":
+        N = parse_int(args.iterations, "--iterations", 1, 10 ** 6)
+        S = parse_int(args.seeds, "--seeds", 1, 10 ** 7)
+        seed = parse_seed(args.seed)
+        what = f"--method points --iterations {args.iterations} --seeds {args.seeds}"
+        check_memory(BASE_BYTES + PWI_POINTS_BYTES * N * S, what, "reduce --iterations or --seeds")
+        check_time(2 * N * S / PWI_POINTS_PER_S, what, args.yes)
+    else:
+        N = parse_int(args.iterations, "--iterations", 0, 100000)
     cells = None
     if args.cells:
         from pwi_geom import find_cells
@@ -106,13 +117,12 @@ def run_pwi(args) -> int:
         from pwi_geom import exceptional_points
         from pwi_geom.plotting import figure_exceptional_points
 
-        S = parse_int(args.seeds, "--seeds", 1, 10 ** 7)
-        ex = exceptional_points(proto, max(N, 1), S)
+        ex = exceptional_points(proto, N, S, seed=seed)
         figure_exceptional_points(proto, ex, args.plot, cells=cells)
-        print(f"{ex['blue'].shape[1]} blue and {ex['red'].shape[1]} red tracers, {N} iterations; "
-              f"figure written to {args.plot}")
+        print(f"{args.protocol_label}: {ex['blue'].shape[1]} blue and {ex['red'].shape[1]} red tracers, "
+              f"{N} iterations, seed {seed}; figure written to {args.plot}")
         return 0
-    ex = exceptional_set(proto, N, progress=sys.stderr.isatty() and N > 80)
+    ex = exceptional_set(proto, N, progress=progress_from_args(args))
     figure_exceptional(proto, ex, args.plot, cells=cells)
-    print(f"{len(ex['blue'])} blue and {len(ex['red'])} red arcs; figure written to {args.plot}")
+    print(f"{args.protocol_label}: {len(ex['blue'])} blue and {len(ex['red'])} red arcs; figure written to {args.plot}")
     return 0

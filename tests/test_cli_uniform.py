@@ -1,0 +1,177 @@
+"""One command line: the same protocol parser, flags, seed rule, shell option
+and one-line errors in every subcommand; angles as the user wrote them."""
+
+import json
+import subprocess
+import sys
+from decimal import Decimal
+from fractions import Fraction
+
+import pytest
+
+import diffusion
+from pwi_geom import CellSearch, Protocol, find_cells, parse_degrees
+from tumbler.cli import build_parser, main
+
+MINE = ("cells", "pwi", "section", "islands", "residence", "track")
+
+
+def _subparsers():
+    return build_parser()._subparsers._group_actions[0].choices
+
+
+def _options(name):
+    return {s for a in _subparsers()[name]._actions for s in a.option_strings}
+
+
+class _Reached(Exception):
+    """Raised by a stand-in for the computation: the command got past its checks."""
+
+
+def _stand_in(monkeypatch, module, name, seen=None):
+    def run(*args, **kw):
+        if seen is not None:
+            seen.update(kw, args=args)
+        raise _Reached(name)
+
+    monkeypatch.setattr(module, name, run)
+
+
+# -- angles -------------------------------------------------------------------
+@pytest.mark.parametrize("given, reduced", [("-57", "123"), ("1e300", str(Fraction(10) ** 300 % 180)),
+                                            ("-115/2", "245/2"), ("237", "57")])
+def test_reduced_angles_are_announced_and_named(given, reduced, capsys):
+    assert main(["cells", given, "57", "--max-period", "2", "--json"]) == 0
+    cap = capsys.readouterr()
+    note = [line for line in cap.err.splitlines() if "note" in line]
+    assert len(note) == 1 and f"theta_z {given} reduced modulo 180 to {reduced}" in note[0]
+    assert json.loads(cap.out)["protocol"]["theta_z"] == reduced  # the protocol actually computed
+
+
+def test_angles_in_range_give_no_note(capsys):
+    assert main(["cells", "57", "57", "--max-period", "1"]) == 0
+    assert "note" not in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("angle", ["-inf", "-nan", "-Infinity"])
+def test_negative_non_finite_angles_are_values_not_options(angle, capsys):
+    assert main(["cells", angle, "57"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "theta_z" in err and "finite" in err and "\n" not in err
+
+
+def test_fractions_print_as_written(capsys):
+    assert main(["cells", "57.5", "57", "--max-period", "1"]) == 0
+    assert capsys.readouterr().out.startswith("Protocol(57.5, 57):")
+    assert main(["cells", "115/2", "57", "--max-period", "1"]) == 0
+    assert capsys.readouterr().out.startswith("Protocol(115/2, 57):")
+
+
+def test_decimal_angles():
+    assert Protocol(Decimal("57.5"), 57).theta_z == Fraction(115, 2)
+    assert parse_degrees(Decimal("-0.25")) == Fraction(-1, 4)
+    with pytest.raises(ValueError, match="theta_x must be a finite number"):
+        Protocol(57, Decimal("Infinity"))
+
+
+@pytest.mark.parametrize("bad", ["57,57", None, 57, (57, 57)])
+def test_find_cells_names_protocol(bad):
+    with pytest.raises(TypeError, match="protocol must be a pwi_geom.Protocol"):
+        find_cells(bad, max_period=1)
+    with pytest.raises(TypeError, match="protocol"):
+        CellSearch(bad)
+
+
+# -- one-line errors, no usage dump -------------------------------------------
+@pytest.mark.parametrize("argv, needle", [
+    (["cells", "57"], "THETA_X"),
+    (["cells", "57", "57", "--sense", "bogus"], "--sense"),
+    (["cells", "57", "57", "--no-such-option"], "--no-such-option"),
+    (["residence", "57", "57", "--eps", "0", "--tracers", "1e12"], "--tracers"),
+    (["residence", "57", "57", "--eps", "0", "--tracers", "ten"], "--tracers"),
+    (["residence", "57", "57", "--eps", "x"], "--eps"),
+    (["residence", "57", "57", "--eps", "0", "--seed", "-1"], "--seed"),
+    (["residence", "57", "57", "--eps", "0", "--max-period", "1.5"], "--max-period"),
+    (["section", "57", "57", "--eps", "0.1", "--seed", "2.5"], "--seed"),
+    (["track", "t.csv", "57", "57", "--eps", "0", "--compare", "-1"], "--compare"),
+    (["track", "t.csv", "57", "57", "--eps", "0", "--radius-mm", "0"], "--radius-mm"),
+    (["track", "t.csv", "nan", "57", "--eps", "0"], "theta_z"),
+])
+def test_errors_are_one_line_naming_the_option(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and "usage" not in err, err
+    assert "n_repeats" not in err
+
+
+def test_integers_in_exponent_notation(monkeypatch):
+    seen = {}
+    _stand_in(monkeypatch, diffusion, "run_study", seen)
+    with pytest.raises(_Reached):
+        main(["residence", "57", "57", "--eps", "0", "--tracers", "1e3", "--iterations", "2e2", "--workers", "1"])
+    assert seen["n_tracers"] == 1000 and seen["n_iter"] == 200
+
+
+# -- the same options everywhere --------------------------------------------------
+@pytest.mark.parametrize("name", MINE)
+def test_every_subcommand_has_the_shared_options(name):
+    opts = _options(name)
+    assert {"--axis-angle", "--sense", "--progress", "--no-progress"} <= opts
+    sub = _subparsers()[name]
+    assert "MODEL.md" not in sub.format_help()
+    pos = [a.dest for a in sub._actions if not a.option_strings]
+    assert pos[-2:] == ["theta_z", "theta_x"]
+
+
+@pytest.mark.parametrize("name", ["section", "islands", "residence", "track"])
+def test_model_options_and_shell(name):
+    opts = _options(name)
+    assert {"--eps", "--interface", "--shell"} <= opts
+    help_text = _subparsers()[name].format_help()
+    assert "--shell" in help_text and "--radius " not in help_text  # the old spelling is hidden
+
+
+@pytest.mark.parametrize("name", ["pwi", "section", "residence", "track"])
+def test_seed_rule(name):
+    sub = _subparsers()[name]
+    (seed,) = [a for a in sub._actions if "--seed" in a.option_strings]
+    assert seed.default == "0" and "0 <= S < 2^63" in seed.help
+
+
+@pytest.mark.parametrize("name", ["section", "islands"])
+def test_radius_is_a_deprecated_alias_of_shell(name, capsys):
+    argv = [name, "57", "57", "--eps", "0.1", "--radius", "0.8"]
+    args = build_parser().parse_args(argv)
+    assert args.shell == "0.8"
+    assert "--radius is deprecated, use --shell" in capsys.readouterr().err
+
+
+def test_residence_passes_interface_seed_shell_and_progress(monkeypatch):
+    seen = {}
+    _stand_in(monkeypatch, diffusion, "run_study", seen)
+    with pytest.raises(_Reached):
+        main(["residence", "57", "57", "--eps", "0.1", "--interface", "balanced", "--shell", "0.8",
+              "--seed", "7", "--workers", "1", "--progress"])
+    assert seen["interface"] == "balanced" and seen["shell"] == 0.8 and seen["seed"] == 7
+    assert seen["progress"] is True and seen["workers"] == 1
+    with pytest.raises(_Reached):
+        main(["residence", "57", "57", "--eps", "0", "--no-progress", "--workers", "1"])
+    assert seen["progress"] is False and seen["seed"] == 0 and seen["interface"] == "paper"
+
+
+def test_pwi_points_takes_the_seed(monkeypatch, tmp_path):
+    import pwi_geom
+
+    seen = {}
+    _stand_in(monkeypatch, pwi_geom, "exceptional_points", seen)
+    with pytest.raises(_Reached):
+        main(["pwi", "45", "45", "--method", "points", "--iterations", "5", "--seeds", "10", "--seed", "3",
+              "--plot", str(tmp_path / "p.png")])
+    assert seen["seed"] == 3
+
+
+def test_help_does_not_import_the_models():
+    code = ("import sys; from tumbler.cli import build_parser; build_parser().format_help(); "
+            "print(sorted(m for m in ('numpy', 'numba', 'flint', 'matplotlib', 'scipy') if m in sys.modules))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert r.stdout.strip() == "[]"
