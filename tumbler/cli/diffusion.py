@@ -82,15 +82,16 @@ def _model_numbers(args):
     return eps, P, A, d
 
 
-def _check_run(what, n_tracers, n_iter, workers, yes):
+def _check_run(what, eps, n_tracers, n_iter, workers, yes):
     """Memory and time of ``n_tracers x n_iter`` tracer-iterations on ``workers`` processes."""
-    from .resources import (BASE_BYTES, RESIDENCE_TRACER_BYTES, RESIDENCE_TRACER_ITERATIONS_PER_S, WORKER_BYTES,
-                            check_memory, check_time, usable_cpus)
+    from .resources import (BASE_BYTES, RESIDENCE_FL_TRACER_ITERATIONS_PER_S, RESIDENCE_TRACER_BYTES,
+                            RESIDENCE_TRACER_ITERATIONS_PER_S, WORKER_BYTES, check_memory, check_time, usable_cpus)
 
     nw = workers or usable_cpus()
     check_memory(BASE_BYTES + RESIDENCE_TRACER_BYTES * n_tracers + (WORKER_BYTES * nw if nw > 1 else 0), what,
                  "reduce --tracers or --workers")
-    check_time(n_tracers * n_iter / (RESIDENCE_TRACER_ITERATIONS_PER_S * nw), what, yes)
+    rate = RESIDENCE_TRACER_ITERATIONS_PER_S if eps == 0 else RESIDENCE_FL_TRACER_ITERATIONS_PER_S
+    check_time(n_tracers * n_iter / (rate * nw), what, yes)
 
 
 def run_residence(args) -> int:
@@ -104,8 +105,9 @@ def run_residence(args) -> int:
     workers = None if args.scheduler else parse_workers(args.workers)
     if args.scheduler and args.workers is not None:
         workers = parse_int(args.workers, "--workers", 1, 10 ** 6)
-    _check_run(f"--tracers {args.tracers} --iterations {args.iterations}", n_tracers, n_iter,
-               1 if args.scheduler else workers, args.yes)
+    if not args.scheduler:  # a cluster's size and speed are not known here
+        _check_run(f"--tracers {args.tracers} --iterations {args.iterations}", eps, n_tracers, n_iter,
+                   workers, args.yes)
 
     import concurrent.futures as cf
 
@@ -186,8 +188,8 @@ def run_track(args) -> int:
     tr = read_track(args.file, units=args.units, radius_mm=radius_mm, shell=shell,
                     beyond_shell=args.beyond_shell)
     if n_compare:
-        _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", n_compare, tr.n_iter,
-                   workers, args.yes)
+        _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", eps, n_compare,
+                   tr.n_iter, workers, args.yes)
     stats, labels, rs = track_statistics(tr, prot, eps, max_period=P, min_area=A)
     summ = stats.summary("all")
     out = {"file": args.file, "protocol": prot.to_dict(), "eps": eps, "view": tr.view,

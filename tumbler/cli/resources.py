@@ -41,8 +41,11 @@ ISLANDS_GRID_BYTES = 500.0
 RESIDENCE_TRACER_BYTES = 400.0
 WORKER_BYTES = 150e6
 
-# Speeds rounded up from measurements on a 2-core machine (one core).
-RESIDENCE_TRACER_ITERATIONS_PER_S = 2e7   # eps = 0, measured ~2e6
+# Speeds per worker rounded up from measurements on a 2-core machine:
+# residence 1.75e6 tracer-iterations/s at eps = 0 and 5.2e4 at eps = 0.15 (one
+# process), section 7.7e6 tracer-iterations/s (both colours).
+RESIDENCE_TRACER_ITERATIONS_PER_S = 4e6   # eps = 0 (the piecewise isometry)
+RESIDENCE_FL_TRACER_ITERATIONS_PER_S = 2e5  # eps > 0 (the flowing-layer map)
 SECTION_TRACER_ITERATIONS_PER_S = 2e7
 PWI_POINTS_PER_S = 2e7
 ISLANDS_GRID_PERIOD2_PER_S = 1e5          # grid x max_period^2 per s (--max-period 20: 142 s, ~1.7e4)
