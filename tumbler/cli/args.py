@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from fractions import Fraction
 
 __all__ = ["add_protocol_args", "add_model_args", "add_shell_arg", "add_seed_arg", "add_progress_arg",
            "add_workers_arg", "add_yes_arg", "protocol_from_args", "parse_int", "parse_float",
@@ -144,6 +143,8 @@ def protocol_from_args(args):
 
 def _number(s):
     """``s`` as an exact Fraction (accepts ``1e6``, ``7``, ``0.5``), or None."""
+    from fractions import Fraction  # here, not at import: ``tumbler --help`` stays fast
+
     if isinstance(s, (int, Fraction)) and not isinstance(s, bool):
         return Fraction(s)
     try:
