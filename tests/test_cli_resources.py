@@ -162,3 +162,15 @@ def test_workers_above_the_cpus_refused(cmd, monkeypatch, capsys):
     _one_line(capsys, "--workers", f"use {n} CPU", f"--workers 1 .. {n}")
     assert main(cmd + ["--workers", "0"]) == 2
     _one_line(capsys, "--workers")
+
+
+def test_a_failed_write_names_the_file_not_its_temporary(monkeypatch, capsys, tmp_path):
+    tmp = str(tmp_path / ".s.png.k2j4_x9a.tmp.png")
+
+    def full_disk(*args, **kw):
+        raise OSError(28, "No space left on device", tmp)
+
+    monkeypatch.setattr(flowing_layer, "poincare_section", full_disk)
+    assert main(["section", "57", "57", "--eps", "0.1", "--plot", str(tmp_path / "s.png")]) == 2
+    err = _one_line(capsys, "No space left on device")
+    assert f"cannot write {tmp_path / 's.png'}" in err

@@ -57,6 +57,23 @@ def _on_sigterm(signum, frame):
     raise _Terminated()
 
 
+# the temporary file of pwi_geom.atomic_write: ".NAME.<random>.tmp<suffix>" next to NAME
+_TMP_NAME = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}\.tmp")
+
+
+def _error_text(exc) -> str:
+    """One line for an error; a failed write names the file asked for, not its temporary file."""
+    import os
+
+    fn = getattr(exc, "filename", None)
+    if isinstance(exc, OSError) and isinstance(fn, str):
+        m = _TMP_NAME.match(os.path.basename(fn))
+        if m:
+            return f"cannot write {os.path.join(os.path.dirname(fn), m['name'])}: {exc.strerror or type(exc).__name__}"
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
@@ -110,7 +127,7 @@ def main(argv=None) -> int:
               "reduce the tracers, iterations or grid", file=sys.stderr)
         return 2
     except (UserError, ValueError, TypeError, OSError) as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = _error_text(exc)
         print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
         return 2
     finally:
