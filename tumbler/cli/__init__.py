@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 
 __all__ = ["main", "build_parser"]
@@ -22,6 +23,31 @@ class UserError(Exception):
     """An error caused by the input, reported as one line without traceback."""
 
 
+class _UsageError(Exception):
+    """An argparse error (unknown option, missing or malformed argument)."""
+
+    def __init__(self, prog: str, message: str):
+        super().__init__(message)
+        self.prog = prog
+
+
+# Negative numbers are arguments, not options: "-57", "-1e300", "-115/2", "-inf"
+# (argparse alone reads only "-57" and "-5.7" so).  No tumbler option has a
+# single dash followed by a digit, "." or "inf"/"nan".
+_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with one-line errors and negative numbers read as values."""
+
+    def __init__(self, *args, **kw):
+        super().__init__(*args, **kw)
+        self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def error(self, message):
+        raise _UsageError(self.prog, message)
+
+
 class _Terminated(BaseException):
     """SIGTERM (a scheduler or ``timeout`` stopping the job), raised so that every
     atomic writer removes its temporary file, as for Ctrl-C."""
@@ -31,10 +57,27 @@ def _on_sigterm(signum, frame):
     raise _Terminated()
 
 
+# the temporary file of pwi_geom.atomic_write: ".NAME.<random>.tmp<suffix>" next to NAME
+_TMP_NAME = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}\.tmp")
+
+
+def _error_text(exc) -> str:
+    """One line for an error; a failed write names the file asked for, not its temporary file."""
+    import os
+
+    fn = getattr(exc, "filename", None)
+    if isinstance(exc, OSError) and isinstance(fn, str):
+        m = _TMP_NAME.match(os.path.basename(fn))
+        if m:
+            return f"cannot write {os.path.join(os.path.dirname(fn), m['name'])}: {exc.strerror or type(exc).__name__}"
+    text = str(exc).strip()
+    return text.splitlines()[0] if text else type(exc).__name__
+
+
 def build_parser() -> argparse.ArgumentParser:
     from .. import __version__
 
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="tumbler",
         description="Mixing in a half-filled spherical tumbler rotated about two axes: "
                     "exact piecewise-isometry cells, flowing-layer model, collisional diffusion.",
@@ -58,7 +101,11 @@ def main(argv=None) -> int:
     import threading
 
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except _UsageError as exc:
+        print(f"{exc.prog}: error: {exc} (see {exc.prog} --help)", file=sys.stderr)
+        return 2
     old = None
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
@@ -80,7 +127,7 @@ def main(argv=None) -> int:
               "reduce the tracers, iterations or grid", file=sys.stderr)
         return 2
     except (UserError, ValueError, TypeError, OSError) as exc:
-        msg = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        msg = _error_text(exc)
         print(f"tumbler {args.command}: error: {msg}", file=sys.stderr)
         return 2
     finally:
