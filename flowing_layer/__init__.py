@@ -5,6 +5,9 @@ The same :class:`pwi_geom.Protocol` drives this model and the PWI.  Main entry p
 * the map: :func:`flow` (one action for any time, closed form), :func:`fl_map`,
   :func:`fl_half_map`, :func:`fl_inverse`, :func:`in_layer`, and the paper's
   fixed-step integrator :func:`reference_flow` / :func:`reference_map`;
+* the precompiled model of one (protocol, eps, interface): :func:`flow_model`
+  (:class:`FlowModel`), and the interface-to-thickness rule
+  :func:`layer_coefficients`;
 * Poincare sections: :func:`poincare_section`, :func:`save_section`, :func:`load_section`;
 * islands: :func:`find_islands` (:class:`Island`), :func:`continue_islands`,
   :func:`barrier_orbit`, :func:`find_barrier`;
@@ -27,6 +30,7 @@ from .flow import (PAPER_DT, fl_half_map, fl_inverse, fl_map, flow, in_layer, ja
 from .islands import (Island, barrier_orbit, continue_islands, find_barrier, find_islands, island_boundary,
                       periodic_orbit)
 from .island_tube import IslandTube, island_tube
+from .model import FlowModel, LayerCoefficients, flow_model, layer_coefficients
 from .validation import EPS_MAX, INTERFACES, check_eps, check_interface, check_points, check_protocol
 from .section import Section, load_section, poincare_section, save_section, section_seeds
 
@@ -34,6 +38,8 @@ __all__ = [
     # the map
     "flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow", "reference_map",
     "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det", "PAPER_DT",
+    # the precompiled model of one (protocol, eps, interface); the interface-to-thickness rule
+    "FlowModel", "flow_model", "LayerCoefficients", "layer_coefficients",
     # Poincare sections
     "Section", "section_seeds", "poincare_section", "save_section", "load_section",
     # islands

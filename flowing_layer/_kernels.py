@@ -3,7 +3,8 @@
 Everything here works in the *canonical frame* of one action: ``X = p.D``
 (towards the downstream end of the free surface), ``Y = p_y`` (vertical),
 ``Z = p.a`` (along the rotation axis).  In that frame every action is the
-same steady planar flow (MODEL.md section 3): bulk velocity ``(Y, -X)``,
+same steady planar flow (Zaman et al., Nat. Commun. 9, 3122 (2018)): bulk
+velocity ``(Y, -X)``,
 layer velocity ``((delta + Y)/eps^2, X Y / delta)``, ``Z`` constant, with
 ``delta = eps * sqrt(R0^2 - X^2)`` and ``R0^2 = 1 - Z^2`` (interface "paper").
 
@@ -24,7 +25,15 @@ Other interfaces
 same streamlines, transit time ``eps pi / kap``.  "balanced" (thickness
 ``eps s / sqrt(1 + eps^2)``, divergence-free layer velocity) is the
 conservative flow of thickness ``e = eps / sqrt(1 + eps^2)``
-(:func:`effective_eps_kap`), so every kernel takes the pair ``(eps, kap)``.
+(:func:`flowing_layer.layer_coefficients`), so every kernel takes the pair
+``(eps, kap)`` = (thickness coefficient, layer-velocity factor).
+
+Action tables
+-------------
+A sequence of actions is a table of action slots (a frame row, columns
+``F_*``; a signed duration; a row of precomputed constants, columns ``C_*``)
+and an integer sequence of slot indices; :class:`flowing_layer.FlowModel`
+builds the tables once per (protocol, eps, interface).
 """
 
 from __future__ import annotations
@@ -36,10 +45,6 @@ import numba as nb
 from pwi_geom import njit_variant
 import numpy as np
 
-
-PAPER = 0
-BALANCED = 1
-CONSERVATIVE = 2
 
 _PI = math.pi
 
@@ -302,12 +307,40 @@ def _act(px, py, pz, Dx, Dz, ax, az, eps, kap, t, short, ct, st, ct2, st2, ctau,
     return Xn * Dx + Z * ax, Yn, Xn * Dz + Z * az
 
 
+# ---------------------------------------------------------------------------
+# action tables: one row per action slot, named columns
+# ---------------------------------------------------------------------------
+#: Columns of a frame row: the horizontal components of the downstream direction D and
+#: of the rotation axis a (the y components of both are 0), so that ``X = p.D``, ``Z = p.a``.
+F_DX = 0
+F_DZ = 1
+F_AX = 2
+F_AZ = 3
+NFRAME = 4
+
+#: Columns of a per-action constant row (:func:`action_constants`): the fast path of
+#: :func:`_act_short` is used (1.0) or not (0.0); cos, sin of the duration t; of
+#: ``t - sgn(t) Tl`` (Tl the layer transit time); of the layer phase advance
+#: ``tau = |t| kap / eps``; ``tau < pi`` (1.0 / 0.0); ``kap / eps``; ``eps / kap``;
+#: ``1 / eps``; ``1 / (1 - eps^2)``.
+C_SHORT = 0
+C_COS_T = 1
+C_SIN_T = 2
+C_COS_REM = 3
+C_SIN_REM = 4
+C_COS_TAU = 5
+C_SIN_TAU = 6
+C_TAU_SHORT = 7
+C_KOE = 8
+C_EOK = 9
+C_IEPS = 10
+C_I1ME2 = 11
 NPRE = 12
 
 
 @nb.njit(cache=True, error_model="numpy")
 def action_constants(dur, eps, kap):
-    """Per-action constants for :func:`_act` (one row per duration)."""
+    """Per-action constants for :func:`_act` (one row per duration, columns ``C_*``)."""
     m = dur.shape[0]
     pre = np.zeros((m, NPRE))
     if not eps > 0.0:
@@ -318,35 +351,37 @@ def action_constants(dur, eps, kap):
         if t == 0.0 or abs(t) > _PI:
             continue
         tau = abs(t) * kap / eps
-        pre[k, 0] = 1.0
-        pre[k, 1] = math.cos(t)
-        pre[k, 2] = math.sin(t)
+        pre[k, C_SHORT] = 1.0
+        pre[k, C_COS_T] = math.cos(t)
+        pre[k, C_SIN_T] = math.sin(t)
         rem = t - math.copysign(Tl, t)
-        pre[k, 3] = math.cos(rem)
-        pre[k, 4] = math.sin(rem)
-        pre[k, 5] = math.cos(tau)
-        pre[k, 6] = math.sin(tau)
-        pre[k, 7] = 1.0 if tau < _PI else 0.0
-        pre[k, 8] = kap / eps
-        pre[k, 9] = eps / kap
-        pre[k, 10] = 1.0 / eps
-        pre[k, 11] = 1.0 / (1.0 - eps * eps)
+        pre[k, C_COS_REM] = math.cos(rem)
+        pre[k, C_SIN_REM] = math.sin(rem)
+        pre[k, C_COS_TAU] = math.cos(tau)
+        pre[k, C_SIN_TAU] = math.sin(tau)
+        pre[k, C_TAU_SHORT] = 1.0 if tau < _PI else 0.0
+        pre[k, C_KOE] = kap / eps
+        pre[k, C_EOK] = eps / kap
+        pre[k, C_IEPS] = 1.0 / eps
+        pre[k, C_I1ME2] = 1.0 / (1.0 - eps * eps)
     return pre
 
 
 def _make_seq_kernel(parallel):
     """Kernel applying a sequence of actions to every particle.
 
-    ``frames[k] = (Dx, Dz, ax, az)`` and ``dur[k]`` (signed time) describe
-    action k; after every ``stride`` actions the positions are stored in
-    ``out[j]`` (``out[0]`` holds the input).
+    The actions come from a table of action slots: slot ``r`` is the frame
+    ``frames[r]`` (columns ``F_*``), the signed duration ``dur[r]`` and the
+    constants ``pre[r]`` (columns ``C_*``, :func:`action_constants`).  Action
+    ``k`` of the sequence is slot ``seq[k]``.  After every ``stride`` actions
+    the positions are stored in ``out[j]`` (``out[0]`` holds the input if
+    ``store0``).
     """
 
-    def kernel(pts, frames, dur, eps, kap, stride, out, store0):
+    def kernel(pts, frames, dur, pre, seq, eps, kap, stride, out, store0):
         j0 = 1 if store0 else 0
         n = pts.shape[0]
-        m = dur.shape[0]
-        pre = action_constants(dur, eps, kap)
+        m = seq.shape[0]
         for i in nb.prange(n):
             px = pts[i, 0]
             py = pts[i, 1]
@@ -358,10 +393,12 @@ def _make_seq_kernel(parallel):
             j = j0
             cnt = 0
             for kk in range(m):
-                px, py, pz = _act(px, py, pz, frames[kk, 0], frames[kk, 1], frames[kk, 2],
-                                  frames[kk, 3], eps, kap, dur[kk], pre[kk, 0] != 0.0, pre[kk, 1], pre[kk, 2],
-                                  pre[kk, 3], pre[kk, 4], pre[kk, 5], pre[kk, 6], pre[kk, 7] != 0.0, pre[kk, 8],
-                                  pre[kk, 9], pre[kk, 10], pre[kk, 11])
+                r = seq[kk]
+                px, py, pz = _act(px, py, pz, frames[r, F_DX], frames[r, F_DZ], frames[r, F_AX], frames[r, F_AZ],
+                                  eps, kap, dur[r], pre[r, C_SHORT] != 0.0, pre[r, C_COS_T], pre[r, C_SIN_T],
+                                  pre[r, C_COS_REM], pre[r, C_SIN_REM], pre[r, C_COS_TAU], pre[r, C_SIN_TAU],
+                                  pre[r, C_TAU_SHORT] != 0.0, pre[r, C_KOE], pre[r, C_EOK], pre[r, C_IEPS],
+                                  pre[r, C_I1ME2])
                 cnt += 1
                 if cnt == stride:
                     cnt = 0
@@ -381,33 +418,16 @@ def seq_kernel(parallel: bool):
     return _SEQ[parallel]
 
 
-def effective_eps_kap(eps: float, iface: int):
-    """(thickness parameter, layer-velocity factor) of the closed form for an interface.
+def run_table(pts, frames, dur, pre, seq, eps, kap, stride=None, parallel=None):
+    """Apply the action sequence ``seq`` (slots of the table ``frames``, ``dur``, ``pre``).
 
-    paper: ``(eps, 1)``; conservative: ``(eps, 1 - eps^2)``; balanced: the
-    thickness ``e = eps / sqrt(1 + eps^2)`` with the divergence-free layer
-    velocity ``((delta + Y)/eps^2, -Y ddelta/dX / eps^2)``, which is the
-    conservative flow of thickness ``e`` (``1 - e^2 = 1/(1 + eps^2) = e^2/eps^2``).
+    ``eps``, ``kap``: the thickness coefficient and layer-velocity factor of
+    the interface (:func:`flowing_layer.layer_coefficients`).  With ``stride``
+    given: returns (m // stride + 1, n, 3), ``out[0]`` the input and ``out[j]``
+    the positions after ``j * stride`` actions.  Without: returns (1, n, 3)
+    holding the result only (``out[-1]``).  ``pts`` must be C-contiguous float64.
     """
-    if iface == BALANCED:
-        e = eps / math.sqrt(1.0 + eps * eps)
-        return e, 1.0 - e * e
-    if iface == CONSERVATIVE:
-        return eps, 1.0 - eps * eps
-    return eps, 1.0
-
-
-def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
-    """Apply the action sequence.
-
-    With ``stride`` given: returns (m // stride + 1, n, 3), ``out[0]`` the
-    input and ``out[j]`` the positions after ``j * stride`` actions.  Without:
-    returns (1, n, 3) holding the result only (``out[-1]``).
-    """
-    pts = np.ascontiguousarray(pts, dtype=np.float64)
-    frames = np.ascontiguousarray(frames, dtype=np.float64)
-    dur = np.ascontiguousarray(dur, dtype=np.float64)
-    m = dur.shape[0]
+    m = seq.shape[0]
     store0 = stride is not None
     if stride is None or stride <= 0:
         stride = max(m, 1)
@@ -416,8 +436,7 @@ def run_sequence(pts, frames, dur, eps, iface, stride=None, parallel=None):
     if parallel is None:
         parallel = pts.shape[0] * max(m, 1) >= 200_000
     # out[0] (the input) is only filled when records are asked for (stride given)
-    e, kap = effective_eps_kap(float(eps), int(iface))
-    seq_kernel(bool(parallel))(pts, frames, dur, e, kap, int(stride), out, store0)
+    seq_kernel(bool(parallel))(pts, frames, dur, pre, seq, eps, kap, int(stride), out, store0)
     if m == 0:
         out[0] = pts
     return out
@@ -457,10 +476,10 @@ def _make_ref_kernel(parallel):
             py = pts[i, 1]
             pz = pts[i, 2]
             for kk in range(m):
-                Dx = frames[kk, 0]
-                Dz = frames[kk, 1]
-                ax = frames[kk, 2]
-                az = frames[kk, 3]
+                Dx = frames[kk, F_DX]
+                Dz = frames[kk, F_DZ]
+                ax = frames[kk, F_AX]
+                az = frames[kk, F_AZ]
                 X = px * Dx + pz * Dz
                 Z = px * ax + pz * az
                 Y = py

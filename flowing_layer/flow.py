@@ -3,7 +3,9 @@
 One action (U or W, any sense and axis angle) is, in its local frame
 ``X = p.D``, ``Y = p_y``, ``Z = p.a`` (``D`` the downstream end of the free
 surface, ``a`` the rotation axis, see :class:`pwi_geom.Protocol`), the steady
-planar flow of MODEL.md section 3.  Every particle moves on a closed
+planar flow of Zaman et al., Nat. Commun. 9, 3122 (2018): bulk velocity
+``(Y, -X)`` (rigid rotation), layer velocity ``((delta + Y)/eps^2, X Y / delta)``
+in ``-delta <= Y <= 0``, ``Z`` constant.  Every particle moves on a closed
 streamline, so the flow for any duration is computed in closed form (a phase
 shift on the streamline, no time step), vectorised with numba.
 
@@ -13,7 +15,7 @@ Two layer interfaces:
   paper's model.  Every layer transit takes ``eps pi``.  Not exactly
   area-preserving (see :func:`jacobian_det` and ``docs/flowing_layer.md``).
 * ``interface="balanced"``: ``delta = eps sqrt(1 - X^2 - Z^2)/sqrt(1+eps^2)``
-  (MODEL.md's flux-balanced thickness) with the layer velocity
+  (the flux-balanced thickness) with the layer velocity
   ``((delta + y)/eps^2, -y (d delta/dx)/eps^2)`` from the stream function
   ``(delta y + y^2/2)/eps^2``, the formula that gives the paper's
   ``x y / delta`` for the paper's ``delta``.  It is divergence-free, the layer
@@ -28,6 +30,10 @@ Two layer interfaces:
   on the interface, the normal velocity is continuous and every action is
   exactly area-preserving; each transit takes ``eps pi / (1 - eps^2)``.
 
+The thickness coefficient and layer-velocity factor of each interface are
+:func:`flowing_layer.layer_coefficients`; every function here runs on the
+cached :class:`flowing_layer.FlowModel` of its (protocol, eps, interface).
+
 A reference integrator (:func:`reference_flow`, the paper's RK4 in the layer
 and semi-implicit Euler in the bulk) exists to validate the closed form.
 """
@@ -39,8 +45,9 @@ import math
 import numpy as np
 
 from . import _kernels as K
-from .validation import (check_action, check_duration, check_eps, check_interface, check_n,
-                        check_points, check_protocol)
+from .model import _coefficients, flow_model
+from .validation import (INTERFACES, check_action, check_duration, check_eps, check_interface, check_n,
+                         check_points, check_protocol)
 
 __all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow",
            "reference_map", "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det",
@@ -48,24 +55,6 @@ __all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference
 
 #: The paper's time step, ``dt = 5e-5 T`` with ``T = 2 pi``.
 PAPER_DT = 5e-5 * 2 * math.pi
-
-
-def _frame(act):
-    D, a = act.downstream, act.axis
-    return (float(D[0]), float(D[2]), float(a[0]), float(a[2]))
-
-
-def _frames(protocol, seq):
-    acts = protocol.actions
-    fr = np.array([_frame(acts[k]) for k in (0, 1)])
-    th = np.array([acts[0].theta, acts[1].theta])
-    seq = np.asarray(seq, dtype=np.int64)
-    return fr[seq], th[seq]
-
-
-def _interface_c(eps, iface):
-    """Thickness coefficient: ``delta = c sqrt(1 - x^2 - z^2)``."""
-    return K.effective_eps_kap(eps, iface)[0]
 
 
 def _ret(out, was_1d):
@@ -116,15 +105,8 @@ def flow(points, protocol, action, eps, duration, *, interface="paper", parallel
     t = check_duration(duration)
     iface = check_interface(interface)
     pts, was_1d = check_points(points)
-    fr, _ = _frames(protocol, [k])
-    out = K.run_sequence(pts, fr, np.array([t]), eps, iface, parallel=parallel)[-1]
+    out = flow_model(protocol, eps, INTERFACES[iface]).flow(pts, k, t, parallel=parallel, validate=False)
     return _ret(out, was_1d)
-
-
-def _signed_flow(pts, protocol, k, eps, t, iface, parallel=None):
-    """Internal: flow without validation, any sign of t."""
-    fr, _ = _frames(protocol, [k])
-    return K.run_sequence(pts, fr, np.array([float(t)]), eps, iface, parallel=parallel)[-1]
 
 
 def in_layer(points, protocol, action, eps, *, interface="paper"):
@@ -141,21 +123,25 @@ def in_layer(points, protocol, action, eps, *, interface="paper"):
     eps = check_eps(eps)
     iface = check_interface(interface)
     pts, was_1d = check_points(points)
-    Dx, Dz, ax, az = _frame(protocol.actions[k])
-    out = np.empty(pts.shape[0], dtype=np.bool_)
-    K._in_layer_kernel(pts, Dx, Dz, ax, az, _interface_c(eps, iface), out)
-    if eps == 0.0:
-        out &= pts[:, 1] >= 0.0
+    out = flow_model(protocol, eps, INTERFACES[iface]).in_layer(pts, k, validate=False)
     return out[0] if was_1d else out
 
 
 def layer_thickness(points, eps, *, interface="paper"):
-    """``delta(x, z)`` at the horizontal position of each point (same for U and W)."""
+    """``delta(x, z) = c sqrt(1 - x^2 - z^2)`` at the horizontal position of each point (same for U and W).
+
+    ``c`` is the thickness coefficient of the interface, :func:`flowing_layer.layer_coefficients`.
+
+    Examples
+    --------
+    >>> float(layer_thickness([0.0, -0.5, 0.0], 0.15))
+    0.15
+    """
     eps = check_eps(eps)
     iface = check_interface(interface)
     pts, was_1d = check_points(points)
     s2 = np.clip(1.0 - pts[:, 0] ** 2 - pts[:, 2] ** 2, 0.0, None)
-    d = _interface_c(eps, iface) * np.sqrt(s2)
+    d = _coefficients(eps, iface).thickness * np.sqrt(s2)
     return d[0] if was_1d else d
 
 
@@ -180,13 +166,8 @@ def layer_transit_time(a, z, eps, *, interface="paper"):
     R0sq = 1.0 - z ** 2
     if not (a * a <= R0sq):
         raise ValueError(f"a must satisfy 0 <= a <= sqrt(1 - z^2) = {math.sqrt(max(R0sq, 0)):.6g}, got {a!r}")
-    e, kap = K.effective_eps_kap(eps, iface)
+    e, kap = _coefficients(eps, iface)
     return e * math.pi / kap
-
-
-def _iter_seq(n, start_with_W=False):
-    seq = [0, 1] * n
-    return [1] + seq if start_with_W else seq
 
 
 def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
@@ -206,10 +187,7 @@ def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     n = check_n(n)
     iface = check_interface(interface)
     pts, was_1d = check_points(points)
-    if n == 0:
-        return _ret(pts.copy(), was_1d)
-    fr, th = _frames(protocol, _iter_seq(n))
-    out = K.run_sequence(pts, fr, th, eps, iface, parallel=parallel)[-1]
+    out = flow_model(protocol, eps, INTERFACES[iface]).map(pts, n, parallel=parallel, validate=False)
     return _ret(out, was_1d)
 
 
@@ -237,10 +215,7 @@ def fl_inverse(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     n = check_n(n)
     iface = check_interface(interface)
     pts, was_1d = check_points(points)
-    if n == 0:
-        return _ret(pts.copy(), was_1d)
-    fr, th = _frames(protocol, [1, 0] * n)
-    out = K.run_sequence(pts, fr, -th, eps, iface, parallel=parallel)[-1]
+    out = flow_model(protocol, eps, INTERFACES[iface]).inverse(pts, n, parallel=parallel, validate=False)
     return _ret(out, was_1d)
 
 
@@ -274,9 +249,9 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
     pts, was_1d = check_points(points)
     if eps == 0.0:
         raise ValueError("eps must be > 0 for the reference integrator (the eps = 0 layer has zero thickness)")
-    fr, _ = _frames(protocol, [k])
-    e, kap = K.effective_eps_kap(eps, iface)
-    out = K.run_reference(pts, fr, np.array([t]), e, e, kap, dt, parallel=parallel)
+    m = flow_model(protocol, eps, INTERFACES[iface])
+    e, kap = m.thickness, m.velocity_factor
+    out = K.run_reference(pts, m.frames[[k]], np.array([t]), e, e, kap, dt, parallel=parallel)
     return _ret(out, was_1d)
 
 
@@ -292,17 +267,11 @@ def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper",
     pts, was_1d = check_points(points)
     if eps == 0.0:
         raise ValueError("eps must be > 0 for the reference integrator")
-    fr, th = _frames(protocol, _iter_seq(n))
-    e, kap = K.effective_eps_kap(eps, iface)
-    out = K.run_reference(pts, fr, th, e, e, kap, float(dt), parallel=parallel)
+    m = flow_model(protocol, eps, INTERFACES[iface])
+    seq = np.tile([0, 1], n)
+    e, kap = m.thickness, m.velocity_factor
+    out = K.run_reference(pts, m.frames[seq], m.theta[seq], e, e, kap, float(dt), parallel=parallel)
     return _ret(out, was_1d)
-
-
-def _map_p(pts, protocol, eps, p, iface, half=False):
-    """Unvalidated ``f^p`` (or ``p`` half steps if ``half``)."""
-    seq = [0, 1] * p if not half else ([0, 1] * (p // 2) + ([0] if p % 2 else []))
-    fr, th = _frames(protocol, seq)
-    return K.run_sequence(pts, fr, th, eps, iface, parallel=False)[-1]
 
 
 def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interface="paper", h=1e-6):
@@ -320,15 +289,15 @@ def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interfac
     m = pts.shape[0]
     st = np.concatenate([pts[:, None, :] + h * np.eye(3)[None], pts[:, None, :] - h * np.eye(3)[None]],
                         axis=1).reshape(-1, 3)
+    model = flow_model(protocol, eps, INTERFACES[iface])
+    st = np.ascontiguousarray(st)
     if action is not None:
         k = check_action(action)
         t = protocol.actions[k].theta if duration is None else check_duration(duration)
-        fr, _ = _frames(protocol, [k])
-        img = K.run_sequence(st, fr, np.array([t]), eps, iface, parallel=False)[-1]
+        img = model.flow(st, k, t, parallel=False, validate=False)
     else:
         n = check_n(n)
-        fr, th = _frames(protocol, _iter_seq(n))
-        img = K.run_sequence(st, fr, th, eps, iface, parallel=False)[-1]
+        img = model.map(st, n, parallel=False, validate=False)
     img = img.reshape(m, 6, 3)
     J = (img[:, :3, :] - img[:, 3:, :]).transpose(0, 2, 1) / (2 * h)
     return J[0] if was_1d else J

@@ -53,11 +53,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _kernels as K
+from .model import flow_model
 from ._geometry import (cap_points, cap_radius_of_area, fibonacci_hemisphere, gnomonic, points_in_polygon,
                         polygon_solid_angle, tangent_basis)
-from .validation import check_eps, check_interface, check_n, check_protocol
-from .flow import _frames
+from .validation import INTERFACES, check_eps, check_interface, check_n, check_protocol
 
 __all__ = ["Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
            "barrier_orbit", "find_barrier"]
@@ -70,14 +69,14 @@ _NEWTON_TOL = 1e-10
 # maps and Jacobians (unvalidated, internal)
 # ---------------------------------------------------------------------------
 def _fp(pts, protocol, eps, p, iface):
-    fr, th = _frames(protocol, [0, 1] * p)
-    return K.run_sequence(pts, fr, th, eps, iface)[-1]
+    return flow_model(protocol, eps, INTERFACES[iface]).map(np.ascontiguousarray(pts, dtype=np.float64), p,
+                                                            validate=False)
 
 
 def _orbit_stack(pts, protocol, eps, P, iface, every=1):
     """Positions after every ``every`` iterations, ``P`` times: (P + 1, n, 3)."""
-    fr, th = _frames(protocol, [0, 1] * (P * every))
-    return K.run_sequence(pts, fr, th, eps, iface, stride=2 * every)
+    return flow_model(protocol, eps, INTERFACES[iface]).orbit(np.ascontiguousarray(pts, dtype=np.float64), P,
+                                                              every=every, validate=False)
 
 
 def _jac_fp(x, protocol, eps, p, iface, h=1e-7):
@@ -833,8 +832,8 @@ def barrier_orbit(protocol, eps, seed_point, iterations=500, *, interface="paper
     start = s
     out = [s[0]]
     if half and n >= 1:
-        fr, th = _frames(protocol, [1])
-        start = K.run_sequence(s, fr, th, eps, iface)[-1]
+        m = flow_model(protocol, eps, INTERFACES[iface])
+        start = m.flow(s, 1, m.theta[1], validate=False)
         out.append(start[0])
         n -= 1
     stack = _orbit_stack(start, protocol, eps, n, iface)[1:, 0]

@@ -17,10 +17,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _kernels as K
 from pwi_geom.io import atomic_write
-from .validation import check_eps, check_interface, check_n, check_protocol
-from .flow import _frames, _interface_c
+from .model import _coefficients, flow_model
+from .validation import INTERFACES, check_eps, check_interface, check_n, check_protocol
 
 __all__ = ["Section", "section_seeds", "poincare_section", "save_section", "load_section"]
 
@@ -72,7 +71,7 @@ def _check_radius(radius, eps, iface):
     if isinstance(radius, bool) or not isinstance(radius, numbers.Real):
         raise TypeError(f"radius must be a real number, got {radius!r}")
     r = float(radius)
-    c = _interface_c(eps, iface)
+    c = _coefficients(eps, iface).thickness
     if not math.isfinite(r) or not c < r <= 1.0:
         raise ValueError(f"radius must be in ({c:.6g}, 1] (above the layer depth at the centre, "
                          f"inside the unit ball), got {radius!r}")
@@ -109,7 +108,7 @@ def section_seeds(eps, radius=0.9, tracers=1000, *, interface="paper", seed=None
     if n < 1:
         raise ValueError(f"tracers must be >= 1, got {tracers!r}")
     seed = _check_seed(seed)
-    c = _interface_c(eps, iface)
+    c = _coefficients(eps, iface).thickness
     rho = math.sqrt((r * r - c * c) / (1.0 - c * c))
     y = -c * math.sqrt(max(1.0 - rho * rho, 0.0))
     off = 0.5 if seed is None else float(np.random.default_rng(seed).uniform())
@@ -179,9 +178,9 @@ def poincare_section(protocol, eps, *, radius=0.9, tracers=1000, iterations=500,
     try:
         cur_b = seeds.copy()
         cur_r = seeds.copy()
+        model = flow_model(protocol, eps, INTERFACES[iface_i])
         if n_it >= 1:
-            frW, thW = _frames(protocol, [1])
-            cur_r = K.run_sequence(cur_r, frW, thW, eps, iface_i, parallel=parallel)[-1]
+            cur_r = model.flow(cur_r, 1, model.theta[1], parallel=parallel, validate=False)
             red[1] = cur_r
             if bar is not None:
                 bar.update(1)
@@ -192,9 +191,8 @@ def poincare_section(protocol, eps, *, radius=0.9, tracers=1000, iterations=500,
                 m = min(chunk, n_it - done)
                 if m <= 0:
                     continue
-                fr, th = _frames(protocol, [0, 1] * m)
                 cur = cur_b if colour == "b" else cur_r
-                out = K.run_sequence(cur, fr, th, eps, iface_i, stride=2, parallel=parallel)
+                out = model.orbit(cur, m, parallel=parallel, validate=False)
                 target = blue if colour == "b" else red
                 target[done + 1:done + 1 + m] = out[1:]
                 if colour == "b":

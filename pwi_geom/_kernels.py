@@ -36,8 +36,6 @@ def make_forward_kernel(parallel: bool = True):
 
 
 def forward_arrays(protocol):
-    acts = protocol.actions
-    cuts = np.array([a.cut_normal for a in acts])
-    mats = np.array([[a.rotation, a.flipped] for a in acts])
-    ident = np.array([a.identity for a in acts])
-    return cuts, mats, ident
+    """(cut normals (2, 3), matrices (2, 2, 3, 3), identity flags (2,)) from :attr:`Protocol.packed`."""
+    pk = protocol.packed
+    return pk.cut_normal, pk.mats, pk.identity

@@ -2,7 +2,9 @@
 
 One iteration is action **U** (rotation about ``z`` by ``theta_z``) followed by
 action **W** (rotation about ``n2 = (sin G, 0, cos G)`` by ``theta_x``); ``G``
-is the axis angle (90 degrees: ``n2 = x``).  See MODEL.md, section 1.
+is the axis angle (90 degrees: ``n2 = x``).  Coordinates: ``y`` is vertical
+(the free surface of the half-filled tumbler is ``y = 0``, the material fills
+``y <= 0``), as in Zaman et al., Nat. Commun. 9, 3122 (2018).
 
 Geometry of one action (axis ``a``, sense ``sigma`` = +1 for a right-handed
 rotation about ``+a``, angle ``theta``):
@@ -15,7 +17,28 @@ rotation about ``+a``, angle ``theta``):
   the half-turn about ``a``).  Piece 1 owns the cut.
 
 With ``sense="paper"`` U turns about ``+z`` by ``-theta_z`` and W about
-``+n2`` by ``+theta_x`` (MODEL.md); ``sense="right"`` makes both right-handed.
+``+n2`` by ``+theta_x`` (the convention of Zaman et al., Nat. Commun. 9, 3122
+(2018)); ``sense="right"`` makes both right-handed.
+
+Packed float form
+-----------------
+:attr:`Protocol.packed` (a :class:`PackedActions`, computed once per protocol)
+holds the float geometry of both actions as read-only arrays indexed by the
+action (0 = U, 1 = W), for compiled kernels: ``axis``, ``downstream``,
+``sigma_E`` (``sigma * E``), ``cut_normal`` (each (2, 3)), ``rotation`` and
+``flipped`` (the matrices of pieces 0 and 1, each (2, 3, 3)), ``theta``
+(radians, 0 for an identity action), ``sigma`` (+-1.0), ``identity`` (bool),
+and the stacks ``geo = [axis, downstream, sigma_E, cut_normal]`` (2, 4, 3) and
+``mats = [rotation, flipped]`` (2, 2, 3, 3).
+
+>>> p = Protocol(57, 57)
+>>> pk = p.packed
+>>> pk.geo.shape, pk.mats.shape, pk.theta.shape
+((2, 4, 3), (2, 2, 3, 3), (2,))
+>>> bool(np.allclose(pk.mats[1, 0], p.actions[1].rotation)), pk.sigma.tolist()
+(True, [-1.0, 1.0])
+>>> p.packed is pk
+True
 """
 
 from __future__ import annotations
@@ -29,7 +52,7 @@ import numpy as np
 
 from .angles import format_degrees, parse_degrees, reduce_mod_180
 
-__all__ = ["Protocol", "Action"]
+__all__ = ["Protocol", "Action", "PackedActions"]
 
 SENSES = ("paper", "right")
 
@@ -75,6 +98,48 @@ class ExactAction:
     identity: bool
 
 
+@dataclass(frozen=True)
+class PackedActions:
+    """Float geometry of both actions as read-only arrays, first index the action (0 = U, 1 = W).
+
+    See the module docstring ("Packed float form").  ``geo`` stacks
+    ``[axis, downstream, sigma_E, cut_normal]`` per action (2, 4, 3); ``mats``
+    stacks ``[rotation, flipped]`` (2, 2, 3, 3).
+    """
+
+    axis: np.ndarray
+    downstream: np.ndarray
+    sigma_E: np.ndarray
+    cut_normal: np.ndarray
+    rotation: np.ndarray
+    flipped: np.ndarray
+    theta: np.ndarray
+    sigma: np.ndarray
+    identity: np.ndarray
+    geo: np.ndarray
+    mats: np.ndarray
+
+    @classmethod
+    def from_actions(cls, actions) -> "PackedActions":
+        def ro(a, dtype=np.float64):
+            a = np.ascontiguousarray(np.array(a, dtype=dtype))
+            a.flags.writeable = False
+            return a
+
+        axis = [a.axis for a in actions]
+        down = [a.downstream for a in actions]
+        sE = [a.sigma * a.E for a in actions]
+        cut = [a.cut_normal for a in actions]
+        rot = [a.rotation for a in actions]
+        flp = [a.flipped for a in actions]
+        return cls(axis=ro(axis), downstream=ro(down), sigma_E=ro(sE), cut_normal=ro(cut), rotation=ro(rot),
+                   flipped=ro(flp), theta=ro([0.0 if a.identity else a.theta for a in actions]),
+                   sigma=ro([float(a.sigma) for a in actions]),
+                   identity=ro([bool(a.identity) for a in actions], np.bool_),
+                   geo=ro([[axis[k], down[k], sE[k], cut[k]] for k in range(len(actions))]),
+                   mats=ro([[rot[k], flp[k]] for k in range(len(actions))]))
+
+
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
@@ -108,8 +173,9 @@ class Protocol:
         Angle ``G`` (degrees) of the second axis ``(sin G, 0, cos G)`` from
         ``z``; ``0 < G < 180``.
     sense : {"paper", "right"}
-        ``"paper"``: MODEL.md's convention; ``"right"``: both actions
-        right-handed about ``+z`` and ``+n2`` (Lynn et al. 2019).
+        ``"paper"``: U turns about ``+z`` by ``-theta_z`` and W about ``+n2`` by
+        ``+theta_x`` (Zaman et al., Nat. Commun. 9, 3122 (2018)); ``"right"``:
+        both actions right-handed about ``+z`` and ``+n2`` (Lynn et al. 2019).
 
     Examples
     --------
@@ -147,7 +213,11 @@ class Protocol:
         return isinstance(other, Protocol) and self._key() == other._key()
 
     def __hash__(self):
-        return hash(self._key())
+        # cached: hashing the Fraction angles costs microseconds, and protocols key caches
+        h = self.__dict__.get("_hash")
+        if h is None:
+            h = self.__dict__["_hash"] = hash(self._key())
+        return h
 
     def __reduce__(self):
         return (Protocol, (self.theta_z, self.theta_x, self.axis_angle, self.sense))
@@ -228,6 +298,11 @@ class Protocol:
                               arr(ex.E), arr(ex.cut_normal), arr(ex.rotation), arr(ex.flipped),
                               ex.identity))
         return tuple(out)
+
+    @cached_property
+    def packed(self) -> PackedActions:
+        """The float geometry of both actions packed for kernels (see the module docstring)."""
+        return PackedActions.from_actions(self.actions)
 
     @cached_property
     def mirror_z_protocol(self) -> "Protocol":
