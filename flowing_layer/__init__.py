@@ -9,8 +9,12 @@ The same :class:`pwi_geom.Protocol` drives this model and the PWI.  Main entry p
   (:class:`FlowModel`), and the interface-to-thickness rule
   :func:`layer_coefficients`;
 * Poincare sections: :func:`poincare_section`, :func:`save_section`, :func:`load_section`;
-* islands: :func:`find_islands` (:class:`Island`), :func:`continue_islands`,
-  :func:`barrier_orbit`, :func:`find_barrier`;
+* islands: periodic orbits :func:`periodic_orbit` (:mod:`flowing_layer.periodic_orbits`),
+  island boundaries and areas :func:`island_boundary` (:mod:`flowing_layer.boundaries`),
+  islands :func:`find_islands`, :class:`Island` (:mod:`flowing_layer.islands`), eps
+  continuation :func:`continue_islands` (:mod:`flowing_layer.continuation`), islands
+  through the ball :func:`island_tube` (:mod:`flowing_layer.island_tube`), mixing
+  barriers :func:`barrier_orbit`, :func:`find_barrier` (:mod:`flowing_layer.barriers`);
 * figures: :mod:`flowing_layer.plotting`.
 
 Examples
@@ -27,8 +31,11 @@ True
 
 from .flow import (PAPER_DT, fl_half_map, fl_inverse, fl_map, flow, in_layer, jacobian, jacobian_det,
                    layer_thickness, layer_transit_time, reference_flow, reference_map)
-from .islands import (Island, barrier_orbit, continue_islands, find_barrier, find_islands, island_boundary,
-                      periodic_orbit)
+from .barriers import barrier_orbit, find_barrier
+from .boundaries import island_boundary
+from .continuation import continue_islands
+from .islands import Island, find_islands
+from .periodic_orbits import periodic_orbit
 from .island_tube import IslandTube, island_tube
 from .model import FlowModel, LayerCoefficients, flow_model, layer_coefficients
 from .validation import EPS_MAX, INTERFACES, check_eps, check_interface, check_points, check_protocol

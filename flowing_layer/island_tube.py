@@ -27,7 +27,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .validation import check_eps, check_interface, check_points, check_protocol
-from .islands import Island, _check_boundary_params, _follow
+from .boundaries import _check_boundary_params
+from .islands import Island, _follow
 
 __all__ = ["IslandTube", "island_tube"]
 

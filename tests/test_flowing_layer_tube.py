@@ -7,10 +7,14 @@ import pytest
 
 from pwi_geom import Protocol
 import flowing_layer as fl
-from flowing_layer.islands import _fp
 
 P = Protocol(57, 57)
 EPS = 0.15
+
+
+def _fp(x, protocol, eps, p, iface=0):
+    """f^p through the public model."""
+    return fl.flow_model(protocol, eps, fl.INTERFACES[iface]).map(np.asarray(x, dtype=float), p)
 
 
 @pytest.fixture(scope="module")
