@@ -10,6 +10,10 @@ Run:  /work/venv/bin/python bench/bench_flowing_layer.py [--quick]
    locates every layer-bulk interface crossing as an event.
 2. Wall time of the paper's section (2 x 1000 tracers, 500 iterations) and of
    an island search for (57, 57) at eps = 0.15.
+3. ``Island.contains(points, validate=False)`` (the membership test diffusion
+   runs on every tracer every iteration; ``shapely.contains_xy`` on gnomonic
+   coordinates) against the even-odd numba loop over every edge it replaced,
+   on the same 1e5 points of the half ball, in alternating rounds.
 """
 
 from __future__ import annotations
@@ -215,9 +219,69 @@ def main(argv=None):
     tb = time.perf_counter() - t
     print(f"   eps continuation (57, 57), 5 eps values: {tb:.2f} s; vanishing brackets "
           f"{[b['vanish_bracket'] for b in br]}")
+
+    print("\n3. island membership (Island.contains, validate=False)")
+    contains_bench(ell[0], 20_000 if args.quick else 100_000)
     if args.figures:
         figures(args.figures)
     return 0
+
+
+def _even_odd_reference():
+    """The point-in-polygon kernel Island.contains used before shapely (even-odd rule, every
+    edge for every point), as the reference of the contains figure."""
+    import numba as nb
+
+    @nb.njit(cache=True)
+    def pip(px, py, vx, vy, out):
+        m = vx.shape[0]
+        for i in range(px.shape[0]):
+            x = px[i]
+            y = py[i]
+            inside = False
+            j = m - 1
+            for k in range(m):
+                yk = vy[k]
+                yj = vy[j]
+                if (yk > y) != (yj > y):
+                    xi = vx[k] + (y - yk) * (vx[j] - vx[k]) / (yj - yk)
+                    if x < xi:
+                        inside = not inside
+                j = k
+            out[i] = out[i] and inside
+
+    return pip
+
+
+def contains_bench(island, n):
+    from flowing_layer._geometry import gnomonic, tangent_basis
+
+    pip = _even_odd_reference()
+    pts = ball(n, 5)
+    c = island.center / np.linalg.norm(island.center)
+    e1, e2 = tangent_basis(c)
+    u = island.boundary / np.linalg.norm(island.boundary, axis=1)[:, None]
+    gx, gy, _ = gnomonic(c, e1, e2, u)
+    cmin = float(np.min(u @ c))
+
+    def reference():
+        nrm = np.linalg.norm(pts, axis=1)
+        v = pts / np.where(nrm > 0, nrm, 1.0)[:, None]
+        px, py, w = gnomonic(c, e1, e2, v)
+        mask = (nrm > 0) & (w >= cmin - 1e-12) & (w > 0)
+        out = mask.copy()
+        pip(np.where(mask, px, 0.0), np.where(mask, py, 0.0), gx, gy, out)
+        return out
+
+    ref = reference()
+    got = island.contains(pts, validate=False)
+    (r_new, t_new, _), (r_ref, t_ref, _) = interleaved_rates(
+        [lambda: island.contains(pts, validate=False), reference], [n, n])
+    print(f"   {n} points x a {len(gx)}-vertex island ({int(got.sum())} inside, {int((got != ref).sum())} "
+          f"differ from the reference): shapely.contains_xy {t_new * 1e3:.2f} ms, even-odd numba loop "
+          f"{t_ref * 1e3:.2f} ms")
+    print(f"RESULT fl_island_contains_throughput {r_new:.4g} points/s")
+    print(f"RESULT fl_island_contains_vs_even_odd_loop {r_new / r_ref:.4g} ratio")
 
 
 def figures(outdir):

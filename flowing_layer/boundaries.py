@@ -33,7 +33,8 @@ import math
 
 import numpy as np
 
-from ._geometry import cap_points, cap_radius_of_area, gnomonic, points_in_polygon, polygon_solid_angle, tangent_basis
+from ._geometry import (cap_points, cap_radius_of_area, gnomonic, planar_polygon, points_in_polygon,
+                        polygon_solid_angle, tangent_basis)
 from .periodic_orbits import _inside, _orbit_stack
 from .validation import check_eps, check_interface, check_protocol
 
@@ -209,7 +210,7 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
         q = cap_points(c, e1, e2, dq, tq)
         gx, gy, _ = gnomonic(c, e1, e2, verts)
         qx, qy, _ = gnomonic(c, e1, e2, q)
-        inside = points_in_polygon(qx, qy, gx, gy, np.ones(len(q), dtype=bool))
+        inside = points_in_polygon(planar_polygon(gx, gy), qx, qy)
         n_in = int(inside.sum())
         if n_in:
             cq, _ = _confined(rho * q[inside], c, rho, d_max, radial_tol, protocol, eps, period, iface, iterations)

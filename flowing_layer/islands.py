@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ._geometry import gnomonic, points_in_polygon, tangent_basis
+from ._geometry import gnomonic, planar_polygon, points_in_polygon, tangent_basis
 from .boundaries import _check_boundary_params, island_boundary
 from .periodic_orbits import _classify, _fp, _jac_fp, _least_period, _cell_candidates, _scan_candidates, _solve
 from .validation import check_eps, check_interface, check_n, check_protocol
@@ -97,7 +97,7 @@ class Island:
             e1, e2 = tangent_basis(c)
             u = self.boundary / np.linalg.norm(self.boundary, axis=1)[:, None]
             gx, gy, _ = gnomonic(c, e1, e2, u)
-            self._poly = (c, e1, e2, gx, gy, float(np.min(u @ c)))
+            self._poly = (c, e1, e2, planar_polygon(gx, gy), float(np.min(u @ c)))
 
     def contains(self, points, *, validate: bool = True) -> np.ndarray:
         """Whether points (n, 3) of the lower half ball are in the island's cone.
@@ -138,14 +138,16 @@ class Island:
     def _contains(self, pts):
         if self._poly is None:
             return np.zeros(pts.shape[0], dtype=bool)
-        c, e1, e2, gx, gy, cmin = self._poly
+        c, e1, e2, poly, cmin = self._poly
         nrm = np.linalg.norm(pts, axis=1)
         u = pts / np.where(nrm > 0, nrm, 1.0)[:, None]
         px, py, w = gnomonic(c, e1, e2, u)
-        mask = (nrm > 0) & (w >= cmin - 1e-12) & (w > 0)
-        px = np.where(mask, px, 0.0)
-        py = np.where(mask, py, 0.0)
-        return points_in_polygon(px, py, gx, gy, mask)
+        # only directions within the polygon's bounding cap (w = cos of the angle to the centre)
+        idx = np.nonzero((nrm > 0) & (w >= cmin - 1e-12) & (w > 0))[0]
+        out = np.zeros(pts.shape[0], dtype=bool)
+        if idx.size:
+            out[idx] = points_in_polygon(poly, px[idx], py[idx])
+        return out
 
     def to_dict(self) -> dict:
         """Strict-JSON-able description (angles in degrees, areas in steradians;
