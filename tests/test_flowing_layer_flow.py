@@ -128,7 +128,7 @@ def test_reference_integrator_converges_to_closed_form(iface):
         errs_cross.append(e[crossing].max())
     errs = np.array(errs)
     slope = np.polyfit(np.log(dts), np.log(errs), 1)[0]
-    assert 0.8 < slope < 1.3, (errs, slope)  # first order (the interface), as MODEL.md says
+    assert 0.8 < slope < 1.3, (errs, slope)  # first order (the interface crossings)
     assert np.all(np.diff(errs_cross) < 0)
     assert errs[-1] < 2e-3
 
@@ -180,7 +180,7 @@ def test_balanced_transit_time_matches_its_integrator():
 
 
 def _balanced_velocity(X, Y, R0sq, eps):
-    """MODEL.md's balanced layer, written out independently of the package:
+    """The flux-balanced layer, written out independently of the package:
     delta = eps s / sqrt(1 + eps^2), u = (delta + Y) / eps^2, v = -Y ddelta/dX / eps^2."""
     s = math.sqrt(max(R0sq - X * X, 0.0))
     delta = eps * s / math.sqrt(1 + eps * eps)
@@ -323,7 +323,6 @@ def test_paper_jacobian_takes_exactly_three_values():
     tol = 1e-6
     assert np.abs(d[same] - 1).max() < tol
     # bulk -> layer expands by 1/(1 - eps^2), layer -> bulk contracts by (1 - eps^2)
-    # (MODEL.md states the opposite assignment; the values are these)
     assert np.abs(d[bl] - 1 / (1 - eps ** 2)).max() < tol
     assert np.abs(d[lb] - (1 - eps ** 2)).max() < tol
 
