@@ -101,6 +101,9 @@ def layer_coefficients(eps, interface="paper") -> LayerCoefficients:
     return _coefficients(check_eps(eps), check_interface(interface))
 
 
+_ONE_SLOT = np.zeros(1, dtype=np.int64)  # the sequence of a one-slot table (never written)
+
+
 def _readonly(a):
     a = np.ascontiguousarray(a, dtype=np.float64)
     a.flags.writeable = False
@@ -132,7 +135,7 @@ class FlowModel:
     """
 
     __slots__ = ("protocol", "eps", "interface", "iface", "thickness", "velocity_factor", "frames", "theta",
-                 "_forward", "_backward")
+                 "_forward", "_backward", "_single")
 
     def __init__(self, protocol, eps, interface="paper"):
         check_protocol(protocol)
@@ -151,6 +154,7 @@ class FlowModel:
         self.theta = _readonly(pk.theta)
         self._forward = self._table(self.theta)
         self._backward = self._table(-self.theta)
+        self._single = {}  # (action, duration) -> one-slot table, for repeated flow() calls
 
     def __repr__(self):
         return f"FlowModel({self.protocol!r}, eps={self.eps!r}, interface={self.interface!r})"
@@ -220,9 +224,13 @@ class FlowModel:
         (:func:`flowing_layer.flow` for ``duration >= 0``; negative runs it backwards)."""
         k = action if action in (0, 1) and not isinstance(action, bool) else check_action(action)
         pts, was_1d = self._points(points, validate)
-        fr = self.frames[k:k + 1]
-        out = self._run(pts, self._table(np.array([float(duration)]), fr), np.zeros(1, dtype=np.int64),
-                        parallel=parallel)[-1]
+        key = (k, float(duration))
+        table = self._single.get(key)
+        if table is None:
+            if len(self._single) >= 64:
+                self._single.clear()
+            table = self._single[key] = self._table(np.array([key[1]]), self.frames[k:k + 1])
+        out = self._run(pts, table, _ONE_SLOT, parallel=parallel)[-1]
         return out[0] if was_1d else out
 
     def in_layer(self, points, action, *, validate=True):

@@ -97,6 +97,10 @@ def test_flow_model_agrees_with_the_functions(iface):
     f = m.flow(x, "W", 0.8)
     assert np.array_equal(f, fl.flow(x, p, "W", eps, 0.8, interface=iface))
     assert np.allclose(m.flow(f, 1, -0.8), x, atol=1e-9)
+    # the one-slot tables are cached per (action, duration): no mix-up between them
+    g = m.flow(x, "U", 0.8)
+    assert np.array_equal(g, fl.flow(x, p, "U", eps, 0.8, interface=iface)) and not np.allclose(g, f)
+    assert np.array_equal(m.flow(x, "W", 0.8), f)
     assert np.array_equal(m.in_layer(x, "U"), fl.in_layer(x, p, "U", eps, interface=iface))
     assert m.map(x[0], 1).shape == (3,)
     with pytest.raises(ValueError, match="lower half ball"):
