@@ -154,8 +154,32 @@ def test_contains_is_vectorised(islands_5757_015):
     x *= (rng.uniform(0, 1, len(x)) ** (1 / 3) / np.linalg.norm(x, axis=1))[:, None]
     m = i.contains(x)
     assert m.shape == (500_000,) and 0 < m.mean() < 0.05
-    # the same answer point by point (the compiled test is the loop, vectorised)
+    # the same answer point by point
     assert np.array_equal(m[:200], [bool(i.contains(p)[0]) for p in x[:200]])
+    # against an independent even-odd test in the gnomonic projection about the centre,
+    # on points near the island (the cone through the boundary)
+    c = _unit(i.center)
+    near = x[(_unit(x) @ c > math.cos(0.4)) & (np.linalg.norm(x, axis=1) > 0)][:3000]
+    e1 = _unit(np.cross(c, [0.0, 1.0, 0.0]))
+    e2 = np.cross(c, e1)
+
+    def g(v):
+        v = _unit(v)
+        return np.stack([v @ e1, v @ e2], axis=1) / (v @ c)[:, None]
+
+    poly, q = g(i.boundary), g(near)
+    inside = np.zeros(len(q), dtype=bool)
+    for k in range(len(poly)):
+        (x0, y0), (x1, y1) = poly[k], poly[k - 1]
+        cross = (y0 > q[:, 1]) != (y1 > q[:, 1])
+        xi = x0 + (q[:, 1] - y0) * (x1 - x0) / np.where(y1 != y0, y1 - y0, 1.0)
+        inside ^= cross & (q[:, 0] < xi)
+    assert 100 < inside.sum() < len(q) - 100
+    assert np.array_equal(i.contains(near), inside)
+    # the same after a round trip through pickle (the prepared polygon is rebuilt)
+    import pickle
+
+    assert np.array_equal(pickle.loads(pickle.dumps(i)).contains(near), inside)
     hyp = [j for j in islands_5757_015 if j.kind == "hyperbolic"][0]
     assert not hyp.contains(x[:100]).any() and hyp.area == 0
     with pytest.raises(ValueError, match="shape"):
