@@ -34,7 +34,7 @@ def main(quick: bool = False):
     run_study(p, 0.0, n_tracers=50, n_iter=20, seed=0, executor=SequentialExecutor(), progress=False)
     n, N = 20_000, 500
     t = time.perf_counter()
-    r1 = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
+    run_study(p, 0.0, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
                    chunk_size=n, progress=False)
     dt = time.perf_counter() - t
     print(f"RESULT diffusion_serial_throughput {n * N / dt:.4g} tracer-iterations/s")

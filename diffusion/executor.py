@@ -18,9 +18,15 @@ from __future__ import annotations
 import concurrent.futures as cf
 import multiprocessing as mp
 import os
+import signal
 import sys
+import threading
+import time
 
-__all__ = ["as_executor", "SequentialExecutor", "default_workers"]
+import numpy as np
+
+__all__ = ["as_executor", "SequentialExecutor", "Runner", "check_workers", "default_workers",
+           "die_with_parent", "executor_slots", "process_pool"]
 
 _THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
 
@@ -46,15 +52,98 @@ class SequentialExecutor(cf.Executor):
 
 
 def default_workers() -> int:
-    """Number of CPUs this process may use."""
+    """Number of CPUs this process may use (its CPU affinity set)."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except AttributeError:  # pragma: no cover - not Linux
         return max(1, os.cpu_count() or 1)
 
 
+def check_workers(workers, name: str = "workers") -> int | None:
+    """Validate a local worker count: ``None`` (the default) or an integer in
+    ``[1, default_workers()]``.  More processes than usable CPUs only slow a
+    CPU-bound run down (and cost about 120 MB each), so they are refused."""
+    if workers is None:
+        return None
+    limit = default_workers()
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or not 1 <= workers <= limit:
+        raise ValueError(f"{name} must be an integer in [1, {limit}] (the usable CPUs of this machine), "
+                         f"got {workers!r}")
+    return int(workers)
+
+
+# -- orphan protection -----------------------------------------------------------
+_PR_SET_PDEATHSIG = 1
+
+
+def _proc_start_time(pid: int):
+    """Start time (clock ticks since boot) of process ``pid`` from /proc, or None;
+    ``"dead"`` when the process is gone or a zombie."""
+    try:
+        with open(f"/proc/{pid}/stat", "rb") as f:
+            stat = f.read().decode("ascii", "replace")
+    except FileNotFoundError:
+        return "dead"
+    except OSError:  # pragma: no cover - no /proc
+        return None
+    fields = stat[stat.rindex(")") + 2:].split()
+    if fields[0] in ("Z", "X"):
+        return "dead"
+    return fields[19]
+
+
+def _parent_alive(pid: int, start) -> bool:
+    now = _proc_start_time(pid)
+    if now is None:  # pragma: no cover - no /proc: signal 0 probes the pid
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        except PermissionError:
+            return True
+        return True
+    return now != "dead" and now == start
+
+
+def _watch_parent(pid: int, start, interval: float) -> None:
+    while _parent_alive(pid, start):
+        time.sleep(interval)
+    os._exit(70)
+
+
+def die_with_parent(parent_pid: int, interval: float = 0.5) -> None:
+    """Make the calling (worker) process exit when ``parent_pid`` dies.
+
+    On Linux the kernel sends SIGKILL when the process's own parent exits
+    (``prctl(PR_SET_PDEATHSIG)``, through ctypes); as the parent of a
+    forkserver worker is the forkserver, not the process that owns the pool,
+    a daemon thread also polls ``parent_pid`` (its /proc start time, so a
+    reused pid does not count) every ``interval`` seconds and ends the process
+    when it is gone.  Once its workers are gone the forkserver sees the end
+    of its last client and exits too."""
+    if sys.platform.startswith("linux"):
+        try:
+            import ctypes
+
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # pragma: no cover - no prctl
+            pass
+    start = _proc_start_time(parent_pid)
+    if start == "dead":
+        os._exit(70)
+    threading.Thread(target=_watch_parent, args=(parent_pid, start, interval), daemon=True,
+                     name="diffusion-parent-watchdog").start()
+
+
+def _init_worker(parent_pid: int):
+    """Process-pool initializer: exit with the parent, one numba / BLAS /
+    OpenMP thread per worker."""
+    die_with_parent(parent_pid)
+    _pin_worker()
+
+
 def _pin_worker():
-    """Process-pool initializer: one numba / BLAS / OpenMP thread per worker."""
     for v in _THREAD_VARS:
         os.environ[v] = "1"
     try:
@@ -86,18 +175,36 @@ def _context():
     return mp.get_context("spawn")
 
 
-def as_executor(executor=None, workers: int | None = None) -> cf.Executor:
+def process_pool(workers: int | None = None, *, max_tasks: int | None = None) -> cf.ProcessPoolExecutor:
+    """A local process pool of ``min(workers, max_tasks)`` processes
+    (``workers`` default: the usable CPUs; :func:`check_workers`), each
+    pinned to one thread and ending when this process dies
+    (:func:`die_with_parent`)."""
+    n = check_workers(workers) or default_workers()
+    if max_tasks is not None:
+        if isinstance(max_tasks, bool) or not isinstance(max_tasks, (int, np.integer)) or max_tasks < 1:
+            raise ValueError(f"max_tasks must be a positive integer, got {max_tasks!r}")
+        n = min(n, int(max_tasks))
+    return cf.ProcessPoolExecutor(max_workers=n, mp_context=_context(), initializer=_init_worker,
+                                  initargs=(os.getpid(),))
+
+
+def as_executor(executor=None, workers: int | None = None, *, max_tasks: int | None = None) -> cf.Executor:
     """Turn ``executor`` into a :class:`concurrent.futures.Executor`.
 
     Parameters
     ----------
     executor : None, Executor or distributed.Client
-        ``None``: a new local process pool (forkserver or spawn context, each
-        worker pinned to one numba/BLAS thread); an Executor: returned as is;
-        a dask ``distributed.Client``: ``client.get_executor()``.
+        ``None``: a new local process pool (:func:`process_pool`: forkserver
+        or spawn context, each worker pinned to one numba/BLAS thread and
+        ending with this process); an Executor: returned as is; a dask
+        ``distributed.Client``: ``client.get_executor()``.
     workers : int, optional
-        Pool size for ``executor=None`` (default: the usable CPUs).  Ignored
-        otherwise.
+        Pool size for ``executor=None``, in ``[1, usable CPUs]`` (default:
+        the usable CPUs).  Ignored otherwise.
+    max_tasks : int, optional
+        Number of tasks that can run at once (e.g. the chunks of a study): a
+        new pool never starts more processes than that.
 
     Returns
     -------
@@ -111,12 +218,9 @@ def as_executor(executor=None, workers: int | None = None) -> cf.Executor:
     3
     >>> ex.shutdown()
     """
-    if workers is not None:
-        if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
-            raise ValueError(f"workers must be a positive integer, got {workers!r}")
+    workers = check_workers(workers)
     if executor is None:
-        return cf.ProcessPoolExecutor(max_workers=workers or default_workers(),
-                                      mp_context=_context(), initializer=_pin_worker)
+        return process_pool(workers, max_tasks=max_tasks)
     if isinstance(executor, cf.Executor):
         return executor
     get = getattr(executor, "get_executor", None)
@@ -124,6 +228,148 @@ def as_executor(executor=None, workers: int | None = None) -> cf.Executor:
         return get()
     raise TypeError("executor must be None, a concurrent.futures.Executor or a dask "
                     f"distributed.Client, got {type(executor).__name__}")
+
+
+def executor_slots(executor) -> int:
+    """How many tasks ``executor`` runs at once: ``None`` the usable CPUs, a
+    dask client its threads, a process or thread pool its ``max_workers``,
+    other executors 1."""
+    if executor is None:
+        return default_workers()
+    nthreads = getattr(executor, "nthreads", None)  # distributed.Client
+    if callable(nthreads) and type(executor).__name__ == "Client":
+        try:
+            return max(1, int(sum(nthreads().values())))
+        except Exception:  # noqa: BLE001 - fall back to one
+            return 1
+    if isinstance(executor, (cf.ProcessPoolExecutor, cf.ThreadPoolExecutor)):
+        return max(1, int(executor._max_workers))  # the pools expose no public size
+    return 1
+
+
+class Runner:
+    """Runs tasks through an executor, a bounded number in flight, with progress.
+
+    Parameters
+    ----------
+    executor : None, Executor or distributed.Client
+        As for :func:`as_executor`.  ``None`` with ``workers=1`` (or a single
+        task) runs the tasks in this process; ``None`` otherwise starts a
+        process pool of at most ``min(workers, max_tasks)`` processes, owned
+        (and shut down) by the runner.
+    workers : int, optional
+        Local pool size (:func:`check_workers`).
+    max_tasks : int, optional
+        Most tasks that can ever be in flight at once (the chunks).
+    progress : bool
+        Show a tqdm bar of ``total`` units (``unit``, ``desc``), starting at
+        ``initial``; :meth:`advance` moves it.
+
+    Use as a context manager: on an exception (Ctrl-C included) the pending
+    tasks are cancelled and an owned pool is shut down without waiting.
+
+    Examples
+    --------
+    >>> with Runner(SequentialExecutor()) as run:
+    ...     run.submit("a", pow, 2, 5)
+    ...     run.submit("b", pow, 3, 2)
+    ...     run.wait()
+    [('a', 32), ('b', 9)]
+    """
+
+    def __init__(self, executor=None, workers: int | None = None, *, max_tasks: int | None = None,
+                 progress: bool = False, total: int = 0, initial: int = 0, unit: str = "it",
+                 desc: str | None = None):
+        workers = check_workers(workers)
+        slots = workers or executor_slots(executor)
+        if max_tasks is not None:
+            slots = max(1, min(slots, int(max_tasks)))
+        self.owned = False
+        if executor is None and slots == 1:
+            self.executor = SequentialExecutor()
+        else:
+            self.executor = as_executor(executor, workers, max_tasks=max_tasks)
+            self.owned = executor is None
+        self.slots = slots
+        self.capacity = max(2, slots + 1)  # one queued task per worker keeps them busy
+        self._futures: dict = {}
+        self._bar = None
+        if progress:
+            from tqdm.auto import tqdm
+
+            self._bar = tqdm(total=total, unit=unit, unit_scale=True, desc=desc, initial=initial)
+
+    @property
+    def in_flight(self) -> int:
+        """Tasks submitted and not yet returned by :meth:`wait`."""
+        return len(self._futures)
+
+    @property
+    def full(self) -> bool:
+        """Whether :attr:`capacity` tasks are in flight (submit after a :meth:`wait`)."""
+        return len(self._futures) >= self.capacity
+
+    def submit(self, key, fn, /, *args) -> None:
+        """Submit ``fn(*args)``; :meth:`wait` returns its result with ``key``."""
+        self._futures[self.executor.submit(fn, *args)] = key
+
+    def wait(self, on_done=None) -> list:
+        """Wait until at least one task finishes and return ``[(key, result),
+        ...]`` of the finished ones, in key order.  With ``on_done``,
+        ``on_done(key, result)`` is called for each of them first.  If a task
+        failed, its exception is raised after the successful ones were handed
+        to ``on_done`` (so their results can be kept, e.g. checkpointed)."""
+        if not self._futures:
+            return []
+        done, _ = cf.wait(list(self._futures), return_when=cf.FIRST_COMPLETED)
+        out, err = [], None
+        for f in sorted(done, key=lambda f: self._futures[f]):
+            key = self._futures.pop(f)
+            exc = f.exception()
+            if exc is not None:
+                err = err or exc
+                continue
+            out.append((key, f.result()))
+            if on_done is not None:
+                on_done(key, out[-1][1])
+        if err is not None:
+            raise err
+        return out
+
+    def advance(self, n: int) -> None:
+        """Move the progress bar by ``n`` units."""
+        if self._bar is not None:
+            self._bar.update(n)
+
+    def cancel(self) -> None:
+        """Cancel every task not yet started."""
+        for f in self._futures:
+            f.cancel()
+        self._futures.clear()
+
+    def shutdown(self, wait: bool = True) -> None:
+        """Close the progress bar and shut an owned pool down (``wait=False``:
+        without waiting for running tasks, cancelling queued ones)."""
+        if self._bar is not None:
+            self._bar.close()
+            self._bar = None
+        if self.owned:
+            self.owned = False
+            if wait:
+                self.executor.shutdown(wait=True)
+            else:
+                self.executor.shutdown(wait=False, cancel_futures=True)
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        if exc_type is not None:
+            self.cancel()
+            self.shutdown(wait=False)
+        else:
+            self.shutdown(wait=True)
+        return False
 
 
 def connect(address: str, timeout: float = 20.0):

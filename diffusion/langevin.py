@@ -5,7 +5,9 @@ Scheme (an exact Gaussian kick per layer pass)
 Collisions in the flowing layer make a particle diffuse with ``D ~ d^2
 gammadot``.  Integrating the Brownian displacement over one transit of the
 layer gives a Gaussian displacement; in this tumbler its rms is about one
-particle diameter ``d`` (MODEL.md, section 4).  The model applies that
+particle diameter ``d`` (the scaling argument of Zaman et al., Nat. Commun.
+9, 3122 (2018): the diffusivity ``~ d^2 gammadot`` acts for one transit,
+``~ 1 / gammadot``).  The model applies that
 displacement once per pass, as one Gaussian kick of total rms ``s``
 (``E|g|^2 = s^2``; default ``s = d = 1.89/70`` in units of R):
 
@@ -265,6 +267,33 @@ class StochasticModel:
                     if self._thetas[a] > 0:
                         self._fl_action(state, name, self._thetas[a])
         state.iteration += int(n_iter)
+
+    def advance_observed(self, state: TracerState, regions, recorder, n_iter: int, labels=None) -> None:
+        """eps = 0 with disc regions: advance ``state`` by ``n_iter`` iterations
+        and observe the member labels after each one with ``recorder`` (a
+        :class:`~diffusion.SojournRecorder`), in one compiled pass per tracer;
+        ``labels[:, t]`` (t = recorder time) are filled if given.  Identical
+        to :meth:`advance` followed by ``regions.classify`` and
+        ``recorder.observe`` each iteration (tested)."""
+        if self.eps != 0 or not regions.all_discs:
+            raise ValueError("advance_observed needs eps = 0 and disc regions (regions.all_discs)")
+        n_iter = int(n_iter)
+        if n_iter <= 0:
+            return
+        t0 = recorder.t
+        rec = labels is not None
+        lab = labels[:, t0:] if rec else np.zeros((1, 1), np.int16)
+        if rec and not lab.flags.c_contiguous:
+            lab = np.ascontiguousarray(lab)
+        K.fused_pwi_discs(state.positions, state.keys, state.counters, state.passes, self._geo, self._mats,
+                          self._thetas, self._sigmas, self.diameter, self.mode, n_iter,
+                          regions.disc_centers, regions.disc_cos, recorder.set_of, recorder.successor,
+                          recorder.state, recorder.time_in, recorder.visits, recorder.hist, recorder.sums,
+                          recorder.hops, recorder.transitions, lab, rec)
+        if rec:
+            labels[:, t0:] = lab
+        recorder.t += n_iter
+        state.iteration += n_iter
 
     def in_layer(self, points, action: str = "U") -> np.ndarray:
         """Whether points are in the flowing layer (``flowing_layer.in_layer``;

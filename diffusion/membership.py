@@ -1,9 +1,11 @@
 """Island membership: which region (island or cell) a tracer is in.
 
-A study takes a list of *region objects* -- ``pwi_geom`` cells (eps = 0),
-``flowing_layer`` islands (eps > 0) or the :class:`DiscRegion` of this
-module -- each with ``period``, ``orbit`` (a label shared by the members of
-one periodic orbit) and a vectorised ``contains(points) -> bool array``.
+A study takes a list of *regions*: any object of the region interface
+:class:`pwi_geom.Region` -- ``pwi_geom`` cells (eps = 0), ``flowing_layer``
+islands and island tubes (eps > 0), the :class:`DiscRegion` of this module
+or one of your own -- with ``period``, ``orbit`` (a label shared by the
+members of one periodic orbit), ``member``, ``center_float``, ``area_sr``,
+``radius_deg`` and a vectorised ``contains(points, *, validate=True)``.
 :class:`RegionSet` turns such a list into integer tables so the eps = 0 and
 eps > 0 models share all the bookkeeping:
 
@@ -12,13 +14,15 @@ eps > 0 models share all the bookkeeping:
 * the members of one orbit form one *island set* (index ``0..S-1``): a
   period-``p`` island set is one region for residence times;
 * ``successor[m]`` is the member that the deterministic map sends member
-  ``m`` to: from the regions' ``member`` attribute when they have one
+  ``m`` to: from the regions' ``member`` when every region has one
   (``flowing_layer`` islands), else found by mapping the member's centre
   with ``mapper``; ``-1`` when unknown (then any member of the same set
   continues the sojourn).
 
-Disc regions (those exposing a centre and an angular radius) are classified
-by a compiled kernel; others by calling their ``contains``.
+When every region is a disc (:func:`is_disc`: a :class:`DiscRegion` or a
+disc cell) the points are classified by a compiled kernel from
+``center_float`` and ``radius_deg``; otherwise by each region's
+``contains``.
 
 Examples
 --------
@@ -36,10 +40,12 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from flowing_layer import check_points
+from pwi_geom import Region, cap_radius_deg
 
 from ._kernels import make_classify_discs
 
-__all__ = ["DiscRegion", "RegionSet", "region_disc", "region_size"]
+__all__ = ["DiscRegion", "RegionSet", "is_disc", "region_disc", "region_size"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -123,54 +129,46 @@ class DiscRegion:
                 "radius_deg": self.radius_deg}
 
 
+def is_disc(region) -> bool:
+    """Whether ``region`` is a spherical cap (a :class:`DiscRegion` or a disc
+    cell, ``shape == "disc"``) with a defined ``radius_deg``: such regions are
+    classified by a compiled kernel from ``center_float`` and ``radius_deg``."""
+    return (isinstance(region, DiscRegion) or getattr(region, "shape", None) == "disc") \
+        and region.radius_deg is not None
+
+
 def region_disc(region):
-    """``(center unit vector, angular radius)`` of a disc region, or ``None``."""
-    for cname, rname in (("center_float", "radius_float"), ("center", "angular_radius")):
-        c = getattr(region, cname, None)
-        r = getattr(region, rname, None)
-        if c is not None and r is not None:
-            c = np.asarray(c, dtype=float).reshape(-1)
-            if c.shape == (3,) and np.isfinite(r) and r > 0:
-                return c / np.linalg.norm(c), float(r)
-    return None
-
-
-def region_center(region):
-    for cname in ("center_float", "center"):
-        c = getattr(region, cname, None)
-        if c is not None:
-            try:
-                c = np.asarray(c, dtype=float).reshape(-1)
-            except (TypeError, ValueError):
-                continue
-            if c.shape == (3,) and np.all(np.isfinite(c)) and np.linalg.norm(c) > 0:
-                return c / np.linalg.norm(c)
-    return None
+    """``(centre unit vector, angular radius in radians)`` of a disc region
+    (:func:`is_disc`), or ``None``."""
+    if not is_disc(region):
+        return None
+    c = np.asarray(region.center_float, dtype=float).reshape(3)
+    return c / np.linalg.norm(c), math.radians(float(region.radius_deg))
 
 
 def region_size(region) -> float:
-    """Island size measure: the angular *diameter* (radians; arc length on
-    the unit sphere).  Discs: twice the angular radius; other regions: the
-    diameter of the cap of the same solid angle (``area_float``, ``area``),
-    or the region's own ``size`` attribute if it has one."""
-    s = getattr(region, "size", None)
-    if s is not None and np.isfinite(s):
-        return float(s)
-    d = region_disc(region)
-    if d is not None:
-        return 2 * d[1]
-    for name in ("area_float", "area"):
-        a = getattr(region, name, None)
-        if a is not None and np.isfinite(a) and a > 0:
-            # cap of solid angle a: a = 2 pi (1 - cos rho)
-            return 2 * math.acos(max(-1.0, 1 - a / (2 * math.pi)))
+    """Island size: the angular *diameter* of the region, in radians -- the
+    arc length on the unit sphere, i.e. in units of the tumbler radius R on
+    the shell ``r = 1`` (multiply by the shell radius for another shell: the
+    ``size_R`` of the summaries).
+
+    Twice ``radius_deg`` (converted to radians) when the region has one
+    (discs; islands: the cap of the same solid angle); otherwise (polygon
+    cells) the diameter of the cap of solid angle ``area_sr``.  NaN when the
+    size is undefined (a region of zero area, e.g. a hyperbolic orbit).
+
+    Examples
+    --------
+    >>> round(region_size(DiscRegion([0, -1, 0], 0.1)), 12)
+    0.2
+    """
+    r = region.radius_deg
+    if r is not None:
+        return 2 * math.radians(float(r))
+    a = float(region.area_sr)
+    if math.isfinite(a) and a > 0:
+        return 2 * math.radians(cap_radius_deg(min(a, 4 * math.pi)))
     return float("nan")
-
-
-def _is_fl_region(r) -> bool:
-    """A ``flowing_layer`` Island or IslandTube (they have a validated-input ``_contains``)."""
-    mod = type(r).__module__
-    return mod in ("flowing_layer.islands", "flowing_layer.island_tube") and hasattr(r, "_contains")
 
 
 class RegionSet:
@@ -178,8 +176,8 @@ class RegionSet:
 
     Parameters
     ----------
-    regions : sequence of region objects
-        Each with ``period``, ``orbit`` and ``contains``.
+    regions : sequence of pwi_geom.Region
+        Cells, islands, island tubes, discs or any object of the interface.
     mapper : callable, optional
         ``mapper(unit_vectors (n, 3)) -> unit vectors``: one iteration of the
         deterministic map, used to find each member's successor from its
@@ -198,12 +196,15 @@ class RegionSet:
     """
 
     def __init__(self, regions, mapper=None, names=None):
+        if isinstance(regions, (str, bytes)) or not hasattr(regions, "__iter__"):
+            raise TypeError(f"regions must be a sequence of regions (pwi_geom.Region), got "
+                            f"{type(regions).__name__}")
         regions = list(regions)
         for i, r in enumerate(regions):
-            for attr in ("period", "orbit", "contains"):
-                if not hasattr(r, attr):
-                    raise TypeError(f"regions[{i}] has no attribute {attr!r}; a region needs "
-                                    "'period', 'orbit' and a vectorised 'contains(points)'")
+            if not isinstance(r, Region):
+                raise TypeError(f"regions[{i}] ({type(r).__name__}) is not a region: a region needs "
+                                "period, orbit, center_float, area_sr, radius_deg, "
+                                "contains(points, *, validate) and to_dict() (see pwi_geom.Region)")
         self.regions = regions
         orbit_index: dict = {}
         set_of = []
@@ -226,10 +227,10 @@ class RegionSet:
         self.sizes = [float(np.mean([region_size(regions[m]) for m in self.members_of[s]]))
                       for s in range(S)]
         discs = [region_disc(r) for r in regions]
-        self._discs = None
-        if regions and all(d is not None for d in discs) and all(
-                getattr(r, "disc_fast_path", True) for r in regions):
-            self._discs = (np.array([d[0] for d in discs]), np.array([math.cos(d[1]) for d in discs]))
+        self.disc_centers = self.disc_cos = None
+        if regions and all(d is not None for d in discs):
+            self.disc_centers = np.ascontiguousarray([d[0] for d in discs], dtype=float)
+            self.disc_cos = np.array([math.cos(d[1]) for d in discs])
         self.successor = np.full(len(regions), -1, dtype=np.int64)
         if regions:
             by_member = self._successors_from_members()
@@ -237,6 +238,13 @@ class RegionSet:
                 self.successor = by_member
             elif mapper is not None:
                 self.successor = self._successors(mapper)
+
+    @property
+    def all_discs(self) -> bool:
+        """Every region is a disc (:func:`is_disc`): :attr:`disc_centers` (M, 3)
+        and :attr:`disc_cos` (cosines of the angular radii, (M,)) describe them
+        for the compiled kernels; both ``None`` otherwise."""
+        return self.disc_centers is not None
 
     @property
     def n_members(self) -> int:
@@ -250,7 +258,7 @@ class RegionSet:
         """Successors from a ``member`` attribute (member ``k + 1`` is the image
         of member ``k``, as for ``flowing_layer`` islands), if every region has one
         and each orbit's members are ``0 .. p - 1``."""
-        mem = [getattr(r, "member", None) for r in self.regions]
+        mem = [r.member for r in self.regions]
         if any(m is None for m in mem):
             return None
         succ = np.full(len(self.regions), -1, dtype=np.int64)
@@ -266,7 +274,7 @@ class RegionSet:
 
     def _successors(self, mapper):
         succ = np.full(len(self.regions), -1, dtype=np.int64)
-        centers = [region_center(r) for r in self.regions]
+        centers = [_unit(r.center_float) for r in self.regions]
         idx = [i for i, c in enumerate(centers) if c is not None]
         if not idx:
             return succ
@@ -278,29 +286,22 @@ class RegionSet:
         return succ
 
     def classify(self, points) -> np.ndarray:
-        """Member label (``-1`` outside) of each point, shape (n,) int64."""
-        pts = np.ascontiguousarray(np.asarray(points, dtype=float).reshape(-1, 3))
+        """Member label (``-1`` outside) of each point of the lower half ball
+        (shape (n, 3) or (3,)), int64 array (n,).  The points are checked once
+        here (``ValueError`` for NaN, a wrong shape or points outside the half
+        ball), then every region is asked with ``contains(..., validate=False)``."""
+        pts = check_points(points)[0]
         out = np.full(pts.shape[0], -1, dtype=np.int64)
         if not self.regions or pts.shape[0] == 0:
             return out
-        if self._discs is not None:
-            make_classify_discs(False)(pts, self._discs[0], self._discs[1], out)
+        if self.all_discs:
+            make_classify_discs(False)(pts, self.disc_centers, self.disc_cos, out)
             return out
-        checked = False
         for j, r in enumerate(self.regions):
             free = out < 0
             if not np.any(free):
                 break
-            if _is_fl_region(r):
-                # flowing_layer regions: validate the points once, not once per region
-                if not checked:
-                    from flowing_layer import check_points
-
-                    pts = check_points(pts)[0]
-                    checked = True
-                inside = r._contains(pts[free])
-            else:
-                inside = np.asarray(r.contains(pts[free]), dtype=bool)
+            inside = np.asarray(r.contains(pts[free], validate=False), dtype=bool)
             sub = out[free]
             sub[inside] = j
             out[free] = sub
@@ -314,16 +315,27 @@ class RegionSet:
         out[ok] = self.set_of[m[ok]]
         return out
 
-    def describe(self) -> list[dict]:
-        """One dict per island set: name, period, orbit, members, size."""
+    def describe(self, shell: float = 1.0) -> list[dict]:
+        """One dict per island set: ``name``, ``period``, ``orbit``, ``members``
+        and ``size_R``, the mean angular diameter of its members
+        (:func:`region_size`, radians) times ``shell``: an arc length in units
+        of the tumbler radius R on the shell of radius ``shell`` (``null`` in
+        JSON when undefined)."""
+        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
+            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
         return [{"name": self.names[s], "period": self.periods[s], "orbit": _jsonable(self.orbits[s]),
-                 "members": [int(m) for m in self.members_of[s]], "size": self.sizes[s]}
+                 "members": [int(m) for m in self.members_of[s]], "size_R": self.sizes[s] * float(shell)}
                 for s in range(self.n_sets)]
 
 
 def _set_name(k: int) -> str:
     letters = "ABCDEFGHIJKLMNOPQRSTUVWXYZ"
     return letters[k] if k < 26 else f"I{k}"
+
+
+def _unit(c):
+    c = np.asarray(c, dtype=float).reshape(3)
+    return c / np.linalg.norm(c)
 
 
 def _jsonable(x):

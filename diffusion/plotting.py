@@ -61,13 +61,14 @@ def plot_residence_distribution(stats, ax=None, kind: str = "all"):
 
 
 def plot_scaling(scaling, ax=None, *, reference=None):
-    """Mean residence against ``size/d`` with 95 % intervals, the fitted power
-    law, the diffusive estimate ``(size/d)^2`` and, if given, a horizontal
+    """Mean residence against ``size_R/d`` (island size over the rms kick,
+    both in units of R) with 95 % intervals, the fitted power law, the
+    diffusive estimate ``(size_R/d)^2`` and, if given, a horizontal
     ``reference = (value, label)`` line (e.g. a published estimate)."""
     ax = _ax(ax)
     pts = [p for p in scaling["points"] if p["n_sojourns"] > 0 and p["diameter"] > 0]
     if pts:
-        x = np.array([p["size"] / p["diameter"] for p in pts])
+        x = np.array([p["size_R"] / p["diameter"] for p in pts])
         y = np.array([p["mean_residence"] for p in pts])
         lo = np.array([p["ci95"][0] for p in pts])
         hi = np.array([p["ci95"][1] for p in pts])

@@ -89,8 +89,8 @@ class SojournRecorder:
         self.sums = np.zeros((2, S, 3), dtype=np.int64)
         self.hops = np.zeros((S, S + 1), dtype=np.int64)
         self.transitions = np.zeros((S + 1, S + 1), dtype=np.int64)
-        self._set_of = np.ascontiguousarray(regions.set_of if S else np.zeros(0, np.int64))
-        self._succ = np.ascontiguousarray(regions.successor if S else np.zeros(0, np.int64))
+        self.set_of = np.ascontiguousarray(regions.set_of if S else np.zeros(0, np.int64))
+        self.successor = np.ascontiguousarray(regions.successor if S else np.zeros(0, np.int64))
 
     def observe(self, labels) -> None:
         """Record the member labels of the next observation (``L_0`` first)."""
@@ -98,12 +98,11 @@ class SojournRecorder:
         if lab.shape != (self.state.shape[0],):
             raise ValueError(f"labels must have shape ({self.state.shape[0]},), got {lab.shape}")
         self.t += 1
-        K.observe(lab, self.t > 0, self._set_of, self._succ, self.state, self.time_in,
+        K.observe(lab, self.t > 0, self.set_of, self.successor, self.state, self.time_in,
                   self.visits, self.hist, self.sums, self.hops, self.transitions)
 
     def result(self) -> "SojournStats":
         """Statistics so far; sojourns still running are censored (the live state is kept)."""
-        S = self.regions.n_sets
         hist_c = np.zeros_like(self.hist)
         sums_c = np.zeros_like(self.sums)
         hops = self.hops.copy()
@@ -247,9 +246,22 @@ class SojournStats:
         L = np.arange(h.shape[0])
         return L, h, hc
 
-    def summary(self, kind: str = "all", level: float = 0.95) -> list[dict]:
-        """One dict per island set: name, period, size, mean_residence, ci95,
-        n_sojourns, n_censored, escape_rate, time_in (total), visits, mean_per_visit, hops."""
+    def summary(self, kind: str = "all", level: float = 0.95, shell: float = 1.0) -> list[dict]:
+        """One dict per island set: ``name``, ``period``, ``size_R``,
+        ``mean_residence``, ``ci95``, ``method``, ``n_sojourns``,
+        ``n_censored``, ``escape_rate``, ``time_in`` (total), ``visits``,
+        ``mean_per_visit``, ``hops``.
+
+        ``size_R`` is the island set's angular diameter (radians,
+        :func:`~diffusion.region_size`) times ``shell``: its size in units of
+        the tumbler radius R on the shell of radius ``shell``.  Undefined
+        values are non-finite floats here and ``null`` in the JSON written by
+        the package (``pwi_geom.dumps_json``): ``mean_residence`` and the
+        upper ``ci95`` bound are infinite (unbounded) when no exit was
+        observed, ``escape_rate`` and ``mean_per_visit`` NaN without
+        sojourns or visits."""
+        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
+            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
         out = []
         S = len(self.names)
         for s in range(S):
@@ -257,7 +269,8 @@ class SojournStats:
             tin = int(self.time_in[:, s].sum())
             vis = int(self.visits[:, s].sum())
             hops = {("none" if j == S else self.names[j]): int(self.hops[s, j]) for j in range(S + 1)}
-            out.append({"name": self.names[s], "period": int(self.periods[s]), "size": self.sizes[s],
+            out.append({"name": self.names[s], "period": int(self.periods[s]),
+                        "size_R": float(self.sizes[s]) * float(shell),
                         "mean_residence": r["mean"], "ci95": r["ci"], "method": r["method"],
                         "n_sojourns": r["n"], "n_censored": r["n_censored"],
                         "escape_rate": r["escape_rate"], "time_in": tin, "visits": vis,

@@ -21,8 +21,8 @@ Examples
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import math
+import os
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -30,7 +30,7 @@ import numpy as np
 from flowing_layer import check_eps
 
 from .langevin import (DEFAULT_DIAMETER, StochasticModel, TracerState, check_diameter,
-                       check_seed)
+                       check_positions, check_seed)
 from .membership import RegionSet, region_disc
 from .sojourns import SojournRecorder, SojournStats
 
@@ -173,66 +173,50 @@ class StudyResult:
     extra: dict = field(default_factory=dict)
 
     def summary(self, kind: str | None = None) -> list[dict]:
-        """Per island set statistics (see :meth:`SojournStats.summary`).  Default
-        ``kind``: "initial" when tracers were seeded in the islands, else "all"."""
+        """Per island set statistics (:meth:`SojournStats.summary` on the
+        tracers' shell, so ``size_R`` is in units of R there), with
+        ``orbit``, ``members`` and ``diffusive_estimate``, ``(size_R /
+        diameter)^2`` iterations (infinite, ``null`` in JSON, for
+        ``diameter = 0``: no diffusion, no exit).  Default ``kind``:
+        "initial" when tracers were seeded in the islands, else "all"."""
         if kind is None:
             kind = "initial" if self.params.get("where") == "islands" else "all"
-        out = self.stats.summary(kind)
+        out = self.stats.summary(kind, shell=self.params.get("shell", 1.0))
+        dia = self.params["diameter"]
         for d, desc in zip(out, self.regions.describe()):
             d["orbit"] = desc["orbit"]
             d["members"] = desc["members"]
-            d["size"] = desc["size"] * self.params.get("shell", 1.0)
-            dia = self.params["diameter"]
-            d["diffusive_estimate"] = (d["size"] / dia) ** 2 if dia > 0 else float("inf")
+            d["diffusive_estimate"] = (d["size_R"] / dia) ** 2 if dia > 0 else float("inf")
         return out
 
     def to_dict(self) -> dict:
-        """JSON-friendly summary (the CLI's ``--json``)."""
+        """Strict-JSON-able summary (the CLI's ``--json``): the run's
+        parameters, ``passes_per_iteration`` and ``islands`` (:meth:`summary`).
+        Non-finite values are ``None`` (``null``): ``mean_residence``, the
+        upper ``ci95`` bound and ``diffusive_estimate`` when unbounded (no
+        exit observed, or ``diameter = 0``), ``escape_rate`` and
+        ``mean_per_visit`` when undefined (no sojourn, no visit), ``size_R``
+        of a region of undefined size."""
+        from pwi_geom import json_value
+
         p = self.params
-        return {"protocol": p["protocol_dict"], "eps": p["eps"], "diameter": p["diameter"],
-                "seed": p["seed"], "n_tracers": p["n_tracers"], "n_iter": p["n_iter"],
-                "radial": p["radial"], "shell": p["shell"], "where": p["where"],
-                "passes_per_iteration": float(self.passes.mean() / max(p["n_iter"], 1)),
-                "islands": _json_clean(self.summary())}
-
-
-def _json_clean(x):
-    if isinstance(x, dict):
-        return {str(k): _json_clean(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_json_clean(v) for v in x]
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        x = float(x)
-        return x if math.isfinite(x) else None
-    return x
+        return json_value({"protocol": p["protocol_dict"], "eps": p["eps"], "diameter": p["diameter"],
+                           "seed": p["seed"], "n_tracers": p["n_tracers"], "n_iter": p["n_iter"],
+                           "radial": p["radial"], "shell": p["shell"], "where": p["where"],
+                           "passes_per_iteration": float(self.passes.mean() / max(p["n_iter"], 1)),
+                           "islands": self.summary()})
 
 
 def advance_and_observe(model, state, regions, recorder, n_iter, labels=None, fused=True):
     """Advance ``state`` by ``n_iter`` iterations, observing the member labels
     after each one with ``recorder``; ``labels[:, t]`` (t = recorder time)
     are filled if given.  eps = 0 with disc regions runs one compiled pass
-    per tracer (``fused``); otherwise iteration by iteration.  Both give
-    identical results (tested)."""
-    from . import _kernels as K
-
-    t0 = recorder.t
-    if fused and model.eps == 0 and regions._discs is not None and n_iter > 0:
-        rec = labels is not None
-        lab = labels[:, t0:] if rec else np.zeros((1, 1), np.int16)
-        if rec and not lab.flags.c_contiguous:
-            lab = np.ascontiguousarray(lab)
-        K.fused_pwi_discs(state.positions, state.keys, state.counters, state.passes, model._geo,
-                          model._mats, model._thetas, model._sigmas, model.diameter, model.mode,
-                          int(n_iter), regions._discs[0], regions._discs[1], recorder._set_of,
-                          recorder._succ, recorder.state, recorder.time_in, recorder.visits,
-                          recorder.hist, recorder.sums, recorder.hops, recorder.transitions, lab, rec)
-        if rec:
-            labels[:, t0:] = lab
-        recorder.t += int(n_iter)
-        state.iteration += int(n_iter)
+    per tracer (``fused``, :meth:`StochasticModel.advance_observed`);
+    otherwise iteration by iteration.  Both give identical results (tested)."""
+    if fused and model.eps == 0 and regions.all_discs and n_iter > 0:
+        model.advance_observed(state, regions, recorder, n_iter, labels)
         return
+    t0 = recorder.t
     for t in range(1, n_iter + 1):
         model.advance(state, 1)
         lab = regions.classify(state.positions)
@@ -278,93 +262,129 @@ def _chunk_stats(regions, n_iter, out):
     return rec.result()
 
 
-def _n_workers(executor) -> int:
-    """How many tasks an executor runs at once (for the default chunking)."""
-    from .executor import default_workers
-
-    if executor is None:
-        return default_workers()
-    nthreads = getattr(executor, "nthreads", None)  # distributed.Client
-    if callable(nthreads) and type(executor).__name__ == "Client":
-        try:
-            return max(1, int(sum(nthreads().values())))
-        except Exception:  # noqa: BLE001 - fall back to one
-            return 1
-    return max(1, int(getattr(executor, "_max_workers", 1) or 1))
-
-
 def _chunks(n, chunk_size):
     return [(a, min(a + chunk_size, n)) for a in range(0, n, chunk_size)]
 
 
-def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEFAULT_DIAMETER,
-              n_tracers: int = 1000, n_iter: int = 500, seed: int = 0, where="islands",
-              shell: float = 0.9, radial: str | None = None, executor=None, workers: int | None = None,
-              chunk_size: int | None = None, checkpoint=None, record: bool = False,
-              progress: bool = True, max_period: int = 4, min_area: float = 0.01,
-              substeps: int = 4, interface: str = "paper", iter_block: int | None = None) -> StudyResult:
-    """Run an ensemble of tracers and record their sojourns in the islands.
+# -- resources ---------------------------------------------------------------------
+SECONDS_PER_TRACER_ITERATION = {"pwi_discs": 7e-7, "pwi": 3e-6, "flowing_layer": 7e-6}
+"""Measured cost of one tracer-iteration on one core of the development machine
+(2 cores; ``bench/bench_diffusion.py``): eps = 0 with disc islands (one fused
+compiled pass), eps = 0 with other regions (iteration by iteration) and
+eps > 0.  Used to refuse runs estimated at over :data:`MAX_SECONDS` unless
+``confirm=True``."""
 
-    Parameters
-    ----------
-    protocol : pwi_geom.Protocol
-    eps : float
-        Layer thickness (0: PWI).
-    regions : list of region objects or RegionSet, optional
-        Default: :func:`default_regions` (``max_period``, ``min_area``).
-    diameter : float
-        rms displacement per layer pass (units of R).
-    n_tracers, n_iter, seed : int
-    where : "islands", "everywhere" or positions
-        Initial positions (:func:`seed_positions`), on the shell ``shell``.
-    radial : {"fixed", "free", None}
-        See :class:`~diffusion.StochasticModel`.
-    executor : None, Executor or distributed.Client
-        Where chunks run (:func:`~diffusion.as_executor`); ``None`` with
-        ``workers=1`` runs in this process.
-    chunk_size : int, optional
-        Tracers per chunk (default: about 4 chunks per worker, at most 8192).
-    iter_block : int, optional
-        Iterations per task: a chunk runs as a chain of tasks of
-        ``iter_block`` iterations, each checkpointed (default: about 2e7
-        tracer-iterations per task), so a long run loses at most one block
-        per worker when interrupted.
-    checkpoint : str or path, optional
-        Directory for resumable checkpoints.
-    record : bool
-        Keep every tracer's member labels (n, N + 1) as int16.
+MAX_SECONDS = 86400.0
+"""Runs estimated longer than this (one day) need ``confirm=True``."""
 
-    Returns
-    -------
-    StudyResult
+_WORKER_BYTES = 150e6  # one local worker process (interpreter, numpy, numba, kernels)
 
-    Examples
-    --------
-    See the module docstring.
-    """
-    from .checkpoint import Checkpoint
-    from .executor import SequentialExecutor, as_executor
 
-    if not hasattr(protocol, "actions"):
+def available_memory() -> float | None:
+    """Bytes of memory available to new allocations (``MemAvailable`` of
+    /proc/meminfo), or ``None`` where unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return float(line.split()[1]) * 1024.0
+    except OSError:  # pragma: no cover - not Linux
+        pass
+    return None
+
+
+def estimate_resources(n_tracers: int, n_iter: int, n_sets: int, *, record: bool, n_chunks: int,
+                       workers: int, processes: int, kind: str) -> dict:
+    """Peak memory (bytes) and run time (seconds) of a study, estimated before
+    anything is allocated.
+
+    Memory: per tracer its state and bookkeeping (~ ``200 + 48 S`` bytes, held
+    up to three times: chunk results, merge, result), recorded labels
+    (``2 (N + 1)`` bytes per tracer, three times), the length histograms of
+    every chunk (``2 S min(N + 2, 65536)`` int64 each, twice) and
+    ``processes`` new local worker processes.  Time: ``n_tracers * n_iter``
+    tracer-iterations at :data:`SECONDS_PER_TRACER_ITERATION` ``[kind]``,
+    shared by ``workers`` tasks running at once."""
+    from .sojourns import HIST_CAP
+
+    per_tracer = 200.0 + 48.0 * n_sets + (2.0 * (n_iter + 1) if record else 0.0)
+    hist = 2.0 * n_sets * min(n_iter + 2, HIST_CAP) * 8.0 * 2 * n_chunks
+    mem = 3.0 * per_tracer * n_tracers + hist + _WORKER_BYTES * processes
+    secs = float(n_tracers) * float(n_iter) * SECONDS_PER_TRACER_ITERATION[kind] / max(1, workers)
+    return {"memory_bytes": mem, "seconds": secs}
+
+
+def check_resources(est: dict, *, confirm: bool, what: str = "run_study") -> None:
+    """Refuse (``ValueError``) a run whose estimated peak memory exceeds the
+    available memory, or whose estimated time exceeds :data:`MAX_SECONDS`
+    unless ``confirm``."""
+    avail = available_memory()
+    if avail is not None and est["memory_bytes"] > avail:
+        raise ValueError(f"{what}: needs about {est['memory_bytes'] / 1e9:.3g} GB of memory, only "
+                         f"{avail / 1e9:.3g} GB are available; use fewer tracers or iterations"
+                         " (or record=False)")
+    if est["seconds"] > MAX_SECONDS and not confirm:
+        raise ValueError(f"{what}: estimated run time {est['seconds'] / 86400:.3g} days on this machine "
+                         f"(over {MAX_SECONDS / 86400:g} day); pass confirm=True to run it anyway")
+
+
+# -- run_study ---------------------------------------------------------------------
+@dataclass
+class _Plan:
+    """Everything a study's chunks need, fixed before any work starts."""
+
+    protocol: object
+    model_kw: dict
+    regions: RegionSet
+    positions: np.ndarray
+    chunks: list
+    chunk_size: int
+    iter_block: int
+    n_iter: int
+    seed: int
+    record: bool
+    params: dict
+
+    def task(self, chunk, state):
+        """The :func:`_run_chunk` argument for the next block of ``chunk``."""
+        a, b = chunk
+        t0 = int(state["iteration"]) if state is not None else 0
+        t1 = min(self.n_iter, t0 + self.iter_block)
+        init = state if state is not None else self.positions[a:b]
+        return (self.protocol, self.model_kw, self.regions, a, b, init, self.seed, self.n_iter, t0, t1,
+                self.record), t1 - t0
+
+
+def _check_protocol(protocol):
+    from pwi_geom import Protocol
+
+    if not isinstance(protocol, Protocol):
         raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
+
+
+def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, shell, radial, executor,
+          workers, chunk_size, checkpoint, record, max_period, min_area, substeps, interface, iter_block,
+          confirm):
+    from .checkpoint import Checkpoint
+    from .executor import check_workers, executor_slots
+
+    _check_protocol(protocol)
     eps = check_eps(eps)
     diameter = check_diameter(diameter)
     n_tracers = _posint(n_tracers, "n_tracers")
-    n_iter = _posint(n_iter, "n_iter", 0)
+    n_iter = _posint(n_iter, "n_iter", 1)
     seed = check_seed(seed)
-    model = StochasticModel(protocol, eps, diameter, radial=radial, substeps=substeps,
-                            interface=interface)
+    workers = check_workers(workers)
+    if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
+        raise TypeError(f"checkpoint must be a directory path, got {type(checkpoint).__name__}")
+    model = StochasticModel(protocol, eps, diameter, radial=radial, substeps=substeps, interface=interface)
     model_kw = {"eps": eps, "diameter": diameter, "radial": model.radial, "substeps": substeps,
                 "interface": interface}
     if regions is None:
         regions = default_regions(protocol, eps, max_period=max_period, min_area=min_area)
     if not isinstance(regions, RegionSet):
         regions = RegionSet(regions, mapper=model.map_deterministic)
-    positions = seed_positions(regions, n_tracers, seed, where=where, shell=shell)
-    from .langevin import check_positions
-
-    check_positions(positions)
-    nw = workers or _n_workers(executor)
+    nw = workers or executor_slots(executor)
     if checkpoint is not None and (chunk_size is None or iter_block is None):
         # resuming: keep the stored chunking (results do not depend on it, but
         # the chunk files do), so a run resumes with other workers or machines
@@ -381,84 +401,144 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     if iter_block is None:
         iter_block = max(1, int(2e7 // chunk_size))
     iter_block = _posint(iter_block, "iter_block")
+    kind = "flowing_layer" if eps > 0 else ("pwi_discs" if regions.all_discs else "pwi")
+    at_once = max(1, min(nw, len(chunks)))
+    est = estimate_resources(n_tracers, n_iter, regions.n_sets, record=bool(record), n_chunks=len(chunks),
+                             workers=at_once, processes=at_once if executor is None and at_once > 1 else 0,
+                             kind=kind)
+    check_resources(est, confirm=confirm)
+    positions = seed_positions(regions, n_tracers, seed, where=where, shell=shell)
+    check_positions(positions)
     params = {"protocol": repr(protocol), "protocol_dict": protocol.to_dict(), "eps": eps,
               "diameter": diameter, "seed": seed, "n_tracers": n_tracers, "n_iter": n_iter,
               "where": where if isinstance(where, str) else "positions", "shell": shell,
               "radial": model.radial, "substeps": substeps, "interface": interface,
               "regions": regions.describe(), "record": bool(record)}
-    ck = None
-    if checkpoint is not None:
-        man = {k: v for k, v in params.items()}
-        man["chunk_size"] = chunk_size
-        man["iter_block"] = iter_block
-        man["positions_sum"] = repr(float(np.sum(positions)))
-        ck = Checkpoint(checkpoint, man)
-    state: dict = {}
-    for a, b in chunks:
-        if ck is not None and ck.has(a, b):
-            state[(a, b)] = ck.load(a, b)
-    it_of = lambda c: int(state[c]["iteration"]) if c in state else 0
-    ready = [c for c in chunks if c not in state or it_of(c) < n_iter]
-    own = False
-    if executor is None and nw == 1:
-        ex = SequentialExecutor()
-    else:
-        ex = as_executor(executor, workers)
-        own = executor is None
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
+    return _Plan(protocol, model_kw, regions, positions, chunks, chunk_size, iter_block, n_iter, seed,
+                 bool(record), params)
 
-        bar = tqdm(total=n_tracers * n_iter, unit="tr-it", unit_scale=True, desc="residence",
-                   initial=sum((b - a) * it_of((a, b)) for a, b in chunks))
-    futs = {}
-    max_inflight = max(2, nw + 1)
-    try:
-        while ready or futs:
-            while ready and len(futs) < max_inflight:
-                c = ready.pop(0)
-                a, b = c
-                t0 = it_of(c)
-                t1 = min(n_iter, t0 + iter_block)
-                init = state[c] if c in state else positions[a:b]
-                task = (protocol, model_kw, regions, a, b, init, seed, n_iter, t0, t1, bool(record))
-                futs[ex.submit(_run_chunk, task)] = (c, t0, t1)
-            done, _ = cf.wait(list(futs), return_when=cf.FIRST_COMPLETED)
-            err = None
-            for f in sorted(done, key=lambda f: futs[f]):
-                c, t0, t1 = futs.pop(f)
-                if f.exception() is not None:
-                    err = err or f.exception()
-                    continue
-                out = f.result()
-                if ck is not None:
-                    ck.save(*c, out)
-                state[c] = out
-                if bar is not None:
-                    bar.update((c[1] - c[0]) * (t1 - t0))
-                if t1 < n_iter:
-                    ready.insert(0, c)  # finish started chunks first
-            if err is not None:
-                raise err
-    except BaseException:
-        for f in futs:
-            f.cancel()
-        if own:
-            ex.shutdown(wait=False, cancel_futures=True)
-            own = False
-        raise
-    finally:
-        if bar is not None:
-            bar.close()
-        if own:
-            ex.shutdown(wait=True)
-    results = {c: state[c] for c in chunks}
-    pstats = [_chunk_stats(regions, n_iter, results[c]) for c in chunks]
-    parts = [results[c] for c in chunks]
+
+def _open_checkpoint(plan, checkpoint):
+    from .checkpoint import Checkpoint
+
+    if checkpoint is None:
+        return None, {}
+    man = dict(plan.params)
+    man["chunk_size"] = plan.chunk_size
+    man["iter_block"] = plan.iter_block
+    man["positions_sum"] = repr(float(np.sum(plan.positions)))
+    ck = Checkpoint(checkpoint, man)
+    return ck, {c: ck.load(*c) for c in plan.chunks if ck.has(*c)}
+
+
+def _execute(plan, state, ck, runner):
+    """Run every chunk to ``plan.n_iter`` through ``runner``, a chain of
+    blocks per chunk (started chunks first); each finished block is stored
+    in ``state`` and checkpointed."""
+    ready = [c for c in plan.chunks if c not in state or int(state[c]["iteration"]) < plan.n_iter]
+    blocks = {}
+
+    def finished(c, out):
+        if ck is not None:
+            ck.save(*c, out)
+        state[c] = out
+        runner.advance((c[1] - c[0]) * blocks.pop(c))
+        if int(out["iteration"]) < plan.n_iter:
+            ready.insert(0, c)  # finish started chunks first
+
+    while ready or runner.in_flight:
+        while ready and not runner.full:
+            c = ready.pop(0)
+            task, blocks[c] = plan.task(c, state.get(c))
+            runner.submit(c, _run_chunk, task)
+        runner.wait(finished)
+
+
+def _merge(plan, state) -> "StudyResult":
+    parts = [state[c] for c in plan.chunks]
+    stats = SojournStats.merge([_chunk_stats(plan.regions, plan.n_iter, p) for p in parts])
     cat = lambda k: np.concatenate([p[k] for p in parts], axis=0)
-    stats = SojournStats.merge(pstats)
-    labels = cat("labels") if record else None
-    return StudyResult(stats, cat("positions"), cat("passes"), labels, params, regions)
+    labels = cat("labels") if plan.record else None
+    return StudyResult(stats, cat("positions"), cat("passes"), labels, plan.params, plan.regions)
+
+
+def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEFAULT_DIAMETER,
+              n_tracers: int = 1000, n_iter: int = 500, seed: int = 0, where="islands",
+              shell: float = 0.9, radial: str | None = None, executor=None, workers: int | None = None,
+              chunk_size: int | None = None, checkpoint=None, record: bool = False,
+              progress: bool = True, max_period: int = 4, min_area: float = 0.01,
+              substeps: int = 4, interface: str = "paper", iter_block: int | None = None,
+              confirm: bool = False) -> StudyResult:
+    """Run an ensemble of tracers and record their sojourns in the islands.
+
+    Parameters
+    ----------
+    protocol : pwi_geom.Protocol
+    eps : float
+        Layer thickness (0: PWI).
+    regions : list of pwi_geom.Region or RegionSet, optional
+        Default: :func:`default_regions` (``max_period``, ``min_area``).
+    diameter : float
+        rms displacement per layer pass (units of R), in ``[0, 0.25]``.
+    n_tracers, n_iter : int
+        Tracers (>= 1) and iterations per tracer (>= 1).
+    seed : int
+        Random seed (>= 0).
+    where : "islands", "everywhere" or positions
+        Initial positions (:func:`seed_positions`), on the shell ``shell``.
+    radial : {"fixed", "free", None}
+        See :class:`~diffusion.StochasticModel`.
+    executor : None, Executor or distributed.Client
+        Where chunks run (:func:`~diffusion.as_executor`); ``None`` with
+        ``workers=1`` runs in this process.
+    workers : int, optional
+        Local worker processes for ``executor=None``, in ``[1, usable CPUs]``
+        (default: the usable CPUs); never more processes than chunks.
+    chunk_size : int, optional
+        Tracers per chunk (default: about 4 chunks per worker, at most 8192).
+    iter_block : int, optional
+        Iterations per task: a chunk runs as a chain of tasks of
+        ``iter_block`` iterations, each checkpointed (default: about 2e7
+        tracer-iterations per task), so a long run loses at most one block
+        per worker when interrupted.
+    checkpoint : str or path, optional
+        Directory for resumable checkpoints.
+    record : bool
+        Keep every tracer's member labels (n, N + 1) as int16.
+    confirm : bool
+        Run even if the estimated time exceeds a day on this machine
+        (:func:`estimate_resources`).  A run whose estimated peak memory
+        exceeds the available memory is always refused.
+
+    Returns
+    -------
+    StudyResult
+
+    Raises
+    ------
+    TypeError, ValueError
+        A parameter outside its range (the message names it); a run that
+        would not fit in memory or is estimated at over a day without
+        ``confirm``.
+
+    Examples
+    --------
+    See the module docstring.
+    """
+    from .executor import Runner
+
+    plan = _plan(protocol, eps, regions, diameter=diameter, n_tracers=n_tracers, n_iter=n_iter, seed=seed,
+                 where=where, shell=shell, radial=radial, executor=executor, workers=workers,
+                 chunk_size=chunk_size, checkpoint=checkpoint, record=record, max_period=max_period,
+                 min_area=min_area, substeps=substeps, interface=interface, iter_block=iter_block,
+                 confirm=confirm)
+    ck, state = _open_checkpoint(plan, checkpoint)
+    done = sum((b - a) * int(state[(a, b)]["iteration"]) for a, b in state)
+    with Runner(executor, workers, max_tasks=len(plan.chunks), progress=progress,
+                total=plan.params["n_tracers"] * plan.n_iter, initial=done, unit="tr-it",
+                desc="residence") as runner:
+        _execute(plan, state, ck, runner)
+    return _merge(plan, state)
 
 
 def fit_power_law(x, y, yerr=None) -> dict:
@@ -527,9 +607,10 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     Returns
     -------
     dict
-        ``points``: one per (case, island set) with ``size``, ``diameter``,
+        ``points``: one per (case, island set) with ``size_R`` (island size
+        in units of R on the tracers' shell), ``diameter``,
         ``mean_residence``, ``ci95``, ``diffusive_estimate``; ``fit``: the
-        power law ``T = C (size/d)^b`` (:func:`fit_power_law`, weights from
+        power law ``T = C (size_R/d)^b`` (:func:`fit_power_law`, weights from
         the CIs); ``diffusive_exponent`` 2.
 
     Examples
@@ -541,9 +622,10 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     >>> len(out["points"]), out["fit"]["n"]
     (4, 4)
     """
-    from .executor import SequentialExecutor, as_executor
+    from .executor import SequentialExecutor, as_executor, check_workers, executor_slots
 
-    nw = workers or _n_workers(executor)
+    workers = check_workers(workers)
+    nw = workers or executor_slots(executor)
     own = executor is None and nw > 1
     ex = as_executor(executor, workers) if (executor is not None or nw > 1) else SequentialExecutor()
     points = []
@@ -557,7 +639,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
                             seed=seed + k, executor=ex, progress=progress, **opts)
             for d in res.summary():
                 points.append({"protocol": repr(prot), "eps": eps, "diameter": res.params["diameter"],
-                               "name": d["name"], "period": d["period"], "size": d["size"],
+                               "name": d["name"], "period": d["period"], "size_R": d["size_R"],
                                "mean_residence": d["mean_residence"], "ci95": d["ci95"],
                                "n_sojourns": d["n_sojourns"], "n_censored": d["n_censored"],
                                "diffusive_estimate": d["diffusive_estimate"]})
@@ -565,10 +647,10 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
         if own:
             ex.shutdown()
     ok = [p for p in points if p["n_sojourns"] > 0 and math.isfinite(p["mean_residence"])
-          and p["size"] > 0 and p["diameter"] > 0 and math.isfinite(p["ci95"][1])]
+          and p["size_R"] > 0 and p["diameter"] > 0 and math.isfinite(p["ci95"][1])]
     fit = None
     if len(ok) >= 2:
-        x = [p["size"] / p["diameter"] for p in ok]
+        x = [p["size_R"] / p["diameter"] for p in ok]
         y = [p["mean_residence"] for p in ok]
         err = [max((p["ci95"][1] - p["ci95"][0]) / (2 * 1.96), 1e-12) for p in ok]
         fit = fit_power_law(x, y, err)
@@ -606,8 +688,6 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     >>> bool((ve["time_in"].sum(axis=1) + ve["outside"] == 50).all())
     True
     """
-    from .membership import region_center
-
     if regions is None:
         regions = default_regions(protocol, eps, max_period=kw.pop("max_period", 4),
                                   min_area=kw.pop("min_area", 0.01))
@@ -616,10 +696,8 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     if start is None:
         if not rs.regions:
             raise ValueError("start is required when there are no regions")
-        c = region_center(rs.regions[0])
-        if c is None:
-            raise ValueError("the first region has no centre; pass start")
-        start = shell * c
+        c = np.asarray(rs.regions[0].center_float, dtype=float)
+        start = shell * c / np.linalg.norm(c)
     res = run_study(protocol, eps, rs, n_tracers=n_repeats, n_iter=n_iter, seed=seed, where=start,
                     shell=shell, radial="fixed", diameter=diameter, record=True, **kw)
     st = res.stats

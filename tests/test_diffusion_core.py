@@ -64,7 +64,6 @@ def test_rms_per_pass_matches_diameter(radial):
     """One U action at eps = 0: the kicked point differs from the deterministic
     one by the kick (rotations are isometries, the free-surface reflection
     keeps the distance to a point on the surface); E|g|^2 = d^2."""
-    p = Protocol(57, 57)
     d = 0.03
     u = _hemisphere(40000, 2, r=0.6)  # far from the wall
     m = StochasticModel(Protocol(57, 0), 0.0, diameter=d, radial=radial)

@@ -132,7 +132,7 @@ def test_cli_residence_finite_eps(capsys):
     out = json.loads(capsys.readouterr().out)
     assert out["eps"] == 0.15 and out["radial"] == "free"
     assert [i["period"] for i in out["islands"]] == [2, 2]
-    assert all(i["size"] > 0 for i in out["islands"])
+    assert all(i["size_R"] > 0 for i in out["islands"])
 
 
 @pytest.mark.parametrize("interface", ["paper", "balanced", "conservative"])

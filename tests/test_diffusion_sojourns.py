@@ -153,12 +153,19 @@ def test_region_set_tables_and_classify():
     pts = pts / np.linalg.norm(pts, axis=1, keepdims=True)
     assert rs.classify(pts).tolist() == [0, 1, 2, -1]
 
-    class Box:  # a generic (non-disc) region: contains only
-        period, orbit = 1, "box"
+    class Box:  # a generic (non-disc) region of the pwi_geom.Region interface, defined here
+        period, orbit, member = 1, "box", None
+        center_float = np.array([1.0, -1.0, 1.0]) / np.sqrt(3)
+        area_sr, radius_deg = np.pi / 2, None
+        calls = []
 
-        def contains(self, p):
+        def contains(self, p, *, validate=True):
+            Box.calls.append(validate)
             p = np.asarray(p)
             return (p[:, 0] > 0) & (p[:, 2] > 0)
+
+        def to_dict(self):
+            return {"period": 1, "orbit": "box", "area_sr": self.area_sr, "radius_deg": None}
 
     rs2 = RegionSet(regs + [Box()])
     rng = np.random.default_rng(0)
@@ -169,6 +176,10 @@ def test_region_set_tables_and_classify():
     # the generic path agrees with the fast path on the discs
     assert np.array_equal(np.where(lab == 3, -1, lab), rs.classify(u))
     assert np.array_equal(lab == 3, Box().contains(u) & (rs.classify(u) < 0))
+    # the points are checked once by classify, not again by every region
+    assert Box.calls[0] is False
+    with pytest.raises(ValueError, match="points"):
+        rs2.classify(np.array([[np.nan, -0.5, 0.0]]))
     with pytest.raises(TypeError, match="contains"):
         RegionSet([object()])
     with pytest.raises(ValueError, match="angular_radius"):

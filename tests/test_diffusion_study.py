@@ -254,11 +254,11 @@ def test_cli_scheduler_option(capsys):
     assert "--scheduler" in capsys.readouterr().err
 
 
-def test_edge_cases_few_tracers_no_iterations_no_regions():
-    r = run_study(P, 0.0, n_tracers=5, n_iter=0, seed=1, executor=SequentialExecutor(),
+def test_edge_cases_few_tracers_one_iteration_no_regions():
+    r = run_study(P, 0.0, n_tracers=5, n_iter=1, seed=1, diameter=0.0, executor=SequentialExecutor(),
                   progress=False, record=True)
     assert r.labels[:, 0].tolist() == [0, 1, 2, 3, 4]  # one tracer per member, 5 < 6 members
-    assert r.stats.time_in.sum() == 0 and sum(d["n_censored"] for d in r.summary()) == 5
+    assert r.stats.time_in.sum() == 5 and sum(d["n_censored"] for d in r.summary()) == 5
     r = run_study(P, 0.0, [], n_tracers=5, n_iter=3, seed=1, where="everywhere",
                   executor=SequentialExecutor(), progress=False)
     assert r.summary() == [] and r.stats.transitions.tolist() == [[15]]
@@ -273,9 +273,9 @@ def test_plots(tmp_path):
     from diffusion.plotting import plot_itinerary, plot_residence_distribution, plot_scaling
     from pwi_geom import save_figure
 
-    pts = [{"size": s, "diameter": 0.03, "mean_residence": 0.5 * (s / 0.03) ** 2,
+    pts = [{"size_R": s, "diameter": 0.03, "mean_residence": 0.5 * (s / 0.03) ** 2,
             "ci95": [0.4 * (s / 0.03) ** 2, 0.6 * (s / 0.03) ** 2], "n_sojourns": 100} for s in (0.1, 0.2, 0.4)]
-    sc = {"points": pts, "fit": fit_power_law([p["size"] / 0.03 for p in pts],
+    sc = {"points": pts, "fit": fit_power_law([p["size_R"] / 0.03 for p in pts],
                                               [p["mean_residence"] for p in pts]),
           }
     ax = plot_scaling(sc, reference=(350.0, "paper's estimate for (57, 57): 350"))

@@ -119,7 +119,7 @@ def test_cli_residence_json(capsys, tmp_path):
     assert out["diameter"] == pytest.approx(1.89 / 70)
     assert len(out["islands"]) == 2
     for isl in out["islands"]:
-        for k in ("period", "orbit", "size", "mean_residence", "ci95", "n_sojourns"):
+        for k in ("period", "orbit", "size_R", "mean_residence", "ci95", "n_sojourns"):
             assert k in isl
         assert isl["period"] == 3 and len(isl["ci95"]) == 2
     assert (tmp_path / "r.png").stat().st_size > 1000
