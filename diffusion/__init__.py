@@ -21,11 +21,11 @@ Examples
 ['A', 'B']
 """
 
-import importlib
+from importlib import import_module as _import_module
 
 _EXPORTS = {
     "checkpoint": ["Checkpoint"],
-    "executor": ["SequentialExecutor", "as_executor", "default_workers"],
+    "executor": ["Runner", "SequentialExecutor", "as_executor", "check_workers", "default_workers"],
     "langevin": ["DEFAULT_DIAMETER", "StochasticModel", "TracerState", "diffusivity_from_rms",
                  "rms_from_diffusivity"],
     "membership": ["DiscRegion", "RegionSet", "region_size"],
@@ -43,10 +43,10 @@ def __getattr__(name):
     mod = _WHERE.get(name)
     if mod is None:
         raise AttributeError(f"module 'diffusion' has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{mod}", __name__), name)
+    value = getattr(_import_module(f".{mod}", __name__), name)
     globals()[name] = value
     return value
 
 
 def __dir__():
-    return sorted(set(globals()) | set(__all__))
+    return sorted(set(__all__) | {n for n in globals() if n.startswith("__")})

@@ -33,13 +33,14 @@ import os
 import zipfile
 
 import numpy as np
-from pwi_geom.io import atomic_write_bytes, atomic_write_text
+from pwi_geom import atomic_write_bytes, atomic_write_text, dumps_json, json_value
 
 __all__ = ["Checkpoint"]
 
 
 def _canon(x):
-    return json.loads(json.dumps(x, sort_keys=True, default=str))
+    """``x`` as parsed back from strict JSON (non-finite floats: ``null``)."""
+    return json.loads(dumps_json(json_value(x), sort_keys=True))
 
 
 class Checkpoint:
@@ -75,7 +76,7 @@ class Checkpoint:
                                  f"parameters ({k}: {old.get(k)} != {self.manifest.get(k)}); use another "
                                  "directory or delete it")
         else:
-            atomic_write_text(mpath, json.dumps(self.manifest, sort_keys=True, indent=1))
+            atomic_write_text(mpath, dumps_json(self.manifest, sort_keys=True, indent=1))
 
     @staticmethod
     def stored_manifest(directory):

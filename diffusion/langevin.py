@@ -137,10 +137,19 @@ class TracerState:
 
     @classmethod
     def at(cls, positions, seed: int, start: int = 0) -> "TracerState":
-        """Tracers ``start, start+1, ...`` of the run ``seed`` at ``positions`` (n, 3)."""
-        pos = np.array(positions, dtype=float).reshape(-1, 3)
+        """Tracers ``start, start+1, ...`` of the run ``seed`` at ``positions``,
+        shape (n, 3) or (3,) for one tracer, in the bed (``|p| <= 1``, ``y <= 0``)."""
+        try:
+            pos = np.array(positions, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise TypeError(f"positions must be an array of floats of shape (n, 3), got "
+                            f"{type(positions).__name__}") from exc
+        if pos.ndim == 1 and pos.shape == (3,):
+            pos = pos[None, :]
         check_positions(pos)
         seed = check_seed(seed)
+        if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
+            raise ValueError(f"start (index of the first tracer) must be an integer >= 0, got {start!r}")
         n = pos.shape[0]
         return cls(pos, tracer_keys(seed, start, start + n), np.zeros(n, np.uint64),
                    np.zeros(n, np.int64), np.arange(start, start + n, dtype=np.int64), seed)
@@ -172,8 +181,10 @@ def check_seed(seed) -> int:
 
 
 def check_positions(pos, tol: float = 1e-9) -> None:
+    """Refuse (``ValueError`` naming ``positions``) an array that is not (n, 3),
+    not finite, outside the bed ``|p| <= 1, y <= 0`` or at the centre."""
     if pos.ndim != 2 or pos.shape[1] != 3:
-        raise ValueError(f"positions must have shape (n, 3), got {pos.shape}")
+        raise ValueError(f"positions must have shape (n, 3) or (3,), got {pos.shape}")
     if not np.all(np.isfinite(pos)):
         raise ValueError("positions contain NaN or infinite coordinates")
     r = np.linalg.norm(pos, axis=1)

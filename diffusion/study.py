@@ -59,21 +59,15 @@ def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: floa
             math.isfinite(min_area) and min_area >= 0):
         raise ValueError(f"min_area must be a finite number >= 0 (steradians), got {min_area!r}")
     if eps == 0:
-        from pwi_geom.cells import find_cells
+        from pwi_geom import find_cells
 
         cells = find_cells(protocol, max_period=max_period, min_area=min_area)
-        return [c for c in cells if c.area_float >= min_area]
-    try:
-        from flowing_layer.islands import find_islands as find
-    except ImportError as exc:
-        raise ValueError("islands for eps > 0 need flowing_layer.find_islands, which is not "
-                         "available; pass regions explicitly") from exc
-    isl = find(protocol, eps, max_period=max_period)
-    isl = [i for i in isl if getattr(i, "kind", "elliptic") == "elliptic"
-           and getattr(i, "area", min_area) >= min_area]
-    if tubes:
-        from flowing_layer.island_tube import island_tube
+        return [c for c in cells if c.area_sr >= min_area]
+    from flowing_layer import find_islands, island_tube
 
+    isl = [i for i in find_islands(protocol, eps, max_period=max_period)
+           if i.kind == "elliptic" and i.area_sr >= min_area]
+    if tubes:
         isl = [island_tube(protocol, eps, i) for i in isl]
     return isl
 
@@ -382,6 +376,10 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
                 "interface": interface}
     if regions is None:
         regions = default_regions(protocol, eps, max_period=max_period, min_area=min_area)
+        if not regions and isinstance(where, str) and where == "islands":
+            raise ValueError(f"where='islands': no island of period <= {max_period} has an area of at least "
+                             f"min_area = {min_area} sr; lower min_area, raise max_period or seed "
+                             "where='everywhere'")
     if not isinstance(regions, RegionSet):
         regions = RegionSet(regions, mapper=model.map_deterministic)
     nw = workers or executor_slots(executor)

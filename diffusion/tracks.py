@@ -68,6 +68,25 @@ def _num(x, name):
     return float(x)
 
 
+def _decode(data, where: str) -> str:
+    """Text of a track file: UTF-8 (a byte-order mark is dropped); binary
+    data and UTF-16/32 (NUL bytes) are refused with the file's name."""
+    if isinstance(data, str):
+        if "\x00" in data:
+            raise ValueError(f"{where}: contains NUL characters; not a text CSV file (binary, or "
+                             "UTF-16: save it as UTF-8)")
+        return data[1:] if data.startswith("\ufeff") else data
+    if not isinstance(data, (bytes, bytearray)):
+        raise TypeError(f"{where}: the stream returned {type(data).__name__}, not text")
+    if b"\x00" in data or data[:2] in (b"\xff\xfe", b"\xfe\xff"):
+        raise ValueError(f"{where}: not a UTF-8 text file (binary, or UTF-16: save it as UTF-8)")
+    try:
+        return data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{where}: not a UTF-8 text file (byte {exc.start} cannot be decoded); "
+                         "save it as UTF-8 CSV") from None
+
+
 def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: float = 0.9,
                beyond_shell: str = "error") -> Track:
     """Read and validate a track CSV (file name, path or text stream).
@@ -86,8 +105,10 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
 
     Raises
     ------
+    TypeError
+        ``source`` is neither a path nor a stream.
     ValueError
-        Missing columns, non-numeric values, NaN, positions outside the
+        An unreadable, binary or non-UTF-8 file (named in the message), missing columns, non-numeric values, NaN, positions outside the
         tumbler (or the shell, for the bottom view), iterations not
         consecutive increasing integers, fewer than one row.
     """
@@ -103,14 +124,25 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         raise ValueError(f"shell must be in (0, 1] (units of R), got {shell!r}")
     if isinstance(source, (str, os.PathLike)):
         name = os.fspath(source)
-        with open(name, newline="", encoding="utf-8-sig") as f:
-            text = f.read()
-    else:
-        name = getattr(source, "name", "<stream>")
+        if not name:
+            raise ValueError("source must name a track file, got an empty path")
+        try:
+            with open(name, "rb") as f:
+                text = f.read()
+        except OSError as exc:
+            raise ValueError(f"track {name}: cannot read it ({exc.strerror or exc})") from None
+    elif callable(getattr(source, "read", None)):
+        name = str(getattr(source, "name", "<stream>"))
         text = source.read()
+    else:
+        raise TypeError(f"source must be a file name, a path or a text stream, got {type(source).__name__}")
     where = f"track {name}"
-    reader = csv.reader(io.StringIO(text))
-    numbered = [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    text = _decode(text, where)
+    reader = csv.reader(io.StringIO(text, newline=""))
+    try:
+        numbered = [(reader.line_num, r) for r in reader if any(c.strip() for c in r)]
+    except csv.Error as exc:
+        raise ValueError(f"{where}: not a CSV file ({exc})") from None
     rows = [r for _, r in numbered]
     lines = [n for n, _ in numbered[1:]]  # physical line number of each data row (blank lines skipped)
     if not rows:
