@@ -351,14 +351,3 @@ def _finalize_impl(st, hist_c, sums_c, hop):
 
 def finalize(st, hist_c, sums_c, hop):
     _finalize_impl(st, hist_c, sums_c, hop)
-
-
-@numba.njit(cache=True, nogil=True)
-def in_layer_rows(pos, c, out):
-    """``y >= -c sqrt(1 - x^2 - z^2)``: the flowing layer (the same lens for U and
-    W and any horizontal axis; ``c = eps`` or ``eps / sqrt(1 + eps^2)``)."""
-    for i in range(pos.shape[0]):
-        s2 = 1.0 - pos[i, 0] * pos[i, 0] - pos[i, 2] * pos[i, 2]
-        if s2 < 0.0:
-            s2 = 0.0
-        out[i] = pos[i, 1] >= -c * math.sqrt(s2)

@@ -50,7 +50,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from flowing_layer import INTERFACES, check_eps
+from flowing_layer import INTERFACES, check_eps, check_interface, flow_model
 
 from . import _kernels as K
 from ._rng import tracer_keys
@@ -217,6 +217,14 @@ class StochasticModel:
     parallel : bool
         Use the threaded (prange) eps = 0 kernel; identical results.
 
+    Attributes
+    ----------
+    packed : pwi_geom.PackedActions
+        The protocol's float geometry (``Protocol.packed``), for the eps = 0 kernels.
+    flow_model : flowing_layer.FlowModel or None
+        The precompiled flowing-layer model (eps > 0): flow, layer test and
+        map, with the interface's thickness rule.
+
     Examples
     --------
     >>> import numpy as np
@@ -244,19 +252,13 @@ class StochasticModel:
             raise ValueError(f"radial must be 'fixed' or 'free', got {radial!r}")
         self.radial = radial
         self.mode = 0 if radial == "fixed" else 1
-        if interface not in INTERFACES:
-            raise ValueError(f"interface must be one of {INTERFACES}, got {interface!r}")
-        self.interface = interface
+        self.interface = INTERFACES[check_interface(interface)]
         if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 2:
             raise ValueError(f"substeps must be an integer >= 2, got {substeps!r}")
         self.substeps = int(substeps)
         self.parallel = bool(parallel)
-        acts = protocol.actions
-        self._geo = np.ascontiguousarray(np.array(
-            [[a.axis, a.downstream, a.sigma * a.E, a.cut_normal] for a in acts], dtype=float))
-        self._mats = np.ascontiguousarray(np.array([[a.rotation, a.flipped] for a in acts], dtype=float))
-        self._thetas = np.array([0.0 if a.identity else a.theta for a in acts])
-        self._sigmas = np.array([float(a.sigma) for a in acts])
+        self.packed = protocol.packed
+        self.flow_model = flow_model(protocol, self.eps, self.interface) if self.eps > 0 else None
 
     def describe(self) -> dict:
         return {"eps": self.eps, "diameter": self.diameter, "radial": self.radial,
@@ -269,14 +271,17 @@ class StochasticModel:
         if n_iter == 0:
             return
         if self.eps == 0:
+            pk = self.packed
             K.make_advance_pwi(self.parallel)(state.positions, state.keys, state.counters,
-                                              state.passes, self._geo, self._mats, self._thetas,
-                                              self._sigmas, self.diameter, self.mode, int(n_iter))
+                                              state.passes, pk.geo, pk.mats, pk.theta,
+                                              pk.sigma, self.diameter, self.mode, int(n_iter))
         else:
+            state.positions = np.ascontiguousarray(state.positions, dtype=float)
+            theta = self.flow_model.theta
             for _ in range(int(n_iter)):
-                for a, name in enumerate("UW"):
-                    if self._thetas[a] > 0:
-                        self._fl_action(state, name, self._thetas[a])
+                for a in (0, 1):
+                    if theta[a] > 0:
+                        self._fl_action(state, a, float(theta[a]))
         state.iteration += int(n_iter)
 
     def advance_observed(self, state: TracerState, regions, recorder, n_iter: int, labels=None) -> None:
@@ -296,8 +301,9 @@ class StochasticModel:
         lab = labels[:, t0:] if rec else np.zeros((1, 1), np.int16)
         if rec and not lab.flags.c_contiguous:
             lab = np.ascontiguousarray(lab)
-        K.fused_pwi_discs(state.positions, state.keys, state.counters, state.passes, self._geo, self._mats,
-                          self._thetas, self._sigmas, self.diameter, self.mode, n_iter,
+        pk = self.packed
+        K.fused_pwi_discs(state.positions, state.keys, state.counters, state.passes, pk.geo, pk.mats,
+                          pk.theta, pk.sigma, self.diameter, self.mode, n_iter,
                           regions.disc_centers, regions.disc_cos, recorder.set_of, recorder.successor,
                           recorder.state, recorder.time_in, recorder.visits, recorder.hist, recorder.sums,
                           recorder.hops, recorder.transitions, lab, rec)
@@ -306,31 +312,21 @@ class StochasticModel:
         recorder.t += n_iter
         state.iteration += n_iter
 
-    def in_layer(self, points, action: str = "U") -> np.ndarray:
-        """Whether points are in the flowing layer (``flowing_layer.in_layer``;
-        for the known interfaces by a compiled test of the same lens, checked
-        against it in the tests)."""
-        pts = np.ascontiguousarray(points, dtype=float).reshape(-1, 3)
-        c = {"paper": self.eps, "conservative": self.eps,
-             "balanced": self.eps / math.sqrt(1 + self.eps * self.eps)}.get(self.interface)
-        if c is None:
-            import flowing_layer as fl
+    def in_layer(self, points, action="U") -> np.ndarray:
+        """Whether points (n, 3) are in the flowing layer of ``action`` ("U", "W",
+        0 or 1): ``flowing_layer.FlowModel.in_layer`` of the model (eps > 0)."""
+        if self.flow_model is None:
+            raise ValueError("in_layer needs eps > 0 (at eps = 0 the layer is the free surface)")
+        return self.flow_model.in_layer(np.ascontiguousarray(points, dtype=float).reshape(-1, 3), action)
 
-            return np.asarray(fl.in_layer(pts, self.protocol, action, self.eps,
-                                          interface=self.interface), dtype=bool)
-        out = np.empty(pts.shape[0], dtype=np.bool_)
-        K.in_layer_rows(pts, c, out)
-        return out
-
-    def _fl_action(self, state, name, theta):
-        import flowing_layer as fl
-
+    def _fl_action(self, state, a, theta):
+        fm = self.flow_model
         dt = self.eps * math.pi / self.substeps
         nsub = max(1, int(math.ceil(theta / dt - 1e-12)))
         h = theta / nsub
         kick = K.make_kick_rows(False)
         if state.in_layer is None:
-            state.in_layer = self.in_layer(state.positions, name)
+            state.in_layer = fm.in_layer(state.positions, a, validate=False)
         was = state.in_layer
         # A kick at the exit can put a particle back inside the lens, from which
         # it leaves again a sub-step later: that is the same pass, not a new one.
@@ -339,16 +335,13 @@ class StochasticModel:
         # whatever the number of sub-steps.
         armed = np.ones(len(was), dtype=bool)
         for _ in range(nsub):
-            state.positions = np.ascontiguousarray(
-                fl.flow(state.positions, self.protocol, name, self.eps, h, interface=self.interface,
-                        parallel=self.parallel),
-                dtype=float)
-            now = self.in_layer(state.positions, name)
+            state.positions = fm.flow(state.positions, a, h, parallel=self.parallel, validate=False)
+            now = fm.in_layer(state.positions, a, validate=False)
             exited = was & ~now & armed
             if np.any(exited):
                 kick(state.positions, exited, state.keys, state.counters, state.passes,
                      self.diameter, self.mode)
-                now[exited] = self.in_layer(state.positions[exited], name)
+                now[exited] = fm.in_layer(state.positions[exited], a, validate=False)
             armed = ~now | (armed & ~exited)
             was = now
         state.in_layer = was
@@ -360,9 +353,5 @@ class StochasticModel:
         pts = np.asarray(unit_vectors, dtype=float).reshape(-1, 3)
         if self.eps == 0:
             return pwi_geom.forward(pts, self.protocol, 1)
-        import flowing_layer as fl
-
-        r = 0.9
-        out = np.asarray(fl.fl_map(pts * r, self.protocol, self.eps, n=1,
-                                   interface=self.interface), dtype=float)
+        out = np.asarray(self.flow_model.map(pts * 0.9, 1), dtype=float)
         return out / np.linalg.norm(out, axis=1, keepdims=True)
