@@ -685,7 +685,18 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     (['A', 'B'], (5, 2))
     >>> bool((ve["time_in"].sum(axis=1) + ve["outside"] == 50).all())
     True
+
+    Other keywords go to :func:`run_study` (``executor``, ``workers``,
+    ``progress``, ``confirm``, ...), which refuses, before allocating, a run
+    whose recorded labels (``2 n_repeats (n_iter + 1)`` bytes) and state do
+    not fit in the available memory.
     """
+    _check_protocol(protocol)
+    n_repeats = _posint(n_repeats, "n_repeats")
+    n_iter = _posint(n_iter, "n_iter")
+    from .executor import check_workers
+
+    check_workers(kw.get("workers"))
     if regions is None:
         regions = default_regions(protocol, eps, max_period=kw.pop("max_period", 4),
                                   min_area=kw.pop("min_area", 0.01))

@@ -47,6 +47,17 @@ def test_workers_above_the_usable_cpus_are_refused_before_any_process_starts():
         virtual_experiment(P, 0.0, n_repeats=4, n_iter=5, workers=100000, progress=False)
 
 
+def test_cli_refuses_workers_100000_in_one_line(capsys):
+    from tumbler.cli import main
+
+    t = time.perf_counter()
+    rc = main(["residence", "57", "57", "--eps", "0", "--tracers", "200", "--iterations", "20",
+               "--workers", "100000", "--no-progress"])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1 and "workers" in err and "100000" in err, err
+    assert time.perf_counter() - t < 30
+
+
 def test_never_more_processes_than_chunks():
     ex = as_executor(None, workers=2, max_tasks=1)
     try:
