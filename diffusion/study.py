@@ -262,11 +262,13 @@ def _chunks(n, chunk_size):
 
 # -- resources ---------------------------------------------------------------------
 SECONDS_PER_TRACER_ITERATION = {"pwi_discs": 7e-7, "pwi": 3e-6, "flowing_layer": 7e-6}
-"""Measured cost of one tracer-iteration on one core of the development machine
-(2 cores; ``bench/bench_diffusion.py``): eps = 0 with disc islands (one fused
-compiled pass), eps = 0 with other regions (iteration by iteration) and
-eps > 0.  Used to refuse runs estimated at over :data:`MAX_SECONDS` unless
-``confirm=True``."""
+"""Cost of one tracer-iteration on one core, measured on the development
+machine (2 cores shared, load about 10): eps = 0 with disc islands (one fused
+compiled pass; ``bench/bench_diffusion.py``: 1.1e6 per second), eps = 0 with
+other regions (iteration by iteration: 2.9e5 per second) and eps = 0.15 with
+island tubes (1.0e5 per second), rounded towards faster so that only runs
+that are surely absurd are refused.  Used to refuse runs estimated at over
+:data:`MAX_SECONDS` unless ``confirm=True``."""
 
 MAX_SECONDS = 86400.0
 """Runs estimated longer than this (one day) need ``confirm=True``."""

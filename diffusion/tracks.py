@@ -105,6 +105,8 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
 
     Raises
     ------
+    OSError
+        The file cannot be opened (e.g. ``FileNotFoundError``).
     TypeError
         ``source`` is neither a path nor a stream.
     ValueError
@@ -126,11 +128,8 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         name = os.fspath(source)
         if not name:
             raise ValueError("source must name a track file, got an empty path")
-        try:
-            with open(name, "rb") as f:
-                text = f.read()
-        except OSError as exc:
-            raise ValueError(f"track {name}: cannot read it ({exc.strerror or exc})") from None
+        with open(name, "rb") as f:  # a missing file raises FileNotFoundError (with its name)
+            text = f.read()
     elif callable(getattr(source, "read", None)):
         name = str(getattr(source, "name", "<stream>"))
         text = source.read()
