@@ -59,16 +59,22 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def check_workers(workers, name: str = "workers") -> int | None:
-    """Validate a local worker count: ``None`` (the default) or an integer in
-    ``[1, default_workers()]``.  More processes than usable CPUs only slow a
-    CPU-bound run down (and cost about 120 MB each), so they are refused."""
+def check_workers(workers, name: str = "workers", *, local: bool = True) -> int | None:
+    """Validate a worker count: ``None`` (the default) or an integer >= 1, at
+    most ``default_workers()`` for a local pool (``local``; more processes
+    than usable CPUs only slow a CPU-bound run down and cost about 120 MB
+    each, so they are refused).  For an executor given by the caller (e.g. a
+    dask cluster) ``workers`` only shapes the chunking and is not capped."""
     if workers is None:
         return None
+    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
+        raise TypeError(f"{name} must be an integer, got {type(workers).__name__}")
     limit = default_workers()
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)) or not 1 <= workers <= limit:
+    if local and not 1 <= workers <= limit:
         raise ValueError(f"{name} must be an integer in [1, {limit}] (the usable CPUs of this machine), "
                          f"got {workers!r}")
+    if workers < 1:
+        raise ValueError(f"{name} must be an integer >= 1, got {workers!r}")
     return int(workers)
 
 
@@ -218,7 +224,7 @@ def as_executor(executor=None, workers: int | None = None, *, max_tasks: int | N
     3
     >>> ex.shutdown()
     """
-    workers = check_workers(workers)
+    workers = check_workers(workers, local=executor is None)
     if executor is None:
         return process_pool(workers, max_tasks=max_tasks)
     if isinstance(executor, cf.Executor):
@@ -280,7 +286,7 @@ class Runner:
     def __init__(self, executor=None, workers: int | None = None, *, max_tasks: int | None = None,
                  progress: bool = False, total: int = 0, initial: int = 0, unit: str = "it",
                  desc: str | None = None):
-        workers = check_workers(workers)
+        workers = check_workers(workers, local=executor is None)
         slots = workers or executor_slots(executor)
         if max_tasks is not None:
             slots = max(1, min(slots, int(max_tasks)))

@@ -370,7 +370,7 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
     n_tracers = _posint(n_tracers, "n_tracers")
     n_iter = _posint(n_iter, "n_iter", 1)
     seed = check_seed(seed)
-    workers = check_workers(workers)
+    workers = check_workers(workers, local=executor is None)
     if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
         raise TypeError(f"checkpoint must be a directory path, got {type(checkpoint).__name__}")
     model = StochasticModel(protocol, eps, diameter, radial=radial, substeps=substeps, interface=interface)
@@ -624,7 +624,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     """
     from .executor import SequentialExecutor, as_executor, check_workers, executor_slots
 
-    workers = check_workers(workers)
+    workers = check_workers(workers, local=executor is None)
     nw = workers or executor_slots(executor)
     own = executor is None and nw > 1
     ex = as_executor(executor, workers) if (executor is not None or nw > 1) else SequentialExecutor()
@@ -698,7 +698,7 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     n_iter = _posint(n_iter, "n_iter")
     from .executor import check_workers
 
-    check_workers(kw.get("workers"))
+    check_workers(kw.get("workers"), local=kw.get("executor") is None)
     if regions is None:
         regions = default_regions(protocol, eps, max_period=kw.pop("max_period", 4),
                                   min_area=kw.pop("min_area", 0.01))

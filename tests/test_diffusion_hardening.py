@@ -45,6 +45,9 @@ def test_workers_above_the_usable_cpus_are_refused_before_any_process_starts():
         assert time.perf_counter() - t < 30
     with pytest.raises(ValueError, match="workers"):
         virtual_experiment(P, 0.0, n_repeats=4, n_iter=5, workers=100000, progress=False)
+    # with an executor of the caller's (a cluster), workers only shapes the chunking: not capped
+    r = run_study(P, 0.0, n_tracers=20, n_iter=3, workers=64, executor=SequentialExecutor(), progress=False)
+    assert r.positions.shape == (20, 3)
 
 
 def test_cli_refuses_workers_100000_in_one_line(capsys):
