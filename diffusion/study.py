@@ -493,7 +493,8 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
         ``workers=1`` runs in this process.
     workers : int, optional
         Local worker processes for ``executor=None``, in ``[1, usable CPUs]``
-        (default: the usable CPUs); never more processes than chunks.
+        (default: the usable CPUs); never more processes than chunks.  With
+        an executor of the caller's it only sets the default chunking (>= 1).
     chunk_size : int, optional
         Tracers per chunk (default: about 4 chunks per worker, at most 8192).
     iter_block : int, optional
