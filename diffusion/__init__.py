@@ -25,13 +25,16 @@ from importlib import import_module as _import_module
 
 _EXPORTS = {
     "checkpoint": ["Checkpoint"],
+    "resources": ["usable_cpus", "available_memory", "check_memory", "check_time", "format_bytes",
+                  "format_seconds", "MAX_SECONDS"],
     "executor": ["Runner", "SequentialExecutor", "as_executor", "check_workers", "default_workers"],
     "langevin": ["DEFAULT_DIAMETER", "StochasticModel", "TracerState", "diffusivity_from_rms",
                  "rms_from_diffusivity"],
     "membership": ["DiscRegion", "RegionSet", "region_size"],
     "sojourns": ["SojournRecorder", "SojournStats", "mean_residence", "sojourns_from_labels"],
     "study": ["StudyResult", "default_regions",
-              "fit_power_law", "run_study", "scaling_study", "seed_positions", "virtual_experiment"],
+              "fit_power_law", "run_study", "estimate_resources", "check_resources",
+              "SECONDS_PER_TRACER_ITERATION", "scaling_study", "seed_positions", "virtual_experiment"],
     "tracks": ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"],
 }
 _WHERE = {name: mod for mod, names in _EXPORTS.items() for name in names}

@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from .resources import usable_cpus
+
 __all__ = ["as_executor", "SequentialExecutor", "Runner", "check_workers", "default_workers",
            "die_with_parent", "executor_slots", "process_pool"]
 
@@ -52,11 +54,8 @@ class SequentialExecutor(cf.Executor):
 
 
 def default_workers() -> int:
-    """Number of CPUs this process may use (its CPU affinity set)."""
-    try:
-        return max(1, len(os.sched_getaffinity(0)))
-    except AttributeError:  # pragma: no cover - not Linux
-        return max(1, os.cpu_count() or 1)
+    """Number of CPUs this process may use (:func:`diffusion.resources.usable_cpus`)."""
+    return usable_cpus()
 
 
 def check_workers(workers, name: str = "workers", *, local: bool = True) -> int | None:

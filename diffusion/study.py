@@ -29,13 +29,16 @@ import numpy as np
 
 from flowing_layer import check_eps
 
+from .resources import check_memory, check_time
+
 from .langevin import (DEFAULT_DIAMETER, StochasticModel, TracerState, check_diameter,
                        check_positions, check_seed)
 from .membership import RegionSet, region_disc
 from .sojourns import SojournRecorder, SojournStats
 
 __all__ = ["run_study", "StudyResult", "default_regions", "seed_positions", "scaling_study",
-           "fit_power_law", "virtual_experiment"]
+           "fit_power_law", "virtual_experiment", "estimate_resources", "check_resources",
+           "SECONDS_PER_TRACER_ITERATION"]
 
 def _posint(x, name, lo=1):
     if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < lo:
@@ -270,23 +273,7 @@ island tubes (1.0e5 per second), rounded towards faster so that only runs
 that are surely absurd are refused.  Used to refuse runs estimated at over
 :data:`MAX_SECONDS` unless ``confirm=True``."""
 
-MAX_SECONDS = 86400.0
-"""Runs estimated longer than this (one day) need ``confirm=True``."""
-
 _WORKER_BYTES = 150e6  # one local worker process (interpreter, numpy, numba, kernels)
-
-
-def available_memory() -> float | None:
-    """Bytes of memory available to new allocations (``MemAvailable`` of
-    /proc/meminfo), or ``None`` where unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return float(line.split()[1]) * 1024.0
-    except OSError:  # pragma: no cover - not Linux
-        pass
-    return None
 
 
 def estimate_resources(n_tracers: int, n_iter: int, n_sets: int, *, record: bool, n_chunks: int,
@@ -310,18 +297,12 @@ def estimate_resources(n_tracers: int, n_iter: int, n_sets: int, *, record: bool
     return {"memory_bytes": mem, "seconds": secs}
 
 
-def check_resources(est: dict, *, confirm: bool, what: str = "run_study") -> None:
+def check_resources(est: dict, *, confirm: bool, what: str = "run_study", how: str = "pass confirm=True") -> None:
     """Refuse (``ValueError``) a run whose estimated peak memory exceeds the
     available memory, or whose estimated time exceeds :data:`MAX_SECONDS`
     unless ``confirm``."""
-    avail = available_memory()
-    if avail is not None and est["memory_bytes"] > avail:
-        raise ValueError(f"{what}: needs about {est['memory_bytes'] / 1e9:.3g} GB of memory, only "
-                         f"{avail / 1e9:.3g} GB are available; use fewer tracers or iterations"
-                         " (or record=False)")
-    if est["seconds"] > MAX_SECONDS and not confirm:
-        raise ValueError(f"{what}: estimated run time {est['seconds'] / 86400:.3g} days on this machine "
-                         f"(over {MAX_SECONDS / 86400:g} day); pass confirm=True to run it anyway")
+    check_memory(est["memory_bytes"], what, "use fewer tracers or iterations (or record=False)")
+    check_time(est["seconds"], what, confirm=confirm, how=how)
 
 
 # -- run_study ---------------------------------------------------------------------

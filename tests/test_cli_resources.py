@@ -8,6 +8,7 @@ import diffusion
 import flowing_layer
 import pwi_geom
 from tumbler.cli import main
+from diffusion import resources as diffusion_resources
 from tumbler.cli import resources
 
 
@@ -112,7 +113,7 @@ def test_available_memory_is_read():
 ])
 def test_runs_that_do_not_fit_are_refused_with_the_numbers(argv, stand_in, monkeypatch, capsys, tmp_path):
     monkeypatch.chdir(tmp_path)
-    monkeypatch.setattr(resources, "available_memory", lambda: 2 * 10 ** 9)
+    monkeypatch.setattr(diffusion_resources, "available_memory", lambda: 2 * 10 ** 9)
     _stand_in(monkeypatch, *stand_in)
     if argv[0] == "pwi":
         argv = argv + ["--plot", "p.png"]
@@ -121,7 +122,7 @@ def test_runs_that_do_not_fit_are_refused_with_the_numbers(argv, stand_in, monke
     est = float(err.split("needs about ")[1].split()[0])
     assert est > 2  # GB or more
     # the same run on a machine with the memory gets past the check
-    monkeypatch.setattr(resources, "available_memory", lambda: 10 ** 15)
+    monkeypatch.setattr(diffusion_resources, "available_memory", lambda: 10 ** 15)
     with pytest.raises(_Reached):
         main(argv + ["--yes"])
 

@@ -149,14 +149,14 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
 
 # -- memory and time -------------------------------------------------------------------------------
 def test_a_study_that_cannot_fit_in_memory_is_refused_before_allocating():
-    with pytest.raises(ValueError, match=r"GB of memory, only .* GB are available"):
+    with pytest.raises(ValueError, match=r"not enough memory: run_study needs about \S+ [kMGT]B, \S+ [kMGT]B available"):
         run_study(P, 0.0, n_tracers=2000, n_iter=10**9, record=True, executor=_NoWork(), progress=False)
-    with pytest.raises(ValueError, match=r"GB of memory, only .* GB are available"):
+    with pytest.raises(ValueError, match=r"not enough memory: run_study needs about \S+ [kMGT]B, \S+ [kMGT]B available"):
         virtual_experiment(P, 0.0, n_repeats=10**4, n_iter=10**9, executor=_NoWork(), progress=False)
 
 
 def test_an_absurdly_long_study_needs_confirm():
-    with pytest.raises(ValueError, match=r"estimated run time .* days.*confirm=True"):
+    with pytest.raises(ValueError, match=r"would take at least .* days .*confirm=True"):
         run_study(P, 0.0, n_tracers=10, n_iter=10**12, executor=_NoWork(), progress=False)
     # with confirm the run starts (and reaches the executor)
     with pytest.raises(AssertionError, match="before any work"):

@@ -57,9 +57,6 @@ def test_documentation_pages_are_self_contained():
     assert not found, "shipped docs mention files users do not have:\n" + "\n".join(found)
 
 
-@pytest.mark.xfail(strict=False, reason="the packages' docstrings and the package authors' pages "
-                   "(docs/flowing_layer.md, docs/diffusion.md, docs/models/flowing_layer.rst) are "
-                   "cleaned on other branches; remove this marker once they are merged")
 def test_shipped_files_are_self_contained():
     found = _mentions(SHIPPED)
     assert not found, "shipped files mention files users do not have:\n" + "\n".join(found)

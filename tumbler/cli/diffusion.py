@@ -84,14 +84,14 @@ def _model_numbers(args):
 
 def _check_run(what, eps, n_tracers, n_iter, workers, yes):
     """Memory and time of ``n_tracers x n_iter`` tracer-iterations on ``workers`` processes."""
-    from .resources import (BASE_BYTES, RESIDENCE_FL_TRACER_ITERATIONS_PER_S, RESIDENCE_TRACER_BYTES,
-                            RESIDENCE_TRACER_ITERATIONS_PER_S, WORKER_BYTES, check_memory, check_time, usable_cpus)
+    from diffusion import check_resources, estimate_resources, usable_cpus
 
+    # the library's estimate, made here before the islands are searched; the
+    # fastest kind of each model, so that only surely absurd runs are refused
     nw = workers or usable_cpus()
-    check_memory(BASE_BYTES + RESIDENCE_TRACER_BYTES * n_tracers + (WORKER_BYTES * nw if nw > 1 else 0), what,
-                 "reduce --tracers or --workers")
-    rate = RESIDENCE_TRACER_ITERATIONS_PER_S if eps == 0 else RESIDENCE_FL_TRACER_ITERATIONS_PER_S
-    check_time(n_tracers * n_iter / (rate * nw), what, yes)
+    est = estimate_resources(n_tracers, n_iter, 1, record=False, n_chunks=nw, workers=nw,
+                             processes=nw if nw > 1 else 0, kind="pwi_discs" if eps == 0 else "flowing_layer")
+    check_resources(est, confirm=yes, what=what, how="pass --yes")
 
 
 def run_residence(args) -> int:
@@ -123,7 +123,7 @@ def run_residence(args) -> int:
                         seed=seed, where=args.where, shell=shell, radial=args.radial,
                         executor=client, workers=workers, checkpoint=args.checkpoint,
                         progress=progress_from_args(args), max_period=P, min_area=A,
-                        interface=args.interface)
+                        interface=args.interface, confirm=args.yes)
     except cf.BrokenExecutor as exc:
         hint = f"; rerun the same command to resume from {args.checkpoint}" if args.checkpoint else \
             "; use --checkpoint DIR to make runs resumable"
@@ -153,7 +153,7 @@ def run_residence(args) -> int:
         print("no islands")
     print(f"{'set':>4} {'period':>6} {'size':>7} {'mean_res':>9} {'ci95':>21} {'n':>6} {'cens':>6} "
           f"{'escape/it':>9} {'(size/d)^2':>10}")
-    size_key = "size_R" if out["islands"] and "size_R" in out["islands"][0] else "size"
+    size_key = "size_R"
     for isl in out["islands"]:
         ci = isl["ci95"]
         fmt = lambda x: "inf" if x is None else f"{x:.4g}"
@@ -195,15 +195,15 @@ def run_track(args) -> int:
     out = {"file": args.file, "protocol": prot.to_dict(), "eps": eps, "view": tr.view,
            "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
-           "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size": d["size"] * shell}
-                       for s, d in zip(summ, rs.describe())],
+           "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size_R": d["size_R"]}
+                       for s, d in zip(summ, rs.describe(shell=shell))],
            "labels": [int(x) for x in labels]}
     if n_compare:
         d = DEFAULT_DIAMETER if d is None else d
         ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, n_iter=tr.n_iter,
                                 start=tr.positions[0], shell=float(np.linalg.norm(tr.positions[0])),
                                 seed=seed, diameter=d, workers=workers, progress=progress_from_args(args),
-                                interface=args.interface)
+                                interface=args.interface, confirm=args.yes)
         out["comparison"] = comparison_table(stats, ve)
     if args.plot:
         import matplotlib

@@ -18,8 +18,9 @@ from __future__ import annotations
 __all__ = ["available_memory", "usable_cpus", "format_bytes", "format_seconds", "check_memory", "check_time",
            "ABSURD_SECONDS", "BASE_BYTES"]
 
-#: A run estimated to take longer than this (one day) needs ``--yes``.
-ABSURD_SECONDS = 86400.0
+from diffusion.resources import MAX_SECONDS as ABSURD_SECONDS
+from diffusion.resources import available_memory, check_memory, format_bytes, format_seconds, usable_cpus
+from diffusion.resources import check_time as _check_time
 
 #: Interpreter, numpy, numba kernels and matplotlib: the peak of a tiny run.
 BASE_BYTES = 300e6
@@ -35,74 +36,13 @@ SECTION_PLOT_BYTES = 500.0
 # tumbler islands: the scan grid and its Newton starts, per grid point (a few
 # float64 (n, 3) arrays; 6000 and 60000 points both peaked near the base).
 ISLANDS_GRID_BYTES = 500.0
-# tumbler residence / track --compare: positions, labels and sojourn
-# bookkeeping per tracer (2000 and 8000 tracers both peaked near the base),
-# plus one interpreter per worker process.
-RESIDENCE_TRACER_BYTES = 400.0
-WORKER_BYTES = 150e6
+# tumbler residence / track --compare: diffusion.estimate_resources (the library's estimate).
 
 # Speeds per worker rounded up from measurements on a 2-core machine:
-# residence 1.75e6 tracer-iterations/s at eps = 0 and 5.2e4 at eps = 0.15 (one
-# process), section 7.7e6 tracer-iterations/s (both colours).
-RESIDENCE_TRACER_ITERATIONS_PER_S = 4e6   # eps = 0 (the piecewise isometry)
-RESIDENCE_FL_TRACER_ITERATIONS_PER_S = 2e5  # eps > 0 (the flowing-layer map)
+# section 7.7e6 tracer-iterations/s (both colours).
 SECTION_TRACER_ITERATIONS_PER_S = 2e7
 PWI_POINTS_PER_S = 2e7
 ISLANDS_GRID_PERIOD2_PER_S = 1e5          # grid x max_period^2 per s (--max-period 20: 142 s, ~1.7e4)
-
-
-def available_memory() -> int | None:
-    """``MemAvailable`` of ``/proc/meminfo`` in bytes (None where unknown)."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        return None
-    return None
-
-
-def usable_cpus() -> int:
-    """CPUs this process may run on (``diffusion.default_workers``: the affinity mask)."""
-    from diffusion import default_workers
-
-    return default_workers()
-
-
-def format_bytes(n: float) -> str:
-    for unit, f in (("TB", 1e12), ("GB", 1e9), ("MB", 1e6)):
-        if n >= f:
-            return f"{n / f:.3g} {unit}"
-    return f"{n / 1e3:.3g} kB"
-
-
-def format_seconds(s: float) -> str:
-    if s >= 2 * 365.25 * 86400:
-        return f"{s / (365.25 * 86400):.3g} years"
-    if s >= 2 * 86400:
-        return f"{s / 86400:.3g} days"
-    if s >= 2 * 3600:
-        return f"{s / 3600:.3g} hours"
-    return f"{s / 60:.3g} minutes"
-
-
-def check_memory(estimate: float, what: str, hint: str, *, available: int | None = None) -> None:
-    """Refuse (ValueError, one line) if ``estimate`` bytes exceed the available memory.
-
-    ``what`` names the run (``"--tracers 1000 --iterations 500"``) and
-    ``hint`` what to reduce.  ``available`` defaults to :func:`available_memory`.
-
-    >>> check_memory(1e15, "--seeds 10^9", "reduce --seeds", available=8 * 10 ** 9)
-    Traceback (most recent call last):
-    ...
-    ValueError: not enough memory: --seeds 10^9 needs about 1e+03 TB, 8 GB available (MemAvailable); reduce --seeds
-    >>> check_memory(1e6, "a small run", "", available=8 * 10 ** 9)
-    """
-    avail = available_memory() if available is None else available
-    if avail is not None and estimate > avail:
-        raise ValueError(f"not enough memory: {what} needs about {format_bytes(estimate)}, "
-                         f"{format_bytes(avail)} available (MemAvailable); {hint}")
 
 
 def check_time(seconds: float, what: str, yes: bool) -> None:
@@ -114,6 +54,4 @@ def check_time(seconds: float, what: str, yes: bool) -> None:
     ValueError: --iterations 10^12 would take at least 31.7 years on this machine (estimated); pass --yes to run it anyway
     >>> check_time(1e9, "--iterations 10^12", True)
     """
-    if seconds > ABSURD_SECONDS and not yes:
-        raise ValueError(f"{what} would take at least {format_seconds(seconds)} on this machine (estimated); "
-                         "pass --yes to run it anyway")
+    _check_time(seconds, what, confirm=yes, how="pass --yes")

@@ -160,7 +160,7 @@ def residence_panel(name, caption):
                                   progress=False)
                 summ = res.summary()
                 numbers["studies"][key] = [
-                    {kk: d.get(kk) for kk in ("name", "period", "size", "mean_residence", "ci95",
+                    {kk: d.get(kk) for kk in ("name", "period", "size_R", "mean_residence", "ci95",
                                               "n_sojourns", "n_censored", "mean_per_visit",
                                               "diffusive_estimate", "hops")} for d in summ]
                 for j, d in enumerate(summ):

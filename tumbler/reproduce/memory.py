@@ -16,7 +16,8 @@ True
 
 from __future__ import annotations
 
-import os
+
+from diffusion.resources import available_memory
 
 __all__ = ["estimate_memory", "available_memory", "check_memory", "BASE"]
 
@@ -25,22 +26,6 @@ BASE = 600 * 2 ** 20
 
 _ARC_BYTES = 4096       # one exact arc of the exceptional set (measured: about 3.5 kB)
 _ARCS_PER_K2 = 3.5      # exact arcs of both colours after k iterations: about 3.5 k^2 (measured)
-
-
-def available_memory() -> int | None:
-    """Memory available to a new computation, in bytes (``MemAvailable`` of
-    ``/proc/meminfo``, else free pages from ``os.sysconf``; None if unknown)."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES")) * int(os.sysconf("SC_PAGE_SIZE"))
-    except (OSError, ValueError, AttributeError):
-        return None
 
 
 def _sections(settings, panels):
