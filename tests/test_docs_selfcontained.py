@@ -6,7 +6,6 @@ source).  The paper is cited by its reference, Zaman et al., Nat. Commun. 9,
 import re
 from pathlib import Path
 
-import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 #: What ships: the four packages, the documentation, the README and the build file.
