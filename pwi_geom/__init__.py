@@ -16,6 +16,7 @@ from .plotting import figure_cells, figure_exceptional, plot_cells, plot_excepti
 from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
+from .backward_coverage import backward_coverage, backward_hits, lambert_pixels
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
@@ -42,4 +43,6 @@ __all__ = [
     "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
     # compiled kernels
     "njit_variant",
+    # sampled coverage of the backward pixel method
+    "backward_coverage", "backward_hits", "lambert_pixels",
 ]

@@ -15,7 +15,8 @@ import sys
 
 __all__ = ["main", "build_parser"]
 
-_PACKAGES = ("tumbler.cli.pwi", "tumbler.cli.flowing_layer", "tumbler.cli.diffusion", "tumbler.cli.reproduce")
+_PACKAGES = ("tumbler.cli.pwi", "tumbler.cli.flowing_layer", "tumbler.cli.diffusion", "tumbler.cli.reproduce",
+             "tumbler.cli.atlas")
 
 
 class UserError(Exception):

@@ -1,0 +1,167 @@
+"""The protocol atlas: values equal `tumbler cells`, symmetry against direct
+computation, certified periodicity, JSON, one-line errors."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pwi_geom import Protocol
+from tumbler.atlas import atlas, atlas_json, orbit_keys, protocol_summary
+from tumbler.cli import main
+
+
+def _cells_json(capsys, tz, tx, G, P, A, sense="paper"):
+    rc = main(["cells", str(tz), str(tx), "--axis-angle", str(G), "--sense", sense, "--max-period", str(P),
+               "--min-area", str(A), "--json", "--no-progress"])
+    assert rc == 0
+    return json.loads(capsys.readouterr().out)
+
+
+def test_atlas_json_equals_tumbler_cells_protocol_by_protocol(capsys):
+    P, A = 6, 1e-3
+    rc = main(["atlas", "--theta-z", "30:90:30", "--theta-x", "57:90:33", "--axis-angle", "90",
+               "--max-period", str(P), "--min-area", str(A), "--json", "--no-progress"])
+    assert rc == 0
+    out = capsys.readouterr().out
+    assert "NaN" not in out and "Infinity" not in out
+    d = json.loads(out)
+    assert d["grid"] == {"theta_z": [30.0, 60.0, 90.0], "theta_x": [57.0, 90.0], "axis_angle": [90.0]}
+    assert len(d["protocols"]) == 6
+    for p in d["protocols"]:
+        c = _cells_json(capsys, int(p["theta_z"]), int(p["theta_x"]), 90, P, A)
+        cells = c["cells"]
+        assert p["computed"] is True  # all in the fundamental domain [0, 90]^2
+        assert p["coverage_upper"] == c["coverage_upper"]
+        assert p["n_cells"] == len(cells)
+        assert p["n_orbits"] == len({x["orbit"] for x in cells})
+        lo, hi = p["cells_area_sr"]
+        assert lo <= math.fsum(x["area_sr_interval"][0] for x in cells) + 1e-15
+        assert hi >= math.fsum(x["area_sr_interval"][1] for x in cells) - 1e-15
+        assert hi - lo < 1e-12
+        if cells:
+            big = max(cells, key=lambda x: x["area_sr"])
+            assert p["largest"] == {k: big[k] for k in ("period", "area_sr", "radius_deg", "shape")}
+        else:
+            assert p["largest"] is None
+    # (90, 90) is the paper's periodic protocol
+    p9090 = [p for p in d["protocols"] if p["theta_z"] == 90 and p["theta_x"] == 90][0]
+    assert p9090["periodic"] is True and p9090["periodic_period"] == 2
+
+
+def test_orbit_keys_are_the_four_mirrors():
+    assert orbit_keys(30, 50, 60) == [(60, 30, 50), (120, 30, 130), (120, 150, 50), (60, 150, 130)]
+    assert orbit_keys(0, 90, 90)[3] == (90, 0, 90)  # 180 - 0 = 0 mod 180
+
+
+def _same(a, b):
+    for k in ("n_cells", "n_orbits", "periodic", "periodic_period"):
+        assert a[k] == b[k], k
+    assert math.isclose(a["coverage_upper"], b["coverage_upper"], rel_tol=1e-12, abs_tol=1e-14)
+    for x, y in zip(a["cells_area_sr"], b["cells_area_sr"]):
+        assert math.isclose(x, y, rel_tol=1e-12, abs_tol=1e-14)
+    if a["largest"] is None:
+        assert b["largest"] is None
+    else:
+        assert a["largest"]["period"] == b["largest"]["period"]
+        assert a["largest"]["shape"] == b["largest"]["shape"]
+        assert math.isclose(a["largest"]["area_sr"], b["largest"]["area_sr"], rel_tol=1e-12)
+
+
+@pytest.mark.parametrize("sense", ["paper", "right"])
+def test_symmetry_filled_points_equal_direct_computation(sense):
+    P, A = 5, 1e-3
+    tz, tx, G = [40, 140], [50, 130], [60, 120]
+    ds = atlas(tz, tx, G, sense=sense, max_period=P, min_area=A)
+    d = atlas_json(ds)
+    assert sum(p["computed"] for p in d["protocols"]) == 2  # one per conjugacy class
+    for p in d["protocols"]:
+        direct = protocol_summary(Protocol(p["theta_z"], p["theta_x"], p["axis_angle"], sense), P, A)
+        _same(p, direct)
+    # the test can fail: a protocol that is not a mirror image differs
+    a = protocol_summary(Protocol(40, 50, 60, sense), P, A)
+    b = protocol_summary(Protocol(40, 130, 60, sense), P, A)
+    assert (a["n_cells"], a["coverage_upper"]) != (b["n_cells"], b["coverage_upper"])
+
+
+def test_symmetry_at_g90_fills_three_quarters():
+    ds = atlas([45, 135], [30, 150], [90], max_period=3, min_area=1e-3)
+    assert int(ds.computed.sum()) == 1
+    ref = protocol_summary(Protocol(135, 150), 3, 1e-3)
+    got = atlas_json(ds)["protocols"][-1]
+    assert got["computed"] is False
+    _same(got, ref)
+
+
+def test_no_symmetry_computes_everything():
+    ds = atlas([45, 135], [30], [90], max_period=2, min_area=1e-3, symmetry=False)
+    assert bool(ds.computed.all())
+
+
+def test_dataset_units_and_completeness():
+    ds = atlas([57], [57], [90], max_period=3, min_area=1e-3)
+    assert set(ds.coverage_upper.dims) == {"theta_z", "theta_x", "axis_angle"}
+    assert ds.theta_z.attrs["units"] == "degree"
+    assert ds.largest_area_sr.attrs["units"] == "sr"
+    assert ds.attrs["completeness"] == "all cells of period <= 3 and area >= 0.001 sr"
+    assert ds.attrs["max_period"] == 3
+
+
+def test_certified_periodic_exact():
+    assert protocol_summary(Protocol(90, 90), 4, 1e-4)["periodic_period"] == 2
+    s = protocol_summary(Protocol(57, 57), 6, 1e-4)
+    assert s["periodic"] is False and s["periodic_period"] == 0
+    # one axis turned by 45 degrees: f^4 is a half turn of the bed, the identity map
+    s = protocol_summary(Protocol(0, 45), 4, 1e-4)
+    assert s["periodic"] is True and s["periodic_period"] == 4
+    lo, hi = s["cells_area_sr"]
+    assert lo <= 2 * math.pi <= hi
+    # ... and not before period 4
+    assert protocol_summary(Protocol(0, 45), 3, 1e-4)["periodic"] is False
+
+
+def test_phi_and_fl_in_atlas():
+    ds = atlas([90], [90], [90], max_period=2, min_area=1e-3, phi=True, phi_eps=0.02, phi_iterations=6,
+               phi_pixels=60)
+    from pwi_geom import backward_coverage
+
+    assert float(ds.phi.squeeze()) == backward_coverage(Protocol(90, 90), 0.02, 6, 60)
+    assert "phi" in atlas_json(ds)["protocols"][0]
+
+
+@pytest.mark.parametrize("rng, word", [
+    ("10:5:1", "below START"), ("0:10:0", "STEP must be > 0"), ("0:10:-1", "STEP must be > 0"),
+    ("a:b:c", "with numbers"), ("", "empty"), ("0:90", "START:STOP:STEP"), ("1:2:3:4", "START:STOP:STEP")])
+def test_bad_ranges_one_line(capsys, rng, word):
+    rc = main(["atlas", "--theta-z", rng, "--theta-x", "0", "--no-progress"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and word in err and "--theta-z" in err
+
+
+def test_bad_axis_angle_and_huge_grid(capsys):
+    assert main(["atlas", "--theta-z", "0", "--theta-x", "0", "--axis-angle", "0:180:30"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "(0, 180)" in err
+    assert main(["atlas", "--theta-z", "0:180:0.1", "--theta-x", "0:180:0.1", "--axis-angle", "90:91:1"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--yes" in err
+
+
+def test_range_includes_stop_exactly():
+    from tumbler.cli.atlas import parse_range
+
+    assert [float(v) for v in parse_range("0:1:0.1", "--theta-z")] == [k / 10 for k in range(11)]
+    assert [str(v) for v in parse_range("0:1:1/3", "--theta-z")] == ["0", "1/3", "2/3", "1"]
+
+
+def test_plot(tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    out = tmp_path / "a.png"
+    assert main(["atlas", "--theta-z", "45:90:45", "--theta-x", "57:90:33", "--max-period", "3",
+                 "--plot", str(out), "--no-progress"]) == 0
+    assert out.stat().st_size > 1000
+    assert not np.any([p.name.endswith(".tmp.png") for p in tmp_path.iterdir()])

@@ -1,0 +1,449 @@
+"""The atlas computation, its dataset and its zarr store (see :mod:`tumbler.atlas`)."""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import json
+import math
+import os
+import shutil
+from fractions import Fraction
+
+import numpy as np
+
+from .core import SHAPES, protocol_summary, representatives
+
+__all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES"]
+
+DIMS = ("theta_z", "theta_x", "axis_angle")
+
+#: name -> (dtype, missing value, extra dims, attributes)
+ATLAS_VARIABLES = {
+    "coverage_upper": ("f8", np.nan, (), {"units": "1", "long_name": "certified upper bound on the mixing share "
+                                          "(1 - area of the cells found / 2 pi)"}),
+    "cells_area_lo_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified lower bound"}),
+    "cells_area_hi_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified upper bound"}),
+    "n_cells": ("i4", -1, (), {"units": "1", "long_name": "number of cells (period <= max_period, "
+                               "area upper bound >= min_area)"}),
+    "n_orbits": ("i4", -1, (), {"units": "1", "long_name": "number of cell orbits"}),
+    "periodic": ("bool", False, (), {"long_name": "certified periodic: every atom of f^n maps onto itself "
+                                     "(a polygonal tiling, coverage exactly 0)"}),
+    "periodic_period": ("i4", -1, (), {"units": "iterations", "long_name": "least n <= max_period at which "
+                                       "the protocol is certified periodic (0: not found)"}),
+    "largest_period": ("i4", -1, (), {"units": "iterations", "long_name": "period of the largest cell "
+                                      "(0: no cell)"}),
+    "largest_area_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "area of the largest cell"}),
+    "largest_radius_deg": ("f8", np.nan, (), {"units": "degree", "long_name": "angular radius of the largest "
+                                              "cell (discs; NaN for polygons)"}),
+    "largest_shape": ("i1", -1, (), {"long_name": "shape of the largest cell", "flag_values": [0, 1, 2],
+                                     "flag_meanings": " ".join(SHAPES)}),
+    "computed": ("bool", False, (), {"long_name": "computed directly (false: filled from a conjugate "
+                                     "protocol by symmetry)"}),
+}
+PHI_VARIABLES = {
+    "phi": ("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage Phi of the backward pixel method"}),
+}
+FL_VARIABLES = {
+    "fl_island_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "total elliptic island area "
+                                                    "on the r = 0.9 section (flowing layer)"}),
+    "fl_n_orbits": ("i4", -1, ("eps",), {"units": "1", "long_name": "number of elliptic island orbits"}),
+    "fl_largest_period": ("i4", -1, ("eps",), {"units": "iterations", "long_name": "period of the largest "
+                                                "island (0: none)"}),
+    "fl_largest_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "area of the largest island"}),
+}
+
+MAX_POINTS = 10 ** 6
+
+
+# ---------------------------------------------------------------------------
+def grid_values(values, name: str) -> list[Fraction]:
+    """Angles of one grid axis as exact Fractions (degrees), validated."""
+    from pwi_geom import parse_degrees
+
+    if isinstance(values, (str, int, float, Fraction)):
+        values = [values]
+    out = [parse_degrees(v, name) for v in values]
+    if not out:
+        raise ValueError(f"{name} must hold at least one angle, got none")
+    if len(set(out)) != len(out):
+        raise ValueError(f"{name} must not repeat an angle")
+    if name == "axis_angle":
+        from pwi_geom import format_degrees
+
+        for G in out:
+            if not 0 < G < 180:
+                raise ValueError(f"axis_angle must be in the open range (0, 180) degrees, got {format_degrees(G)}")
+    return out
+
+
+def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, symmetry, rows):
+    from pwi_geom import format_degrees
+
+    return {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
+            "axis_angle": [format_degrees(v) for v in G], "sense": sense, "max_period": max_period,
+            "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
+            "fl_max_period": fl_max_period if eps else None, "symmetry": bool(symmetry),
+            "rows_per_block": rows}
+
+
+def _variables(phi, eps):
+    v = dict(ATLAS_VARIABLES)
+    if phi is not None:
+        v.update(PHI_VARIABLES)
+    if eps:
+        v.update(FL_VARIABLES)
+    return v
+
+
+def _template(tz, tx, G, eps, variables, computed, params, rows):
+    import xarray as xr
+
+    shape = (len(tz), len(tx), len(G))
+    data = {}
+    for name, (dt, miss, extra, attrs) in variables.items():
+        shp = shape + tuple(len(eps) for _ in extra)
+        arr = np.full(shp, miss, dtype=dt)
+        data[name] = (DIMS + tuple(extra), arr, dict(attrs))
+    data["computed"] = (DIMS, computed.copy(), dict(ATLAS_VARIABLES["computed"][3]))
+    coords = {"theta_z": ("theta_z", np.array([float(v) for v in tz]), {"units": "degree"}),
+              "theta_x": ("theta_x", np.array([float(v) for v in tx]), {"units": "degree"}),
+              "axis_angle": ("axis_angle", np.array([float(v) for v in G]), {"units": "degree"})}
+    if eps:
+        coords["eps"] = ("eps", np.array([float(e) for e in eps]), {"units": "1",
+                                                                   "long_name": "flowing-layer thickness"})
+    ds = xr.Dataset(data, coords=coords)
+    n_blocks = -(-len(tz) // rows)
+    ds["block_done"] = (("block",), np.zeros(n_blocks, dtype="i1"),
+                        {"long_name": "1 when the block of theta_z rows is stored"})
+    P, A = params["max_period"], float(params["min_area_sr"])
+    ds.attrs.update({
+        "title": "tumbler protocol atlas",
+        "sense": params["sense"], "max_period": P, "min_area_sr": A,
+        "completeness": f"all cells of period <= {P} and area >= {A} sr",
+        "symmetry": "filled points (computed == false) are conjugate to a computed protocol by "
+                    "(tz, tx, G) ~ (tz, 180 - tx, 180 - G) ~ (180 - tz, tx, 180 - G) ~ (180 - tz, 180 - tx, G)",
+        "phi": json.dumps(params["phi"]) if params["phi"] is not None else "not computed",
+        "atlas_parameters": json.dumps(params, sort_keys=True),
+        "references": "Zaman et al., Nat. Commun. 9, 3122 (2018)",
+    })
+    return ds
+
+
+def _encoding(ds, rows):
+    enc = {}
+    for name, var in ds.data_vars.items():
+        if name == "block_done":
+            enc[name] = {"chunks": (1,)}
+        else:
+            enc[name] = {"chunks": tuple(rows if d == "theta_z" else ds.sizes[d] for d in var.dims)}
+    return enc
+
+
+def _open_or_create(path, template, rows):
+    import xarray as xr
+
+    want = template.attrs["atlas_parameters"]
+    if os.path.exists(path):
+        try:
+            old = xr.open_zarr(path, consolidated=False)
+            have = old.attrs.get("atlas_parameters")
+        except Exception:  # noqa: BLE001 - any unreadable store is refused the same way
+            have = None
+        if have is None:
+            raise ValueError(f"store {path}: exists and is not an atlas store; use another --out")
+        if have != want:
+            a, b = json.loads(have), json.loads(want)
+            diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+            raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} differ); "
+                             "use another --out or remove it")
+        return old.load()
+    tmp = f"{path}.tmp-{os.getpid()}"
+    if os.path.exists(tmp):
+        shutil.rmtree(tmp)
+    try:
+        template.to_zarr(tmp, mode="w", encoding=_encoding(template, rows), consolidated=False)
+        os.replace(tmp, path)  # the store appears complete or not at all
+    except BaseException:
+        shutil.rmtree(tmp, ignore_errors=True)
+        raise
+    return template.copy(deep=True)
+
+
+def _write_region(path, ds, r0, r1, b):
+    region = ds.isel(theta_z=slice(r0, r1)).drop_vars(
+        [n for n in ds.variables if "theta_z" not in ds[n].dims])
+    region.to_zarr(path, region={"theta_z": slice(r0, r1)}, mode="r+", consolidated=False)
+    if b is not None:
+        done = ds[["block_done"]].isel(block=slice(b, b + 1))
+        done.to_zarr(path, region={"block": slice(b, b + 1)}, mode="r+", consolidated=False)
+
+
+def _put(ds, i, j, k, s, eps):
+    """Write one protocol summary into the dataset arrays."""
+    ds["coverage_upper"].values[i, j, k] = s["coverage_upper"]
+    ds["cells_area_lo_sr"].values[i, j, k], ds["cells_area_hi_sr"].values[i, j, k] = s["cells_area_sr"]
+    ds["n_cells"].values[i, j, k] = s["n_cells"]
+    ds["n_orbits"].values[i, j, k] = s["n_orbits"]
+    ds["periodic"].values[i, j, k] = s["periodic"]
+    ds["periodic_period"].values[i, j, k] = s["periodic_period"]
+    big = s["largest"]
+    ds["largest_period"].values[i, j, k] = 0 if big is None else big["period"]
+    ds["largest_area_sr"].values[i, j, k] = np.nan if big is None else big["area_sr"]
+    ds["largest_radius_deg"].values[i, j, k] = np.nan if big is None or big["radius_deg"] is None \
+        else big["radius_deg"]
+    ds["largest_shape"].values[i, j, k] = 0 if big is None else SHAPES.index(big["shape"])
+    if "phi" in s:
+        ds["phi"].values[i, j, k] = s["phi"]
+    for e, f in enumerate(s.get("fl", ())):
+        ds["fl_island_area_sr"].values[i, j, k, e] = f["island_area_sr"]
+        ds["fl_n_orbits"].values[i, j, k, e] = f["n_orbits"]
+        ds["fl_largest_period"].values[i, j, k, e] = 0 if f["largest"] is None else f["largest"]["period"]
+        ds["fl_largest_area_sr"].values[i, j, k, e] = np.nan if f["largest"] is None else f["largest"]["area_sr"]
+
+
+def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period):
+    """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G)``."""
+    from pwi_geom import Protocol
+
+    return [(i, j, k, protocol_summary(Protocol(tz, tx, G, sense), max_period, min_area, phi=phi, eps=eps,
+                                       fl_max_period=fl_max_period))
+            for i, j, k, tz, tx, G in points]
+
+
+def _check_int(v, name, lo, hi):
+    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
+    return int(v)
+
+
+def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_period: int = 20,
+          min_area: float = 1e-4, phi: bool = False, phi_eps: float = 1e-3, phi_iterations: int = 1000,
+          phi_pixels: int = 400, eps=(), fl_max_period: int = 4, symmetry: bool = True, store=None,
+          executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False):
+    """The atlas of a grid of protocols, as an :class:`xarray.Dataset`.
+
+    Parameters
+    ----------
+    theta_z, theta_x, axis_angle : sequences of angles (degrees)
+        The grid axes (numbers, decimal strings or fractions; exact).
+    sense : {"paper", "right"}
+    max_period, min_area : int, float
+        Completeness of the cells (as :func:`pwi_geom.find_cells`).
+    phi : bool
+        Also the sampled coverage Phi (:func:`pwi_geom.backward_coverage`)
+        with ``phi_eps`` (radians), ``phi_iterations``, ``phi_pixels``.
+    eps : sequence of float
+        Flowing-layer thicknesses for the islands (:func:`flowing_layer.find_islands`,
+        periods up to ``fl_max_period``, section r = 0.9).
+    symmetry : bool
+        Compute one protocol per conjugacy class present in the grid and fill
+        the others (default); False computes every point.
+    store : path, optional
+        A zarr store written block by block (one region of ``theta_z`` rows per
+        finished block); an existing store made with the same parameters is
+        continued, one made with others is refused.
+    executor, workers
+        Where the blocks run: None (in this process when ``workers`` is None or
+        1, else a local process pool of ``workers``), any
+        ``concurrent.futures.Executor`` or a dask ``distributed.Client``.
+        Results do not depend on it.
+    block_size : int
+        Target number of computed protocols per task (whole ``theta_z`` rows).
+
+    Returns
+    -------
+    xarray.Dataset
+        Dimensions ``theta_z``, ``theta_x``, ``axis_angle`` (and ``eps`` for the
+        islands); units and completeness in the attributes.
+    """
+    from pwi_geom import check_output_path
+
+    if sense not in ("paper", "right"):
+        raise ValueError(f"sense must be one of ('paper', 'right'), got {sense!r}")
+    tz = grid_values(theta_z, "theta_z")
+    tx = grid_values(theta_x, "theta_x")
+    G = grid_values(axis_angle, "axis_angle")
+    max_period = _check_int(max_period, "max_period", 1, 100000)
+    if isinstance(min_area, bool) or not isinstance(min_area, (int, float)) or not math.isfinite(min_area) \
+            or not 0 <= min_area < 2 * math.pi:
+        raise ValueError(f"min_area must be a number of steradians in [0, 2 pi), got {min_area!r}")
+    block_size = _check_int(block_size, "block_size", 1, 10 ** 7)
+    phi_par = None
+    if phi:
+        from pwi_geom.backward_coverage import check_settings
+
+        e, n, m = check_settings(phi_eps, phi_iterations, phi_pixels)
+        phi_par = {"eps": e, "iterations": n, "pixels": m}
+    eps = tuple(float(e) for e in eps)
+    for e in eps:
+        if not (math.isfinite(e) and 0 <= e < 0.5):
+            raise ValueError(f"eps must be flowing-layer thicknesses in [0, 0.5), got {e!r}")
+    if eps:
+        fl_max_period = _check_int(fl_max_period, "fl_max_period", 1, 1000)
+    if workers is not None:
+        workers = _check_int(workers, "workers", 1, 4096)
+    if store is not None:
+        store = os.fspath(store)
+        check_output_path(store, "store", directory=True)
+
+    rep = representatives(tz, tx, G, symmetry)
+    flat = np.arange(rep.size).reshape(rep.shape)
+    computed = rep == flat
+    per_row = computed.reshape(len(tz), -1).sum(axis=1)
+    mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
+    rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
+    params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, symmetry, rows)
+    variables = _variables(phi_par, eps)
+    template = _template(tz, tx, G, eps, variables, computed, params, rows)
+    ds = _open_or_create(store, template, rows) if store is not None else template
+    n_blocks = ds.sizes["block"]
+
+    todo = []
+    for b in range(n_blocks):
+        if ds["block_done"].values[b]:
+            continue
+        r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
+        pts = [(i, j, k, tz[i], tx[j], G[k]) for i in range(r0, r1) for j in range(len(tx))
+               for k in range(len(G)) if computed[i, j, k]]
+        todo.append((b, r0, r1, pts))
+
+    def finish(b, r0, r1, results):
+        for i, j, k, s in results:
+            _put(ds, i, j, k, s, eps)
+        ds["block_done"].values[b] = 1
+        if store is not None:
+            _write_region(store, ds, r0, r1, b)
+
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=sum(len(t[3]) for t in todo), desc="atlas", unit="protocol")
+    args = (sense, max_period, float(min_area), phi_par, eps, fl_max_period)
+    busy = [t for t in todo if t[3]]
+    for b, r0, r1, pts in todo:
+        if not pts:
+            finish(b, r0, r1, [])
+    if busy:
+        _run_all(busy, args, executor, workers, finish, bar)
+    if bar is not None:
+        bar.close()
+
+    _fill(ds, rep, computed, variables)
+    if store is not None:
+        for b in range(n_blocks):
+            r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
+            if not computed[r0:r1].all():
+                _write_region(store, ds, r0, r1, None)
+    return ds
+
+
+def _in_flight(executor, ex) -> int:
+    """How many blocks to keep submitted: twice the executor's workers (so a
+    block is written as soon as it finishes, also with a sequential executor)."""
+    from diffusion import SequentialExecutor
+
+    if isinstance(ex, SequentialExecutor):
+        return 1
+    nthreads = getattr(executor, "nthreads", None)
+    if callable(nthreads):  # a dask Client
+        try:
+            return max(2, 2 * sum(nthreads().values()))
+        except Exception:  # noqa: BLE001
+            return 64
+    return max(2, 2 * int(getattr(ex, "_max_workers", 1) or 1))
+
+
+def _run_all(busy, args, executor, workers, finish, bar):
+    from diffusion import SequentialExecutor, as_executor
+
+    own = None
+    if executor is None and (workers or 1) == 1:
+        ex = SequentialExecutor()
+    elif executor is None:
+        ex = own = as_executor(None, workers=min(workers, len(busy)))  # never more workers than blocks
+    else:
+        ex = as_executor(executor)
+    limit = _in_flight(executor, ex)
+    queue = list(busy)
+    futs = {}
+    try:
+        while queue or futs:
+            while queue and len(futs) < limit:
+                b, r0, r1, pts = queue.pop(0)
+                futs[ex.submit(_run_block, pts, *args)] = (b, r0, r1, pts)
+            done, _ = cf.wait(list(futs), return_when=cf.FIRST_COMPLETED)
+            for fut in sorted(done, key=lambda f: futs[f][0]):
+                b, r0, r1, pts = futs.pop(fut)
+                finish(b, r0, r1, fut.result())
+                if bar is not None:
+                    bar.update(len(pts))
+    except BaseException:
+        for f in futs:
+            f.cancel()
+        if own is not None:
+            own.shutdown(wait=False, cancel_futures=True)
+            own = None
+        raise
+    finally:
+        if own is not None:
+            own.shutdown()
+
+
+def _fill(ds, rep, computed, variables):
+    """Copy each computed value to the grid points conjugate to it."""
+    src = rep.ravel()
+    for name in variables:
+        if name == "computed":
+            continue
+        v = ds[name].values
+        shp = v.shape
+        flat = v.reshape((rep.size,) + shp[3:])
+        flat[:] = flat[src]
+        ds[name].values[...] = flat.reshape(shp)
+
+
+# ---------------------------------------------------------------------------
+def atlas_json(ds) -> dict:
+    """The ``tumbler atlas --json`` object of an atlas dataset: ``grid`` (the
+    three axes) and ``protocols`` (one entry per grid point, grid order)."""
+    from pwi_geom import json_value
+
+    out = {"grid": {d: [float(x) for x in ds[d].values] for d in DIMS}, "protocols": []}
+    for k in ("sense", "max_period", "min_area_sr", "completeness"):
+        out[k] = json_value(ds.attrs[k])
+    has_phi, has_fl = "phi" in ds, "fl_island_area_sr" in ds
+    if has_phi:
+        out["phi_settings"] = json.loads(ds.attrs["phi"])
+    V = {n: ds[n].values for n in ds.data_vars if n != "block_done"}
+    for i, tz in enumerate(out["grid"]["theta_z"]):
+        for j, tx in enumerate(out["grid"]["theta_x"]):
+            for k, G in enumerate(out["grid"]["axis_angle"]):
+                n = int(V["n_cells"][i, j, k])
+                largest = None
+                if int(V["largest_period"][i, j, k]) > 0:
+                    r = float(V["largest_radius_deg"][i, j, k])
+                    largest = {"period": int(V["largest_period"][i, j, k]),
+                               "area_sr": float(V["largest_area_sr"][i, j, k]),
+                               "radius_deg": None if math.isnan(r) else r,
+                               "shape": SHAPES[int(V["largest_shape"][i, j, k])]}
+                p = {"theta_z": tz, "theta_x": tx, "axis_angle": G,
+                     "coverage_upper": float(V["coverage_upper"][i, j, k]),
+                     "cells_area_sr": [float(V["cells_area_lo_sr"][i, j, k]), float(V["cells_area_hi_sr"][i, j, k])],
+                     "n_cells": n, "n_orbits": int(V["n_orbits"][i, j, k]),
+                     "periodic": bool(V["periodic"][i, j, k]),
+                     "periodic_period": int(V["periodic_period"][i, j, k]),
+                     "largest": largest, "computed": bool(V["computed"][i, j, k])}
+                if has_phi:
+                    p["phi"] = float(V["phi"][i, j, k])
+                if has_fl:
+                    fl = []
+                    for e, ev in enumerate(ds["eps"].values):
+                        lp = int(V["fl_largest_period"][i, j, k, e])
+                        fl.append({"eps": float(ev), "island_area_sr": float(V["fl_island_area_sr"][i, j, k, e]),
+                                   "n_orbits": int(V["fl_n_orbits"][i, j, k, e]),
+                                   "largest": None if lp <= 0 else
+                                   {"period": lp, "area_sr": float(V["fl_largest_area_sr"][i, j, k, e])}})
+                    p["fl"] = fl
+                out["protocols"].append(p)
+    return json_value(out)

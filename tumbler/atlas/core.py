@@ -1,0 +1,202 @@
+"""One protocol of the atlas: exact cells, certified periodicity, Phi, FL islands;
+the mirror symmetries of protocol space.
+
+Symmetries
+----------
+Let ``M`` be an isometry of space that keeps gravity (the ``y`` axis), hence
+the free surface ``y = 0`` and the bed.  Conjugating the tumbler by ``M``
+gives the tumbler of the conjugate rotations, and for an orientation
+reversing ``M`` the conjugate of a rotation by ``t`` about an axis ``a`` is
+the rotation by ``t`` about ``-M a``.  A rotation by ``-t`` (the other sense)
+has the same piecewise isometry as the rotation by ``180 - t`` in the first
+sense, because a half turn of a half-filled tumbler is the identity map and
+the actions of one axis compose additively.  Hence, for both senses:
+
+* mirror ``z -> -z``: ``U`` unchanged; ``n2(G) -> -M n2 = -(sin G, 0, -cos G)``,
+  the axis ``n2(180 - G)`` turned the other way:
+  ``(theta_z, theta_x, G) ~ (theta_z, 180 - theta_x, 180 - G)``;
+* mirror ``x -> -x``: ``z -> -z`` (``U`` turned the other way),
+  ``n2(G) -> n2(180 - G)``: ``(theta_z, theta_x, G) ~ (180 - theta_z, theta_x, 180 - G)``;
+* their product, the half turn about ``y`` (orientation preserving):
+  ``(theta_z, theta_x, G) ~ (180 - theta_z, 180 - theta_x, G)``.
+
+Conjugate protocols have congruent cells (same periods, areas, radii,
+shapes, rotation orders), the same coverage and the same islands.  For
+``G = 90`` the four protocols ``(theta_z, theta_x)``, ``(180 - theta_z, theta_x)``,
+``(theta_z, 180 - theta_x)``, ``(180 - theta_z, 180 - theta_x)`` are conjugate,
+so ``[0, 90]^2`` is a fundamental domain.
+"""
+
+from __future__ import annotations
+
+import math
+from fractions import Fraction
+
+import numpy as np
+
+__all__ = ["protocol_summary", "certified_periodic", "orbit_keys", "representatives", "SHAPES"]
+
+#: codes of ``largest_shape`` in the dataset
+SHAPES = ("none", "disc", "polygon")
+
+
+def _mod180(a: Fraction) -> Fraction:
+    return a % 180
+
+
+def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction) -> list[tuple]:
+    """The protocols ``(G, theta_z mod 180, theta_x mod 180)`` conjugate to one protocol
+    (itself first)."""
+    tz, tx = _mod180(Fraction(tz)), _mod180(Fraction(tx))
+    G = Fraction(G)
+    return [(G, tz, tx), (180 - G, tz, _mod180(-tx)), (180 - G, _mod180(-tz), tx),
+            (G, _mod180(-tz), _mod180(-tx))]
+
+
+def representatives(tz_values, tx_values, G_values, symmetry: bool = True) -> np.ndarray:
+    """For each grid point the flat index of the grid point that is computed
+    for it (itself when computed): the first grid point of the least conjugate
+    protocol present in the grid.  Shape ``(n_tz, n_tx, n_G)``."""
+    shape = (len(tz_values), len(tx_values), len(G_values))
+    first: dict[tuple, int] = {}
+    keys = []
+    for i, tz in enumerate(tz_values):
+        for j, tx in enumerate(tx_values):
+            for k, G in enumerate(G_values):
+                key = orbit_keys(tz, tx, G)[0]
+                keys.append(key)
+                first.setdefault(key, (i * shape[1] + j) * shape[2] + k)
+    rep = np.empty(len(keys), dtype=np.int64)
+    for f, key in enumerate(keys):
+        if symmetry:
+            cands = [c for c in orbit_keys(key[1], key[2], key[0]) if c in first]
+        else:
+            cands = [key]
+        rep[f] = first[min(cands)]
+    return rep.reshape(shape)
+
+
+# ---------------------------------------------------------------------------
+def _returns_float(at) -> bool | None:
+    """Float test with a margin far above the certified error: False when the
+    atom's rotation provably does not map some edge of the atom onto an edge,
+    None when the float test cannot decide (then the exact test runs)."""
+    R, eR = at.R, at.eR
+    if eR > 1e-9:
+        return None
+    normals = [np.asarray(m.approx, float) / np.linalg.norm(m.approx) for m in at.poly.edges]
+    errs = [m.err for m in at.poly.edges]
+    if max(errs, default=0.0) > 1e-9:
+        return None
+    Rm = np.array(R).reshape(3, 3)
+    N = np.array(normals)
+    for m in normals:
+        d = np.min(np.linalg.norm(N - Rm @ m, axis=1))
+        if d > 1e-6:  # errors are below 1e-8: the images differ
+            return False
+    return None
+
+
+def _returns_exact(at, R) -> bool:
+    """Exact: ``R`` maps the set of edge normals of the atom onto itself
+    (each image a positive multiple of an edge normal)."""
+    normals = [m.exact for m in at.poly.edges]
+    for m in normals:
+        rm = tuple(R[i][0] * m[0] + R[i][1] * m[1] + R[i][2] * m[2] for i in range(3))
+        ok = False
+        for q in normals:
+            cr = (rm[1] * q[2] - rm[2] * q[1], rm[2] * q[0] - rm[0] * q[2], rm[0] * q[1] - rm[1] * q[0])
+            if all(c.is_zero() for c in cr) and (rm[0] * q[0] + rm[1] * q[1] + rm[2] * q[2]).sign() > 0:
+                ok = True
+                break
+        if not ok:
+            return False
+    return True
+
+
+def certified_periodic(search) -> bool:
+    """Exact test at the search's current level ``n``: no atom was dropped and
+    every atom of ``f^n`` is mapped onto itself by ``f^n`` (a rotation
+    permuting its edges, hence of finite order).  Then every point is
+    periodic, the atoms tile the hemisphere and the coverage is exactly 0.
+    The float pre-test only rejects (with a margin 100 times the certified
+    error); acceptance is always exact."""
+    part = search.partition
+    if part.n_pruned or not part.atoms or search.level == 0:
+        return False
+    for at in part.atoms:
+        if len(at.poly.edges) >= 2 and _returns_float(at) is False:
+            return False
+    for at in part.atoms:
+        R = part.exact_rotation(at)
+        if len(at.poly.edges) < 2:  # the whole hemisphere: periodic only if f^n is the identity
+            if not all((R[i][j] - (1 if i == j else 0)).is_zero() for i in range(3) for j in range(3)):
+                return False
+        elif not _returns_exact(at, R):
+            return False
+    return True
+
+
+def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | None = None,
+                     eps=(), fl_max_period: int = 4) -> dict:
+    """The atlas quantities of one protocol (the values of ``tumbler atlas --json``).
+
+    The cells are those of ``tumbler cells`` (period <= ``max_period``, upper
+    area bound >= ``min_area``), ``coverage_upper`` as there (from every cell
+    found).  ``periodic``: certified periodic at some level ``n <= max_period``
+    (``periodic_period``: the least such ``n``, else 0).
+    """
+    from pwi_geom import CellSearch, coverage_upper
+
+    search = CellSearch(protocol, max_period=max_period, min_area=min_area)
+    period_n = 0
+    for p in range(1, max_period + 1):
+        search.max_period = p
+        search.run()
+        if not period_n and certified_periodic(search):
+            period_n = p
+    search.max_period = max_period
+    cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
+    shown = [c for c in cells if c.area_interval[1] >= min_area]
+    lo = math.fsum(c.area_interval[0] for c in shown)
+    hi = math.fsum(c.area_interval[1] for c in shown)
+    if shown:
+        lo = max(0.0, math.nextafter(lo, -math.inf))
+        hi = math.nextafter(hi, math.inf)
+    largest = None
+    if shown:
+        big = max(shown, key=lambda c: c.area_float)  # first of the largest in (period, orbit) order
+        d = big.to_dict()
+        largest = {"period": d["period"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
+                   "shape": d["shape"]}
+    out = {
+        "theta_z": float(protocol.theta_z), "theta_x": float(protocol.theta_x),
+        "axis_angle": float(protocol.axis_angle),
+        "coverage_upper": coverage_upper(cells),
+        "cells_area_sr": [lo, hi],
+        "n_cells": len(shown),
+        "n_orbits": len({c.orbit for c in shown}),
+        "periodic": bool(period_n),
+        "periodic_period": period_n,
+        "largest": largest,
+    }
+    if phi is not None:
+        from pwi_geom import backward_coverage
+
+        out["phi"] = backward_coverage(protocol, phi["eps"], phi["iterations"], phi["pixels"])
+    if eps:
+        out["fl"] = [fl_summary(protocol, e, fl_max_period) for e in eps]
+    return out
+
+
+def fl_summary(protocol, eps: float, max_period: int = 4) -> dict:
+    """Flowing-layer islands at thickness ``eps`` on the ``r = 0.9`` section:
+    total elliptic island area (sr), number of elliptic orbits, the largest
+    island's period and area."""
+    from flowing_layer import find_islands
+
+    isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9) if i.kind == "elliptic"]
+    big = max(isl, key=lambda i: i.area, default=None)
+    return {"eps": float(eps), "island_area_sr": float(sum(i.area for i in isl)),
+            "n_orbits": len({i.orbit for i in isl}),
+            "largest": None if big is None else {"period": int(big.period), "area_sr": float(big.area)}}

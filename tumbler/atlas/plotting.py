@@ -1,0 +1,65 @@
+"""Atlas figures: the maps over (theta_z, theta_x), one row per axis angle."""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["figure_atlas", "PAPER_PROTOCOLS"]
+
+#: protocols of Zaman et al., Nat. Commun. 9, 3122 (2018), marked on the maps (axis angle 90)
+PAPER_PROTOCOLS = ((57, 57), (90, 90))
+
+
+def _panels(ds):
+    out = [("coverage_upper", "exact mixing bound\n(coverage upper)", "viridis", None),
+           ("largest_period", "largest cell: period", "tab20", None),
+           ("largest_area_sr", "largest cell: area (sr)", "magma", None)]
+    if "phi" in ds:
+        out.append(("phi", "sampled coverage Phi", "viridis", None))
+    if "eps" in ds.coords:
+        for e, ev in enumerate(ds["eps"].values):
+            out.append(("fl_island_area_sr", f"FL island area (sr)\neps = {ev:g}", "cividis", e))
+    return out
+
+
+def figure_atlas(ds, path=None, *, dpi: float = 150):
+    """The atlas maps: columns are the quantities (exact bound, largest cell's
+    period and area, Phi where computed, FL island area per eps), rows the axis
+    angles; the paper's protocols are marked; returns the figure (written
+    atomically to ``path`` if given)."""
+    import matplotlib.pyplot as plt
+
+    from pwi_geom import save_figure
+
+    panels = _panels(ds)
+    Gs = ds["axis_angle"].values
+    tz, tx = ds["theta_z"].values, ds["theta_x"].values
+    fig, axes = plt.subplots(len(Gs), len(panels), figsize=(3.6 * len(panels), 3.1 * len(Gs)),
+                             squeeze=False, constrained_layout=True)
+    ext = (tz[0], tz[-1], tx[0], tx[-1])
+    for r, G in enumerate(Gs):
+        for c, (name, title, cmap, e) in enumerate(panels):
+            ax = axes[r, c]
+            da = ds[name].isel(axis_angle=r)
+            if e is not None:
+                da = da.isel(eps=e)
+            v = np.asarray(da.values, float).T  # rows theta_x, columns theta_z
+            if name == "largest_period":
+                v = np.where(v > 0, v, np.nan)
+            if len(tz) == 1 or len(tx) == 1:
+                im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
+                               extent=(tz[0] - .5, tz[-1] + .5, tx[0] - .5, tx[-1] + .5))
+            else:
+                im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
+                               extent=ext)
+            fig.colorbar(im, ax=ax, shrink=0.85)
+            if float(G) == 90:
+                for p in PAPER_PROTOCOLS:
+                    if tz[0] <= p[0] <= tz[-1] and tx[0] <= p[1] <= tx[-1]:
+                        ax.plot(*p, marker="o", mfc="none", mec="red", ms=7, mew=1.5)
+            ax.set_xlabel("theta_z (degrees)")
+            ax.set_ylabel("theta_x (degrees)")
+            ax.set_title(f"{title}, G = {float(G):g} deg", fontsize=9)
+    if path is not None:
+        save_figure(fig, path, dpi=dpi)
+    return fig

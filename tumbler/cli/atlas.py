@@ -1,0 +1,149 @@
+"""Subcommand ``tumbler atlas``: exact cells and mixing over a grid of protocols."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from fractions import Fraction
+
+from .args import parse_float, parse_int
+
+MAX_POINTS = 10 ** 6
+
+
+def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> list[Fraction]:
+    """``START:STOP:STEP`` (degrees, STOP included) or one angle, as exact Fractions.
+
+    Errors (one line, naming the option): empty, non-numeric, step <= 0,
+    STOP < START, values outside ``[lo, hi]``.
+    """
+    from pwi_geom import format_degrees, parse_degrees
+
+    s = "" if text is None else str(text).strip()
+    form = "an angle or START:STOP:STEP in degrees (e.g. 0:90:1)"
+    if not s:
+        raise ValueError(f"{name} must be {form}, got an empty range")
+    parts = s.split(":")
+    if len(parts) not in (1, 3):
+        raise ValueError(f"{name} must be {form}, got {s!r}")
+    try:
+        vals = [parse_degrees(p.strip(), name) for p in parts]
+    except (ValueError, TypeError):
+        raise ValueError(f"{name} must be {form} with numbers, got {s!r}") from None
+    if len(vals) == 1:
+        out = vals
+    else:
+        a, b, step = vals
+        if step <= 0:
+            raise ValueError(f"{name}: STEP must be > 0, got {format_degrees(step)} in {s!r}")
+        if b < a:
+            raise ValueError(f"{name}: STOP {format_degrees(b)} is below START {format_degrees(a)} in {s!r} "
+                             "(ranges go up and include STOP)")
+        n = int((b - a) // step) + 1
+        if n > MAX_POINTS:
+            raise ValueError(f"{name}: {s!r} has {n} values, more than {MAX_POINTS}")
+        out = [a + k * step for k in range(n)]
+    for v in out:
+        if (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and v >= hi):
+            lb = "(" if lo_open else "["
+            raise ValueError(f"{name} values must be in {lb}{lo}, {hi}) degrees, got {format_degrees(v)} in {s!r}")
+    return out
+
+
+def register(sub):
+    p = sub.add_parser("atlas", help="exact cells and mixing over a grid of protocols",
+                       description="Evaluate every protocol of a grid (theta_z x theta_x x axis angle): exact "
+                                   "cells complete to --max-period and --min-area, the certified mixing bound, "
+                                   "certified periodicity, optionally Phi and flowing-layer islands. Ranges "
+                                   "are START:STOP:STEP in degrees and include STOP. Mirror-symmetric points "
+                                   "are filled from a computed conjugate protocol.")
+    p.add_argument("--theta-z", required=True, metavar="START:STOP:STEP", help="U angles, degrees")
+    p.add_argument("--theta-x", required=True, metavar="START:STOP:STEP", help="W angles, degrees")
+    p.add_argument("--axis-angle", default="90", metavar="G|START:STOP:STEP",
+                   help="axis angles, 0 < G < 180 degrees (default 90)")
+    p.add_argument("--sense", choices=("paper", "right"), default="paper",
+                   help="rotation senses: 'paper' or 'right' (both right-handed)")
+    p.add_argument("--max-period", default="20", metavar="P", help="largest period of the cells (default 20)")
+    p.add_argument("--min-area", default="1e-4", metavar="A",
+                   help="completeness threshold, steradians, 0 <= A < 2 pi (default 1e-4)")
+    p.add_argument("--phi", action="store_true", help="also the sampled coverage Phi (backward pixel method)")
+    p.add_argument("--phi-eps", default="1e-3", metavar="E", help="Phi: distance to the free surface, radians "
+                   "(default 1e-3)")
+    p.add_argument("--phi-iterations", default="1000", metavar="N", help="Phi: backward iterations (default 1000)")
+    p.add_argument("--phi-pixels", default="400", metavar="N", help="Phi: N x N pixels (default 400)")
+    p.add_argument("--eps", action="append", default=None, metavar="E",
+                   help="flowing-layer islands at thickness E (repeatable)")
+    p.add_argument("--out", metavar="STORE.zarr", help="zarr store, written as computed; rerun to continue")
+    g = p.add_mutually_exclusive_group()
+    g.add_argument("--workers", default=None, metavar="N", help="local worker processes (default 1)")
+    g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler address")
+    p.add_argument("--no-symmetry", dest="symmetry", action="store_false",
+                   help="compute every grid point (no filling by symmetry)")
+    p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle")
+    p.add_argument("--json", action="store_true", help="print one JSON object (grid and protocols)")
+    p.add_argument("--yes", action="store_true", help=f"allow a grid of more than {MAX_POINTS} points")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="progress bar (default: on when stderr is a terminal)")
+    p.set_defaults(func=run_atlas)
+
+
+def run_atlas(args) -> int:
+    from pwi_geom import FIGURE_SUFFIXES, check_output_path, check_output_paths, dumps_json
+
+    tz = parse_range(args.theta_z, "--theta-z")
+    tx = parse_range(args.theta_x, "--theta-x")
+    G = parse_range(args.axis_angle, "--axis-angle", lo=0, hi=180, lo_open=True)
+    n = len(tz) * len(tx) * len(G)
+    if n > MAX_POINTS and not args.yes:
+        raise ValueError(f"the grid has {n} protocols, more than {MAX_POINTS}; add --yes to run it")
+    P = parse_int(args.max_period, "--max-period", 1, 100000)
+    A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
+    phi_eps = parse_float(args.phi_eps, "--phi-eps", 0.0, math.pi / 2, lo_open=True)
+    phi_n = parse_int(args.phi_iterations, "--phi-iterations", 1, 10 ** 7)
+    phi_px = parse_int(args.phi_pixels, "--phi-pixels", 2, 20000)
+    eps = [parse_float(e, "--eps", 0.0, 0.5) for e in (args.eps or [])]
+    if len(set(eps)) != len(eps):
+        raise ValueError("--eps must not repeat a thickness")
+    workers = None if args.workers is None else parse_int(args.workers, "--workers", 1, 4096)
+    check_output_paths({"--plot": args.plot}, {"--plot": FIGURE_SUFFIXES})
+    check_output_path(args.out, "--out", directory=True)
+    client = None
+    if args.scheduler is not None:
+        from diffusion.executor import connect
+
+        client = connect(args.scheduler)
+    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    from tumbler.atlas import atlas, atlas_json, figure_atlas
+
+    try:
+        ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
+                   phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
+                   executor=client, workers=workers, progress=progress)
+    finally:
+        if client is not None:
+            client.close()
+    if args.plot:
+        import matplotlib
+
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+
+        plt.close(figure_atlas(ds, args.plot))
+    if args.json:
+        sys.stdout.write(dumps_json(atlas_json(ds)) + "\n")
+    else:
+        c = ds["computed"].values
+        print(f"atlas of {n} protocols ({int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
+              f"cells complete to period {P}, area {A} sr")
+        cov = ds["coverage_upper"].values
+        i = int(cov.argmin())
+        idx = [int(x) for x in __import__("numpy").unravel_index(i, cov.shape)]
+        print(f"least coverage bound {cov.ravel()[i]:.6f} at theta_z = {float(ds.theta_z[idx[0]]):g}, "
+              f"theta_x = {float(ds.theta_x[idx[1]]):g}, G = {float(ds.axis_angle[idx[2]]):g}; "
+              f"{int(ds['periodic'].values.sum())} certified periodic")
+        if args.out:
+            print(f"store: {args.out}")
+        if args.plot:
+            print(f"figure written to {args.plot}")
+    return 0
