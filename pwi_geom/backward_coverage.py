@@ -25,8 +25,8 @@ open disc are counted.
 Examples
 --------
 >>> from pwi_geom import Protocol
->>> phi = backward_coverage(Protocol(90, 90), eps=0.01, iterations=10, pixels=100)
->>> 0.01 < phi < 0.05
+>>> phi = backward_coverage(Protocol(90, 90), eps=0.05, iterations=10, pixels=100)
+>>> 0.1 < phi < 0.2
 True
 """
 

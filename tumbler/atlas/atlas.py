@@ -76,14 +76,17 @@ def grid_values(values, name: str) -> list[Fraction]:
     return out
 
 
-def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, symmetry, rows):
+def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, symmetry, rows):
     from pwi_geom import format_degrees
 
-    return {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
-            "axis_angle": [format_degrees(v) for v in G], "sense": sense, "max_period": max_period,
-            "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
-            "fl_max_period": fl_max_period if eps else None, "symmetry": bool(symmetry),
-            "rows_per_block": rows}
+    out = {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
+           "axis_angle": [format_degrees(v) for v in G], "sense": sense, "max_period": max_period,
+           "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
+           "fl_max_period": fl_max_period if eps else None, "symmetry": bool(symmetry),
+           "rows_per_block": rows}
+    if eps:
+        out["fl_options"] = {k: fl_options[k] for k in sorted(fl_options or {})}
+    return out
 
 
 def _variables(phi, eps):
@@ -201,12 +204,12 @@ def _put(ds, i, j, k, s, eps):
         ds["fl_largest_area_sr"].values[i, j, k, e] = np.nan if f["largest"] is None else f["largest"]["area_sr"]
 
 
-def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period):
+def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period, fl_options):
     """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G)``."""
     from pwi_geom import Protocol
 
     return [(i, j, k, protocol_summary(Protocol(tz, tx, G, sense), max_period, min_area, phi=phi, eps=eps,
-                                       fl_max_period=fl_max_period))
+                                       fl_max_period=fl_max_period, fl_options=fl_options))
             for i, j, k, tz, tx, G in points]
 
 
@@ -218,7 +221,8 @@ def _check_int(v, name, lo, hi):
 
 def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_period: int = 20,
           min_area: float = 1e-4, phi: bool = False, phi_eps: float = 1e-3, phi_iterations: int = 1000,
-          phi_pixels: int = 400, eps=(), fl_max_period: int = 4, symmetry: bool = True, store=None,
+          phi_pixels: int = 400, eps=(), fl_max_period: int = 4, fl_options: dict | None = None,
+          symmetry: bool = True, store=None,
           executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False):
     """The atlas of a grid of protocols, as an :class:`xarray.Dataset`.
 
@@ -234,7 +238,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         with ``phi_eps`` (radians), ``phi_iterations``, ``phi_pixels``.
     eps : sequence of float
         Flowing-layer thicknesses for the islands (:func:`flowing_layer.find_islands`,
-        periods up to ``fl_max_period``, section r = 0.9).
+        periods up to ``fl_max_period``, section r = 0.9; ``fl_options``: further
+        keyword arguments of ``find_islands``, e.g. ``grid``, ``n_rays``).
     symmetry : bool
         Compute one protocol per conjugacy class present in the grid and fill
         the others (default); False computes every point.
@@ -292,7 +297,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     per_row = computed.reshape(len(tz), -1).sum(axis=1)
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
-    params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, symmetry, rows)
+    params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
+                     rows)
     variables = _variables(phi_par, eps)
     template = _template(tz, tx, G, eps, variables, computed, params, rows)
     ds = _open_or_create(store, template, rows) if store is not None else template
@@ -319,7 +325,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         from tqdm.auto import tqdm
 
         bar = tqdm(total=sum(len(t[3]) for t in todo), desc="atlas", unit="protocol")
-    args = (sense, max_period, float(min_area), phi_par, eps, fl_max_period)
+    args = (sense, max_period, float(min_area), phi_par, eps, fl_max_period, dict(fl_options or {}))
     busy = [t for t in todo if t[3]]
     for b, r0, r1, pts in todo:
         if not pts:

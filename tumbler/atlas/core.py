@@ -138,7 +138,7 @@ def certified_periodic(search) -> bool:
 
 
 def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | None = None,
-                     eps=(), fl_max_period: int = 4) -> dict:
+                     eps=(), fl_max_period: int = 4, fl_options: dict | None = None) -> dict:
     """The atlas quantities of one protocol (the values of ``tumbler atlas --json``).
 
     The cells are those of ``tumbler cells`` (period <= ``max_period``, upper
@@ -185,17 +185,19 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
 
         out["phi"] = backward_coverage(protocol, phi["eps"], phi["iterations"], phi["pixels"])
     if eps:
-        out["fl"] = [fl_summary(protocol, e, fl_max_period) for e in eps]
+        out["fl"] = [fl_summary(protocol, e, fl_max_period, **(fl_options or {})) for e in eps]
     return out
 
 
-def fl_summary(protocol, eps: float, max_period: int = 4) -> dict:
+def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
     """Flowing-layer islands at thickness ``eps`` on the ``r = 0.9`` section:
     total elliptic island area (sr), number of elliptic orbits, the largest
-    island's period and area."""
+    island's period and area.  ``options`` go to :func:`flowing_layer.find_islands`
+    (scan grid, boundary resolution)."""
     from flowing_layer import find_islands
 
-    isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9) if i.kind == "elliptic"]
+    isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9, **options)
+           if i.kind == "elliptic"]
     big = max(isl, key=lambda i: i.area, default=None)
     return {"eps": float(eps), "island_area_sr": float(sum(i.area for i in isl)),
             "n_orbits": len({i.orbit for i in isl}),
