@@ -165,3 +165,17 @@ def test_plot(tmp_path):
                  "--plot", str(out), "--no-progress"]) == 0
     assert out.stat().st_size > 1000
     assert not np.any([p.name.endswith(".tmp.png") for p in tmp_path.iterdir()])
+
+
+def test_fl_islands_in_atlas_equal_find_islands():
+    from flowing_layer import find_islands
+
+    opts = {"grid": 400, "boundary": False}
+    ds = atlas([57], [57], [90], max_period=2, min_area=1e-3, eps=[0.15], fl_max_period=3, fl_options=opts)
+    fl = atlas_json(ds)["protocols"][0]["fl"]
+    isl = [i for i in find_islands(Protocol(57, 57), 0.15, max_period=3, radius=0.9, **opts)
+           if i.kind == "elliptic"]
+    assert len(fl) == 1 and fl[0]["eps"] == 0.15
+    assert fl[0]["n_orbits"] == len({i.orbit for i in isl}) > 0
+    assert ds.fl_n_orbits.dims == ("theta_z", "theta_x", "axis_angle", "eps")
+    assert json.loads(ds.attrs["atlas_parameters"])["fl_options"] == opts
