@@ -22,6 +22,15 @@ def _panels(ds):
     return out
 
 
+def _extent(tz, tx):
+    """Pixel edges half a step around the grid values (one value: +-0.5 degree)."""
+    def edges(v):
+        h = 0.5 * (v[1] - v[0]) if len(v) > 1 else 0.5
+        return v[0] - h, v[-1] + h
+
+    return (*edges(tz), *edges(tx))
+
+
 def figure_atlas(ds, path=None, *, dpi: float = 150):
     """The atlas maps: columns are the quantities (exact bound, largest cell's
     period and area, Phi where computed, FL island area per eps), rows the axis
@@ -36,7 +45,6 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
     tz, tx = ds["theta_z"].values, ds["theta_x"].values
     fig, axes = plt.subplots(len(Gs), len(panels), figsize=(3.6 * len(panels), 3.1 * len(Gs)),
                              squeeze=False, constrained_layout=True)
-    ext = (tz[0], tz[-1], tx[0], tx[-1])
     for r, G in enumerate(Gs):
         for c, (name, title, cmap, e) in enumerate(panels):
             ax = axes[r, c]
@@ -46,13 +54,18 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
             v = np.asarray(da.values, float).T  # rows theta_x, columns theta_z
             if name == "largest_period":
                 v = np.where(v > 0, v, np.nan)
-            if len(tz) == 1 or len(tx) == 1:
-                im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
-                               extent=(tz[0] - .5, tz[-1] + .5, tx[0] - .5, tx[-1] + .5))
-            else:
-                im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
-                               extent=ext)
-            fig.colorbar(im, ax=ax, shrink=0.85)
+            norm = None
+            if name.endswith("area_sr"):
+                from matplotlib.colors import LogNorm
+
+                v = np.where(v > 0, v, np.nan)
+                norm = LogNorm(vmin=1e-4, vmax=2 * np.pi)
+            im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
+                           extent=_extent(tz, tx), norm=norm,
+                           vmin=None if norm is not None else (0 if name in ("coverage_upper", "phi") else None),
+                           vmax=None if norm is not None else (1 if name in ("coverage_upper", "phi") else None))
+            cb = fig.colorbar(im, ax=ax, shrink=0.85)
+            cb.set_label(title.split("\n")[0].split(": ")[-1], fontsize=8)
             if float(G) == 90:
                 for p in PAPER_PROTOCOLS:
                     if tz[0] <= p[0] <= tz[-1] and tx[0] <= p[1] <= tx[-1]:
