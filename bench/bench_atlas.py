@@ -5,8 +5,8 @@
    fundamental domain [0, 90]^2 at G = 90, and the projected time of all
    8,281 protocols on this machine's workers.
 2. A dask LocalCluster with 1 and with 2 worker processes on the same
-   blocks: speed-up, and the task overhead (wall time of the 1-worker
-   cluster against the in-process time of the same blocks).
+   blocks (4 protocols each): speed-up, and the task overhead (round trip
+   of an empty task) as a share of a block's time.
 3. Phi: pixel-iterations per second of the compiled kernel against the
    plain numpy version, same protocol, same pixels, same run.
 4. Time per protocol of the exact cells against Phi at the literature's
@@ -71,9 +71,16 @@ def main():
                 futs = [c.submit(_work, b, P, A, pure=False) for b in blocks]
                 c.gather(futs)
                 walls[w] = time.perf_counter() - t
+                if w == 1:  # round trip of an empty task: the per-task overhead
+                    t = time.perf_counter()
+                    for _ in range(20):
+                        c.submit(_work, [], P, A, pure=False).result()
+                    t_task = (time.perf_counter() - t) / 20
         print(f"RESULT atlas_localcluster_speedup_1_to_2 {walls[1] / walls[2]:.2f} ratio")
-        print(f"RESULT atlas_task_overhead_share {max(0.0, walls[1] - t_inproc) / walls[1]:.3f} fraction")
-        print(f"RESULT atlas_block_seconds {t_inproc / len(blocks):.2f} s")
+        t_block = t_inproc / len(blocks)
+        print(f"RESULT atlas_block_seconds {t_block:.2f} s")
+        print(f"RESULT atlas_task_overhead_seconds {t_task:.4f} s")
+        print(f"RESULT atlas_task_overhead_share_4_protocol_block {t_task / (t_task + t_block):.4f} fraction")
 
     # -- Phi: compiled kernel against numpy ------------------------------------
     p = Protocol(57, 57)
