@@ -347,17 +347,11 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
 def _in_flight(executor, ex) -> int:
     """How many blocks to keep submitted: twice the executor's workers (so a
     block is written as soon as it finishes, also with a sequential executor)."""
-    from diffusion import SequentialExecutor
+    from diffusion import SequentialExecutor, executor_slots
 
     if isinstance(ex, SequentialExecutor):
         return 1
-    nthreads = getattr(executor, "nthreads", None)
-    if callable(nthreads):  # a dask Client
-        try:
-            return max(2, 2 * sum(nthreads().values()))
-        except Exception:  # noqa: BLE001
-            return 64
-    return max(2, 2 * int(getattr(ex, "_max_workers", 1) or 1))
+    return max(2, 2 * executor_slots(executor if executor is not None else ex))
 
 
 def _run_all(busy, args, executor, workers, finish, bar):
