@@ -55,6 +55,13 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
             if name == "largest_period":
                 v = np.where(v > 0, v, np.nan)
             norm = None
+            if name == "largest_period" and np.isfinite(v).any():
+                from matplotlib.colors import BoundaryNorm
+
+                # one colour per integer period (a discrete quantity: no fractional ticks)
+                lo, hi = int(np.nanmin(v)), int(np.nanmax(v))
+                bounds = np.arange(lo - 0.5, hi + 1.5)
+                norm = BoundaryNorm(bounds, plt.get_cmap(cmap).N)
             if name.endswith("area_sr"):
                 from matplotlib.colors import LogNorm
 
@@ -65,6 +72,9 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
                            vmin=None if norm is not None else (0 if name in ("coverage_upper", "phi") else None),
                            vmax=None if norm is not None else (1 if name in ("coverage_upper", "phi") else None))
             cb = fig.colorbar(im, ax=ax, shrink=0.85)
+            if name == "largest_period" and norm is not None:
+                ticks = np.arange(int(np.nanmin(v)), int(np.nanmax(v)) + 1)
+                cb.set_ticks(ticks[:: max(1, len(ticks) // 10)])
             cb.set_label(title.split("\n")[0].split(": ")[-1], fontsize=8)
             if float(G) == 90:
                 for p in PAPER_PROTOCOLS:
@@ -72,7 +82,8 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
                         ax.plot(*p, marker="o", mfc="none", mec="red", ms=7, mew=1.5)
             ax.set_xlabel("theta_z (degrees)")
             ax.set_ylabel("theta_x (degrees)")
-            ax.set_title(f"{title}, G = {float(G):g} deg", fontsize=9)
+            note = "\n(white: no cell within the limits)" if name.startswith("largest_") else ""
+            ax.set_title(f"{title}, G = {float(G):g} deg{note}", fontsize=9)
     if path is not None:
         save_figure(fig, path, dpi=dpi)
     return fig
