@@ -198,6 +198,10 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
         Compute island boundaries and sizes (elliptic orbits).
     n_rays, n_dist, iterations, refine, d_max
         Boundary resolution (see :func:`island_boundary`).
+    progress : bool, optional
+        Progress bars on stderr: the Newton search for periodic orbits
+        (its cost is about the period times the number of starts), then the
+        classification and boundaries of the orbits found.
 
     Returns
     -------
@@ -234,11 +238,19 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
         for p in range(1, P + 1):
             cands[p] = np.concatenate([s, cands.get(p, np.zeros((0, 3)))])
     orbits = []  # (period, points (p,3), family)
+    search_bar = None
+    if progress:  # the Newton search costs about p x (number of starts) per period
+        from tqdm.auto import tqdm
+
+        work = sum(p * len(cands.get(p, ())) for p in range(1, P + 1))
+        search_bar = tqdm(total=work, desc="periodic orbits", unit="start-period")
     for p in range(1, P + 1):
         st = cands.get(p)
         if st is None or len(st) == 0:
             continue
         x, ok, family = _solve(st, protocol, eps, p, iface_i, float(radius))
+        if search_bar is not None:
+            search_bar.update(p * len(st))
         for xi, fam in zip(x[ok], family[ok]):
             q, pts = _least_period(xi, protocol, eps, p, iface_i)
             if q != p:
@@ -247,6 +259,8 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                    for o in orbits if o[0] == p):
                 continue
             orbits.append((p, pts, bool(fam)))
+    if search_bar is not None:
+        search_bar.close()
     out = []
     label = 0
     it = orbits

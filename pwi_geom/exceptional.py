@@ -170,7 +170,7 @@ def exceptional_set(protocol, n_iter: int, progress: bool = False) -> dict:
     return res
 
 
-def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0) -> dict:
+def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0, progress: bool = False) -> dict:
     """The paper's float picture: ``n_seeds`` tracers spread uniformly (random,
     from ``seed``) along the U cut ("blue", time 0) and the W cut ("red",
     time 1/2), iterated ``n_iter`` times with the float map.
@@ -178,7 +178,8 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     Returns ``{"blue": (n_iter + 1, n_seeds, 3), "red": (n_iter, n_seeds, 3), "n_iter": n_iter}``
     float32 arrays of positions at integer times.  This is sampling (for
     pictures at the paper's 10,000 iterations), not the exact arcs of
-    :func:`exceptional_set`.
+    :func:`exceptional_set`.  ``progress=True`` shows a bar over the
+    iterations of both colours on stderr.
     """
     from .pwi_map import _apply_action_float
     from ._kernels import forward_arrays, make_forward_kernel
@@ -191,6 +192,11 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     kern = make_forward_kernel(True)
     arrs = forward_arrays(protocol)
     out = {}
+    bar = None
+    if progress:
+        from tqdm.auto import tqdm
+
+        bar = tqdm(total=2 * n_iter, desc="tracers on the cuts", unit="iteration")
     for color, which in (("blue", 0), ("red", 1)):
         act = protocol.actions[which]
         if act.identity:
@@ -208,6 +214,10 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
         for k in range(1, steps):
             x = kern(np.ascontiguousarray(x), 1, *arrs)
             traj[k] = x
+            if bar is not None:
+                bar.update(1)
         out[color] = traj
+    if bar is not None:
+        bar.close()
     out["n_iter"] = n_iter
     return out

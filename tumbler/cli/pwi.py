@@ -117,7 +117,7 @@ def run_pwi(args) -> int:
         from pwi_geom import exceptional_points
         from pwi_geom.plotting import figure_exceptional_points
 
-        ex = exceptional_points(proto, N, S, seed=seed)
+        ex = exceptional_points(proto, N, S, seed=seed, progress=progress_from_args(args))
         figure_exceptional_points(proto, ex, args.plot, cells=cells)
         print(f"{args.protocol_label}: {ex['blue'].shape[1]} blue and {ex['red'].shape[1]} red tracers, "
               f"{N} iterations, seed {seed}; figure written to {args.plot}")
