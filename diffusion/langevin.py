@@ -241,8 +241,9 @@ class StochasticModel:
     def __init__(self, protocol, eps: float = 0.0, diameter: float = DEFAULT_DIAMETER,
                  radial: str | None = None, interface: str = "paper", substeps: int = 4,
                  parallel: bool = False):
-        if not hasattr(protocol, "actions"):
-            raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
+        from pwi_geom import check_protocol
+
+        check_protocol(protocol)
         self.protocol = protocol
         self.eps = check_eps(eps)
         self.diameter = check_diameter(diameter)

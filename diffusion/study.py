@@ -333,10 +333,9 @@ class _Plan:
 
 
 def _check_protocol(protocol):
-    from pwi_geom import Protocol
+    from pwi_geom import check_protocol
 
-    if not isinstance(protocol, Protocol):
-        raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
+    check_protocol(protocol)
 
 
 def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, shell, radial, executor,

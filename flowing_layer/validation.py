@@ -21,6 +21,7 @@ import numbers
 
 import numba as nb
 import numpy as np
+from pwi_geom import check_protocol  # noqa: F401  (re-exported: one check for every package)
 
 __all__ = ["INTERFACES", "EPS_MAX", "check_protocol", "check_eps", "check_interface", "check_points",
            "check_n", "check_int", "check_real"]
@@ -31,14 +32,6 @@ INTERFACES = ("paper", "balanced", "conservative")
 #: Layer thickness eps is accepted in [0, EPS_MAX).
 EPS_MAX = 0.5
 DOMAIN_TOL = 1e-9
-
-
-def check_protocol(protocol):
-    from pwi_geom import Protocol
-
-    if not isinstance(protocol, Protocol):
-        raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}")
-    return protocol
 
 
 def check_eps(eps, name: str = "eps") -> float:

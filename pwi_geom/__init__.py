@@ -7,7 +7,7 @@ shuffled exactly over the real cyclotomic field of the protocol's angles.
 from .angles import format_degrees, parse_degrees
 from .field import FieldElement, RealCyclotomicField, field_for_angles
 from .predicates import LazyVec, orient, predicate_stats, reset_predicate_stats, side
-from .protocol import Action, PackedActions, Protocol
+from .protocol import Action, PackedActions, Protocol, check_protocol
 from .polygon import SphericalPolygon, lower_hemisphere
 from .partition import Atom, ExactRotations, Partition
 from .region import Region, cap_area_sr, cap_radius_deg
@@ -26,7 +26,7 @@ __version__ = "0.1.0"
 __all__ = [
     "__version__",
     # angles and protocol
-    "parse_degrees", "format_degrees", "Protocol", "Action", "PackedActions",
+    "parse_degrees", "format_degrees", "Protocol", "Action", "PackedActions", "check_protocol",
     # exact arithmetic and predicates
     "RealCyclotomicField", "FieldElement", "field_for_angles",
     "LazyVec", "orient", "side", "predicate_stats", "reset_predicate_stats",

@@ -304,11 +304,9 @@ class CellSearch:
     """
 
     def __init__(self, protocol, max_period: int = 10, min_area: float = 0.0):
-        from .protocol import Protocol
+        from .protocol import check_protocol
 
-        if not isinstance(protocol, Protocol):
-            raise TypeError(f"protocol must be a pwi_geom.Protocol (for example Protocol(57, 57)), "
-                            f"got {type(protocol).__name__} {protocol!r}"[:200])
+        check_protocol(protocol)
         if isinstance(max_period, bool) or not isinstance(max_period, (int, np.integer)) \
                 or not 1 <= max_period <= 100000:
             raise ValueError(f"max_period must be an integer in [1, 100000], got {max_period!r}")

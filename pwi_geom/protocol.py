@@ -53,7 +53,7 @@ import numpy as np
 from .angles import format_degrees, parse_degrees, reduce_mod_180
 from .exact_linalg import cross
 
-__all__ = ["Protocol", "Action", "PackedActions"]
+__all__ = ["check_protocol", "Protocol", "Action", "PackedActions"]
 
 SENSES = ("paper", "right")
 
@@ -310,3 +310,21 @@ class Protocol:
     def mirror_x_protocol(self) -> "Protocol":
         """Protocol conjugate by mirroring x (orthogonal axes): ``(180 - tz, tx)``."""
         return Protocol(reduce_mod_180(180 - self.theta_z), self.theta_x, self.axis_angle, self.sense)
+
+
+def check_protocol(protocol, name: str = "protocol") -> "Protocol":
+    """``protocol`` if it is a :class:`Protocol`, else ``TypeError`` naming
+    ``name`` (the one check every package of the project uses).
+
+    >>> check_protocol("57,57")
+    Traceback (most recent call last):
+    ...
+    TypeError: protocol must be a pwi_geom.Protocol (for example Protocol(57, 57)), got str '57,57'
+    """
+    if not isinstance(protocol, Protocol):
+        hint = (" (the maps take the points first: forward(points, protocol, n))"
+                if isinstance(protocol, (np.ndarray, list, tuple)) else "")
+        shown = f" {protocol!r}"[:60] if protocol is None or isinstance(protocol, (str, int, float)) else ""
+        raise TypeError(f"{name} must be a pwi_geom.Protocol (for example Protocol(57, 57)), "
+                        f"got {type(protocol).__name__}{shown}{hint}")
+    return protocol

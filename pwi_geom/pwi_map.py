@@ -113,12 +113,9 @@ def action_inverse(points, protocol, which: str = "U", *, validate: bool = True)
 
 def _check_protocol(protocol):
     """Every map of the package takes ``(points, protocol, ...)``: points first."""
-    from .protocol import Protocol
+    from .protocol import check_protocol
 
-    if not isinstance(protocol, Protocol):
-        hint = (" (the maps take the points first: forward(points, protocol, n))"
-                if isinstance(protocol, (np.ndarray, list, tuple)) else "")
-        raise TypeError(f"protocol must be a pwi_geom.Protocol, got {type(protocol).__name__}{hint}")
+    check_protocol(protocol)
 
 
 def _which(which):
