@@ -192,3 +192,12 @@ def test_settings_checked(kw, exc, msg):
 def test_settings_eps_series_as_floats():
     s = R.Settings(eps_series=[0, 0.1])
     assert s.eps_series == (0.0, 0.1) and s.to_dict()["eps_series"] == [0.0, 0.1]
+
+
+def test_an_output_folder_that_cannot_be_created_is_named_before_computing(capsys):
+    from tumbler.cli import main
+
+    # /proc refuses new folders even to root (whose os.access says yes)
+    assert main(["reproduce", "--figure", "fig2", "--quick", "--out", "/proc/tumbler-nope", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert "--out /proc/tumbler-nope: cannot create the folder" in err and len(err.strip().splitlines()) == 1

@@ -48,6 +48,12 @@ def run_fn(args) -> int:
     check_output_path(args.out, "--out", directory=True)
     settings = R.Settings.for_mode(bool(args.quick))
     R.check_memory(settings, names)
+    import os
+
+    try:  # the output folder exists before anything is computed
+        os.makedirs(args.out, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"--out {args.out}: cannot create the folder ({exc.strerror})") from None
     result = R.reproduce(names, out_dir=args.out, settings=settings, progress=args.progress)
     failed = [n for n, r in result["panels"].items() if r["status"].startswith("failed")]
     done = [n for n, r in result["panels"].items() if r["status"] == "done"]
