@@ -46,6 +46,7 @@ ValueError: --plot and --npz name the same file ...same.png
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -91,10 +92,8 @@ def atomic_write(path, write: Callable[[str], object], *, suffix: str | None = N
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600 files
         os.replace(tmp, path)
     except BaseException:
-        try:
+        with contextlib.suppress(FileNotFoundError):  # the writer may have removed it
             os.unlink(tmp)
-        except FileNotFoundError:
-            pass
         raise
     return path
 

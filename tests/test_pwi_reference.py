@@ -2,7 +2,7 @@
 
 Nothing of ``pwi_geom`` is used here except ``Protocol`` (to parse and reduce
 the angles) and the public results under test (``find_cells``, ``forward``).
-The map is re-implemented literally from MODEL.md section 2, with
+The map is re-implemented literally from its definition (docs/models/conventions.rst), with
 trigonometry instead of matrices: on each circle about the rotation axis the
 angle ``a`` in ``[0, pi]`` of the lower semicircle, measured in the direction
 of motion from the downstream end of the free-surface chord, becomes
@@ -34,7 +34,7 @@ MIN_AREA = 1e-4
 
 
 # ----------------------------------------------------------------------------
-# reference map (MODEL.md section 2, written independently)
+# reference map (the definition in docs/models/conventions.rst, written independently)
 # ----------------------------------------------------------------------------
 def ref_actions(protocol):
     """[(axis, sigma, theta_rad)] for U and W.  sigma: rotation about +axis by

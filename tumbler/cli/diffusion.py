@@ -94,6 +94,19 @@ def _check_run(what, eps, n_tracers, n_iter, workers, yes):
     check_resources(est, confirm=yes, what=what, how="pass --yes")
 
 
+def _save_plot(path, title, plot, *plot_args, **plot_kw):
+    """Draw ``plot(*plot_args, **plot_kw)`` (an Axes-returning diffusion plot) with ``title`` into ``path``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    from pwi_geom import save_figure
+
+    ax = plot(*plot_args, **plot_kw)
+    ax.set_title(title)
+    ax.figure.tight_layout()
+    save_figure(ax.figure, path, dpi=120, close=True)
+
+
 def run_residence(args) -> int:
     prot = protocol_from_args(args)
     check_outputs(args, figures=["--plot"], folders=["--checkpoint"])
@@ -133,16 +146,10 @@ def run_residence(args) -> int:
             client.close()
     out = res.to_dict()
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from diffusion.plotting import plot_residence_distribution
-        from pwi_geom import save_figure
 
-        ax = plot_residence_distribution(res.stats, kind="initial" if args.where == "islands" else "all")
-        ax.set_title(f"{args.protocol_label}, eps = {eps:g}, d = {d:.4g}")
-        ax.figure.tight_layout()
-        save_figure(ax.figure, args.plot, dpi=120, close=True)
+        _save_plot(args.plot, f"{args.protocol_label}, eps = {eps:g}, d = {d:.4g}", plot_residence_distribution,
+                   res.stats, kind="initial" if args.where == "islands" else "all")
     if args.json:
         print(dumps_json(out, indent=1))
         return 0
@@ -206,16 +213,9 @@ def run_track(args) -> int:
                                 interface=args.interface, confirm=args.yes)
         out["comparison"] = comparison_table(stats, ve)
     if args.plot:
-        import matplotlib
-
-        matplotlib.use("Agg")
         from diffusion.plotting import plot_itinerary
-        from pwi_geom import save_figure
 
-        ax = plot_itinerary(tr.positions, labels, rs)
-        ax.set_title(f"{args.file}: {prot!r}")
-        ax.figure.tight_layout()
-        save_figure(ax.figure, args.plot, dpi=120, close=True)
+        _save_plot(args.plot, f"{args.file}: {prot!r}", plot_itinerary, tr.positions, labels, rs)
     if args.json:
         print(dumps_json(out, indent=1))
         return 0
