@@ -11,7 +11,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .core import SHAPES, protocol_summary, representatives
+from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
 
 __all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES"]
 
@@ -37,16 +37,21 @@ ATLAS_VARIABLES = {
                                               "cell (discs; NaN for polygons)"}),
     "largest_shape": ("i1", -1, (), {"long_name": "shape of the largest cell", "flag_values": [0, 1, 2],
                                      "flag_meanings": " ".join(SHAPES)}),
-    "computed": ("bool", False, (), {"long_name": "computed directly (false: filled from a conjugate "
-                                     "protocol by symmetry)"}),
+    "computed": ("bool", False, (), {"long_name": "cells computed directly (false: filled from a conjugate "
+                                     "protocol by a mirror or the exchange theta_z <-> theta_x)"}),
 }
+#: the variables each symmetry group fills (the rest of ATLAS_VARIABLES are the cells')
+_PHI_NAMES = ("phi",)
 PHI_VARIABLES = {
     "phi": ("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage Phi of the backward pixel method"}),
+    "phi_computed": ("bool", False, (), {"long_name": "Phi computed directly (false: filled from a mirror "
+                                         "image; the exchange is not used for Phi)"}),
 }
 FL_VARIABLES = {
     "fl_island_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "total elliptic island area "
                                                     "on the r = 0.9 section (flowing layer)"}),
-    "fl_n_orbits": ("i4", -1, ("eps",), {"units": "1", "long_name": "number of elliptic island orbits"}),
+    "fl_n_orbits": ("i4", -1, ("eps",), {"units": "1", "long_name": "number of elliptic island orbits (-1: "
+                                         "single-axis protocol, integrable, no islands to bound)"}),
     "fl_largest_period": ("i4", -1, ("eps",), {"units": "iterations", "long_name": "period of the largest "
                                                 "island (0: none)"}),
     "fl_largest_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "area of the largest island"}),
@@ -82,7 +87,8 @@ def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_
     out = {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
            "axis_angle": [format_degrees(v) for v in G], "sense": sense, "max_period": max_period,
            "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
-           "fl_max_period": fl_max_period if eps else None, "symmetry": bool(symmetry),
+           "fl_max_period": fl_max_period if eps else None,
+           "symmetry": dict(SYMMETRY_GROUPS) if symmetry else "none",
            "rows_per_block": rows}
     if eps:
         out["fl_options"] = {k: fl_options[k] for k in sorted(fl_options or {})}
@@ -98,7 +104,7 @@ def _variables(phi, eps):
     return v
 
 
-def _template(tz, tx, G, eps, variables, computed, params, rows):
+def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
     import xarray as xr
 
     shape = (len(tz), len(tx), len(G))
@@ -108,6 +114,8 @@ def _template(tz, tx, G, eps, variables, computed, params, rows):
         arr = np.full(shp, miss, dtype=dt)
         data[name] = (DIMS + tuple(extra), arr, dict(attrs))
     data["computed"] = (DIMS, computed.copy(), dict(ATLAS_VARIABLES["computed"][3]))
+    if "phi_computed" in variables:
+        data["phi_computed"] = (DIMS, phi_computed.copy(), dict(PHI_VARIABLES["phi_computed"][3]))
     coords = {"theta_z": ("theta_z", np.array([float(v) for v in tz]), {"units": "degree"}),
               "theta_x": ("theta_x", np.array([float(v) for v in tx]), {"units": "degree"}),
               "axis_angle": ("axis_angle", np.array([float(v) for v in G]), {"units": "degree"})}
@@ -123,8 +131,11 @@ def _template(tz, tx, G, eps, variables, computed, params, rows):
         "title": "tumbler protocol atlas",
         "sense": params["sense"], "max_period": P, "min_area_sr": A,
         "completeness": f"all cells of period <= {P} and area >= {A} sr",
-        "symmetry": "filled points (computed == false) are conjugate to a computed protocol by "
-                    "(tz, tx, G) ~ (tz, 180 - tx, 180 - G) ~ (180 - tz, tx, 180 - G) ~ (180 - tz, 180 - tx, G)",
+        "symmetry": ("none: every grid point computed" if params["symmetry"] == "none" else
+                     "cells: filled points (computed == false) are conjugate to a computed protocol by the "
+                     "mirrors (tz, tx, G) ~ (tz, 180 - tx, 180 - G) ~ (180 - tz, tx, 180 - G) ~ "
+                     "(180 - tz, 180 - tx, G) and the exchange (tz, tx, G) ~ (tx, tz, G); "
+                     "phi: mirrors only (phi_computed); flowing-layer islands: computed at every point"),
         "phi": json.dumps(params["phi"]) if params["phi"] is not None else "not computed",
         "atlas_parameters": json.dumps(params, sort_keys=True),
         "references": "Zaman et al., Nat. Commun. 9, 3122 (2018)",
@@ -182,7 +193,21 @@ def _write_region(path, ds, r0, r1, b):
 
 
 def _put(ds, i, j, k, s, eps):
-    """Write one protocol summary into the dataset arrays."""
+    """Write one protocol summary (the parts it holds) into the dataset arrays."""
+    if "coverage_upper" in s:
+        _put_cells(ds, i, j, k, s)
+    if "phi" in s:
+        ds["phi"].values[i, j, k] = s["phi"]
+    for e, f in enumerate(s.get("fl", ())):
+        if f["n_orbits"] is None:  # a single-axis protocol: no islands to speak of (missing values)
+            continue
+        ds["fl_island_area_sr"].values[i, j, k, e] = f["island_area_sr"]
+        ds["fl_n_orbits"].values[i, j, k, e] = f["n_orbits"]
+        ds["fl_largest_period"].values[i, j, k, e] = 0 if f["largest"] is None else f["largest"]["period"]
+        ds["fl_largest_area_sr"].values[i, j, k, e] = np.nan if f["largest"] is None else f["largest"]["area_sr"]
+
+
+def _put_cells(ds, i, j, k, s):
     ds["coverage_upper"].values[i, j, k] = s["coverage_upper"]
     ds["cells_area_lo_sr"].values[i, j, k], ds["cells_area_hi_sr"].values[i, j, k] = s["cells_area_sr"]
     ds["n_cells"].values[i, j, k] = s["n_cells"]
@@ -195,22 +220,17 @@ def _put(ds, i, j, k, s, eps):
     ds["largest_radius_deg"].values[i, j, k] = np.nan if big is None or big["radius_deg"] is None \
         else big["radius_deg"]
     ds["largest_shape"].values[i, j, k] = 0 if big is None else SHAPES.index(big["shape"])
-    if "phi" in s:
-        ds["phi"].values[i, j, k] = s["phi"]
-    for e, f in enumerate(s.get("fl", ())):
-        ds["fl_island_area_sr"].values[i, j, k, e] = f["island_area_sr"]
-        ds["fl_n_orbits"].values[i, j, k, e] = f["n_orbits"]
-        ds["fl_largest_period"].values[i, j, k, e] = 0 if f["largest"] is None else f["largest"]["period"]
-        ds["fl_largest_area_sr"].values[i, j, k, e] = np.nan if f["largest"] is None else f["largest"]["area_sr"]
 
 
 def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period, fl_options):
-    """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G)``."""
+    """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G, cells, phi)``
+    (the two flags: compute the cells, compute Phi, at that point)."""
     from pwi_geom import Protocol
 
-    return [(i, j, k, protocol_summary(Protocol(tz, tx, G, sense), max_period, min_area, phi=phi, eps=eps,
-                                       fl_max_period=fl_max_period, fl_options=fl_options))
-            for i, j, k, tz, tx, G in points]
+    return [(i, j, k, protocol_summary(Protocol(tz, tx, G, sense), max_period, min_area,
+                                       phi=phi if do_phi else None, eps=eps, fl_max_period=fl_max_period,
+                                       fl_options=fl_options, cells=do_cells))
+            for i, j, k, tz, tx, G, do_cells, do_phi in points]
 
 
 def _check_int(v, name, lo, hi):
@@ -291,16 +311,19 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         store = os.fspath(store)
         check_output_path(store, "store", directory=True)
 
-    rep = representatives(tz, tx, G, symmetry)
+    rep = representatives(tz, tx, G, symmetry, exchange=True)  # the cells: mirrors and the exchange
     flat = np.arange(rep.size).reshape(rep.shape)
     computed = rep == flat
-    per_row = computed.reshape(len(tz), -1).sum(axis=1)
+    rep_phi = representatives(tz, tx, G, symmetry, exchange=False) if phi_par is not None else rep
+    phi_computed = (rep_phi == flat) if phi_par is not None else np.zeros_like(computed)
+    work = computed | phi_computed | bool(eps)  # the islands are computed at every point
+    per_row = work.reshape(len(tz), -1).sum(axis=1)
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
                      rows)
     variables = _variables(phi_par, eps)
-    template = _template(tz, tx, G, eps, variables, computed, params, rows)
+    template = _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows)
     ds = _open_or_create(store, template, rows) if store is not None else template
     n_blocks = ds.sizes["block"]
 
@@ -309,8 +332,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         if ds["block_done"].values[b]:
             continue
         r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
-        pts = [(i, j, k, tz[i], tx[j], G[k]) for i in range(r0, r1) for j in range(len(tx))
-               for k in range(len(G)) if computed[i, j, k]]
+        pts = [(i, j, k, tz[i], tx[j], G[k], bool(computed[i, j, k]), bool(phi_computed[i, j, k]))
+               for i in range(r0, r1) for j in range(len(tx)) for k in range(len(G)) if work[i, j, k]]
         todo.append((b, r0, r1, pts))
 
     def finish(b, r0, r1, results):
@@ -335,11 +358,12 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     if bar is not None:
         bar.close()
 
-    _fill(ds, rep, computed, variables)
+    _fill(ds, rep, rep_phi, variables)
     if store is not None:
+        filled = ~computed | (~phi_computed if phi_par is not None else False)
         for b in range(n_blocks):
             r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
-            if not computed[r0:r1].all():
+            if filled[r0:r1].any():
                 _write_region(store, ds, r0, r1, None)
     return ds
 
@@ -390,12 +414,14 @@ def _run_all(busy, args, executor, workers, finish, bar):
             own.shutdown()
 
 
-def _fill(ds, rep, computed, variables):
-    """Copy each computed value to the grid points conjugate to it."""
-    src = rep.ravel()
+def _fill(ds, rep, rep_phi, variables):
+    """Copy each computed value to the grid points conjugate to it: the cells'
+    by ``rep`` (mirrors and exchange), Phi by ``rep_phi`` (mirrors); the
+    islands are computed everywhere and not filled."""
     for name in variables:
-        if name == "computed":
+        if name in ("computed", "phi_computed") or name in FL_VARIABLES:
             continue
+        src = (rep_phi if name in _PHI_NAMES else rep).ravel()
         v = ds[name].values
         shp = v.shape
         flat = v.reshape((rep.size,) + shp[3:])
@@ -436,12 +462,14 @@ def atlas_json(ds) -> dict:
                      "largest": largest, "computed": bool(V["computed"][i, j, k])}
                 if has_phi:
                     p["phi"] = float(V["phi"][i, j, k])
+                    p["phi_computed"] = bool(V["phi_computed"][i, j, k])
                 if has_fl:
                     fl = []
                     for e, ev in enumerate(ds["eps"].values):
                         lp = int(V["fl_largest_period"][i, j, k, e])
+                        no = int(V["fl_n_orbits"][i, j, k, e])
                         fl.append({"eps": float(ev), "island_area_sr": float(V["fl_island_area_sr"][i, j, k, e]),
-                                   "n_orbits": int(V["fl_n_orbits"][i, j, k, e]),
+                                   "n_orbits": None if no < 0 else no,
                                    "largest": None if lp <= 0 else
                                    {"period": lp, "area_sr": float(V["fl_largest_area_sr"][i, j, k, e])}})
                     p["fl"] = fl

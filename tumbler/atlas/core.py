@@ -21,10 +21,40 @@ the actions of one axis compose additively.  Hence, for both senses:
   ``(theta_z, theta_x, G) ~ (180 - theta_z, 180 - theta_x, G)``.
 
 Conjugate protocols have congruent cells (same periods, areas, radii,
-shapes, rotation orders), the same coverage and the same islands.  For
-``G = 90`` the four protocols ``(theta_z, theta_x)``, ``(180 - theta_z, theta_x)``,
-``(theta_z, 180 - theta_x)``, ``(180 - theta_z, 180 - theta_x)`` are conjugate,
-so ``[0, 90]^2`` is a fundamental domain.
+shapes, rotation orders), the same coverage and the same exceptional set.
+For ``G = 90`` the four protocols ``(theta_z, theta_x)``, ``(180 - theta_z, theta_x)``,
+``(theta_z, 180 - theta_x)``, ``(180 - theta_z, 180 - theta_x)`` are conjugate.
+
+The exchange ``theta_z <-> theta_x``
+------------------------------------
+Each action is one flow in its canonical frame ``(D, y, a)`` (downstream end,
+gravity, axis), even in the coordinate along the axis, in both models.  The
+reflection ``M`` in the vertical plane that swaps the downstream ends ``D_U``
+and ``D_W`` keeps ``y`` and maps the axis of each action onto plus or minus
+the axis of the other (both are perpendicular to the swapped ends), so it
+maps the frame of U onto that of W and back: ``M U_t M^-1 = W_t`` and
+``M W_t M^-1 = U_t`` (the same angle and sense, any ``G``, both senses).
+Hence ``M (W_tx o U_tz) M^-1 = U_tx o W_tz``, which is the protocol
+``(tx, tz, G)`` started with its second action: ``U_tx o W_tz =
+W_tz^-1 o (W_tz o U_tx) o W_tz``.  The conjugating map ``W_tz`` is a piecewise
+isometry, and every cell of ``W_tz o U_tx`` lies in one of its pieces (the
+atoms of ``f^n`` lie in the pieces of the action applied first), so it maps
+cells onto cells congruently, with their periods, and atoms of ``f^n`` that
+return onto atoms that return.  ``(tz, tx, G)`` and ``(tx, tz, G)`` therefore
+have congruent cells, the same coverage and the same certified periodicity.
+
+What each quantity may use (``symmetry_group``):
+
+* the exact cells: the mirrors and the exchange (at ``G = 90`` a group of
+  order 8; the fundamental domain is ``0 <= theta_z <= theta_x <= 90``);
+* Phi: the mirrors only.  They are isometries that map the pixel grid onto
+  itself; the exchange also conjugates by ``W_tz``, which changes the sampled
+  orbits (not the measure of the exceptional set);
+* the flowing-layer islands: none.  In that model a half turn is not the
+  identity, so a reversed action is not the action by ``180 - t`` and the
+  mirrors map the grid outside itself; the exchange maps the islands of
+  ``(tx, tz)`` seen after its first half iteration, not on the section the
+  islands are measured on.  They are computed at every grid point.
 """
 
 from __future__ import annotations
@@ -34,7 +64,11 @@ from fractions import Fraction
 
 import numpy as np
 
-__all__ = ["protocol_summary", "certified_periodic", "orbit_keys", "representatives", "SHAPES"]
+__all__ = ["protocol_summary", "certified_periodic", "orbit_keys", "representatives", "SHAPES",
+           "SYMMETRY_GROUPS"]
+
+#: the symmetries each group of atlas quantities may use (see the module docstring)
+SYMMETRY_GROUPS = {"cells": "mirrors+exchange", "phi": "mirrors", "fl": "none"}
 
 #: codes of ``largest_shape`` in the dataset
 SHAPES = ("none", "disc", "polygon")
@@ -44,19 +78,36 @@ def _mod180(a: Fraction) -> Fraction:
     return a % 180
 
 
-def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction) -> list[tuple]:
+def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction, exchange: bool = False) -> list[tuple]:
     """The protocols ``(G, theta_z mod 180, theta_x mod 180)`` conjugate to one protocol
-    (itself first)."""
+    (itself first): its three mirror images and, with ``exchange``, the four
+    with ``theta_z`` and ``theta_x`` swapped.
+
+    >>> [tuple(map(int, k)) for k in orbit_keys(30, 50, 60)]
+    [(60, 30, 50), (120, 30, 130), (120, 150, 50), (60, 150, 130)]
+    >>> [tuple(map(int, k)) for k in orbit_keys(30, 50, 60, exchange=True)[4:]]
+    [(60, 50, 30), (120, 130, 30), (120, 50, 150), (60, 130, 150)]
+    """
     tz, tx = _mod180(Fraction(tz)), _mod180(Fraction(tx))
     G = Fraction(G)
-    return [(G, tz, tx), (180 - G, tz, _mod180(-tx)), (180 - G, _mod180(-tz), tx),
+    keys = [(G, tz, tx), (180 - G, tz, _mod180(-tx)), (180 - G, _mod180(-tz), tx),
             (G, _mod180(-tz), _mod180(-tx))]
+    if exchange:
+        keys += [(g, b, a) for g, a, b in keys]
+    return keys
 
 
-def representatives(tz_values, tx_values, G_values, symmetry: bool = True) -> np.ndarray:
+def representatives(tz_values, tx_values, G_values, symmetry: bool = True, exchange: bool = True) -> np.ndarray:
     """For each grid point the flat index of the grid point that is computed
     for it (itself when computed): the first grid point of the least conjugate
-    protocol present in the grid.  Shape ``(n_tz, n_tx, n_G)``."""
+    protocol present in the grid (mirrors, and the exchange when ``exchange``).
+    Shape ``(n_tz, n_tx, n_G)``.
+
+    >>> representatives([40, 50], [40, 50], [90]).ravel().tolist()   # (50, 40) is (40, 50)
+    [0, 1, 1, 3]
+    >>> representatives([40, 50], [40, 50], [90], exchange=False).ravel().tolist()
+    [0, 1, 2, 3]
+    """
     shape = (len(tz_values), len(tx_values), len(G_values))
     first: dict[tuple, int] = {}
     keys = []
@@ -69,7 +120,7 @@ def representatives(tz_values, tx_values, G_values, symmetry: bool = True) -> np
     rep = np.empty(len(keys), dtype=np.int64)
     for f, key in enumerate(keys):
         if symmetry:
-            cands = [c for c in orbit_keys(key[1], key[2], key[0]) if c in first]
+            cands = [c for c in orbit_keys(key[1], key[2], key[0], exchange) if c in first]
         else:
             cands = [key]
         rep[f] = first[min(cands)]
@@ -138,14 +189,30 @@ def certified_periodic(search) -> bool:
 
 
 def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | None = None,
-                     eps=(), fl_max_period: int = 4, fl_options: dict | None = None) -> dict:
+                     eps=(), fl_max_period: int = 4, fl_options: dict | None = None, cells: bool = True) -> dict:
     """The atlas quantities of one protocol (the values of ``tumbler atlas --json``).
 
     The cells are those of ``tumbler cells`` (period <= ``max_period``, upper
     area bound >= ``min_area``), ``coverage_upper`` as there (from every cell
     found).  ``periodic``: certified periodic at some level ``n <= max_period``
-    (``periodic_period``: the least such ``n``, else 0).
+    (``periodic_period``: the least such ``n``, else 0).  ``cells=False``
+    leaves the cells out (the atlas fills them from a conjugate protocol) and
+    computes only Phi and the islands asked for.
     """
+    out = {"theta_z": float(protocol.theta_z), "theta_x": float(protocol.theta_x),
+           "axis_angle": float(protocol.axis_angle)}
+    if cells:
+        out.update(_cells_summary(protocol, max_period, min_area))
+    if phi is not None:
+        from pwi_geom import backward_coverage
+
+        out["phi"] = backward_coverage(protocol, phi["eps"], phi["iterations"], phi["pixels"])
+    if eps:
+        out["fl"] = [fl_summary(protocol, e, fl_max_period, **(fl_options or {})) for e in eps]
+    return out
+
+
+def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
     from pwi_geom import CellSearch, coverage_upper
 
     search = CellSearch(protocol, max_period=max_period, min_area=min_area)
@@ -169,9 +236,7 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
         d = big.to_dict()
         largest = {"period": d["period"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
                    "shape": d["shape"]}
-    out = {
-        "theta_z": float(protocol.theta_z), "theta_x": float(protocol.theta_x),
-        "axis_angle": float(protocol.axis_angle),
+    return {
         "coverage_upper": coverage_upper(cells),
         "cells_area_sr": [lo, hi],
         "n_cells": len(shown),
@@ -180,21 +245,27 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
         "periodic_period": period_n,
         "largest": largest,
     }
-    if phi is not None:
-        from pwi_geom import backward_coverage
-
-        out["phi"] = backward_coverage(protocol, phi["eps"], phi["iterations"], phi["pixels"])
-    if eps:
-        out["fl"] = [fl_summary(protocol, e, fl_max_period, **(fl_options or {})) for e in eps]
-    return out
 
 
 def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
     """Flowing-layer islands at thickness ``eps`` on the ``r = 0.9`` section:
     total elliptic island area (sr), number of elliptic orbits, the largest
     island's period and area.  ``options`` go to :func:`flowing_layer.find_islands`
-    (scan grid, boundary resolution)."""
+    (scan grid, boundary resolution).
+
+    A single-axis protocol (one angle 0 modulo 180) is left out: its map is
+    one steady flow, integrable (every particle keeps to its streamline), so
+    it has no chaotic sea to bound islands and the finder's areas mean
+    nothing (they overlap).  Its values are None (missing in the atlas).
+
+    >>> from pwi_geom import Protocol
+    >>> fl_summary(Protocol(0, 57), 0.15)
+    {'eps': 0.15, 'island_area_sr': None, 'n_orbits': None, 'largest': None, 'single_axis': True}
+    """
     from flowing_layer import find_islands
+
+    if any(a.identity for a in protocol.actions):
+        return {"eps": float(eps), "island_area_sr": None, "n_orbits": None, "largest": None, "single_axis": True}
 
     isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9, **options)
            if i.kind == "elliptic"]

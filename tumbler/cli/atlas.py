@@ -56,8 +56,9 @@ def register(sub):
                        description="Evaluate every protocol of a grid (theta_z x theta_x x axis angle): exact "
                                    "cells complete to --max-period and --min-area, the certified mixing bound, "
                                    "certified periodicity, optionally Phi and flowing-layer islands. Ranges "
-                                   "are START:STOP:STEP in degrees and include STOP. Mirror-symmetric points "
-                                   "are filled from a computed conjugate protocol.")
+                                   "are START:STOP:STEP in degrees and include STOP. Points conjugate by a "
+                                   "mirror or by the exchange theta_z <-> theta_x are filled from a computed "
+                                   "protocol (the cells; Phi by the mirrors only; the islands never).")
     p.add_argument("--theta-z", required=True, metavar="START:STOP:STEP", help="U angles, degrees")
     p.add_argument("--theta-x", required=True, metavar="START:STOP:STEP", help="W angles, degrees")
     p.add_argument("--axis-angle", default="90", metavar="G|START:STOP:STEP",
@@ -78,6 +79,8 @@ def register(sub):
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", default=None, metavar="N", help="local worker processes (default 1)")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler address")
+    p.add_argument("--block-size", default="64", metavar="N",
+                   help="protocols to compute per task, in whole theta_z rows (default 64)")
     p.add_argument("--no-symmetry", dest="symmetry", action="store_false",
                    help="compute every grid point (no filling by symmetry)")
     p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle")
@@ -106,6 +109,7 @@ def run_atlas(args) -> int:
     if len(set(eps)) != len(eps):
         raise ValueError("--eps must not repeat a thickness")
     workers = None if args.workers is None else parse_int(args.workers, "--workers", 1, 4096)
+    block_size = parse_int(args.block_size, "--block-size", 1, 10 ** 7)
     check_output_paths({"--plot": args.plot}, {"--plot": FIGURE_SUFFIXES})
     check_output_path(args.out, "--out", directory=True)
     client = None
@@ -119,7 +123,7 @@ def run_atlas(args) -> int:
     try:
         ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
                    phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
-                   executor=client, workers=workers, progress=progress)
+                   executor=client, workers=workers, block_size=block_size, progress=progress)
     finally:
         if client is not None:
             client.close()
@@ -134,7 +138,7 @@ def run_atlas(args) -> int:
         sys.stdout.write(dumps_json(atlas_json(ds)) + "\n")
     else:
         c = ds["computed"].values
-        print(f"atlas of {n} protocols ({int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
+        print(f"atlas of {n} protocols (cells of {int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
               f"cells complete to period {P}, area {A} sr")
         cov = ds["coverage_upper"].values
         i = int(cov.argmin())
