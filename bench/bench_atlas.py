@@ -2,8 +2,9 @@
 
 1. Protocols per second of the exact atlas (cells complete to P <= 20,
    A >= 1e-4 sr, certified periodicity) on a seeded sample of the 1-degree
-   fundamental domain [0, 90]^2 at G = 90, and the projected time of all
-   8,281 protocols on this machine's workers.
+   domain [0, 90]^2 at G = 90, and the projected time of all 8,281 grid
+   points on this machine's workers: the atlas computes one protocol per
+   class of the mirrors and the exchange (4,186) and fills the rest.
 2. A dask LocalCluster with 1 and with 2 worker processes on the same
    blocks (4 protocols each): speed-up, and the task overhead (round trip
    of an empty task) as a share of a block's time.
@@ -48,8 +49,14 @@ def main():
     dt = time.perf_counter() - t
     rate = n / dt
     print(f"RESULT atlas_g90_P20_protocols_per_s {rate:.2f} protocol/s")
-    print(f"RESULT atlas_g90_1deg_projected_1worker {8281 / rate:.0f} s")
-    print(f"RESULT atlas_g90_1deg_projected_2workers {8281 / rate / 2:.0f} s")
+    from tumbler.atlas.core import representatives
+
+    ang = list(range(91))
+    rep = representatives(ang, ang, [90])
+    n_comp = int((rep.ravel() == range(rep.size)).sum())
+    print(f"RESULT atlas_g90_1deg_computed_protocols {n_comp} protocol")
+    print(f"RESULT atlas_g90_1deg_projected_1worker {n_comp / rate:.0f} s")
+    print(f"RESULT atlas_g90_1deg_projected_2workers {n_comp / rate / 2:.0f} s")
 
     # -- dask LocalCluster: 1 and 2 worker processes ---------------------------
     try:
