@@ -4,10 +4,12 @@
 axis_angle`` -- the exact cells (complete to a period and an area, as
 ``tumbler cells``), the certified mixing bound, certified periodicity,
 optionally the sampled coverage Phi of the backward pixel method and the
-flowing-layer islands -- and returns an :class:`xarray.Dataset`.  The mirror
-symmetries of protocol space (see :mod:`tumbler.atlas.core`) let it compute a
+flowing-layer islands -- and returns an :class:`xarray.Dataset`.  The
+symmetries of protocol space (see :mod:`tumbler.atlas.core`: three mirrors
+and the exchange ``theta_z <-> theta_x``) let it compute the cells on a
 fundamental domain only and fill the rest; the variable ``computed`` says
-which points were computed.  With ``store=`` the dataset is written to a zarr
+which points were computed (``phi_computed`` for Phi, which uses the mirrors
+only; the flowing-layer islands are computed at every point).  With ``store=`` the dataset is written to a zarr
 store block by block as it is computed, and a rerun continues an interrupted
 run.
 

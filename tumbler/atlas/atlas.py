@@ -262,7 +262,9 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         keyword arguments of ``find_islands``, e.g. ``grid``, ``n_rays``).
     symmetry : bool
         Compute one protocol per conjugacy class present in the grid and fill
-        the others (default); False computes every point.
+        the others (default): the cells by the mirrors and the exchange
+        ``theta_z <-> theta_x``, Phi by the mirrors; the islands are always
+        computed at every point.  False computes everything everywhere.
     store : path, optional
         A zarr store written block by block (one region of ``theta_z`` rows per
         finished block); an existing store made with the same parameters is
