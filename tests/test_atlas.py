@@ -179,3 +179,25 @@ def test_fl_islands_in_atlas_equal_find_islands():
     assert fl[0]["n_orbits"] == len({i.orbit for i in isl}) > 0
     assert ds.fl_n_orbits.dims == ("theta_z", "theta_x", "axis_angle", "eps")
     assert json.loads(ds.attrs["atlas_parameters"])["fl_options"] == opts
+
+
+def test_fl_total_island_area_is_the_union_not_the_sum():
+    from diffusion import DiscRegion
+    from tumbler.atlas.core import union_area_sr
+
+    big = DiscRegion([0, -1, 0], 0.5)
+    inner = DiscRegion([0.2, -1, 0], 0.1)            # nested in big: adds nothing
+    apart = DiscRegion([1, -0.3, 0], 0.2)            # disjoint: adds its area
+    assert union_area_sr([big, inner]) == pytest.approx(big.area, abs=2e-3)
+    assert union_area_sr([big, inner, apart]) == pytest.approx(big.area + apart.area, abs=3e-3)
+    assert union_area_sr([]) == 0.0
+    # on a protocol whose islands are disjoint the union is their total (within the area errors)
+    from flowing_layer import find_islands
+
+    opts = {"grid": 1500}
+    isl = [i for i in find_islands(Protocol(57, 57), 0.15, max_period=3, radius=0.9, **opts)
+           if i.kind == "elliptic"]
+    assert len(isl) >= 3
+    tot = math.fsum(i.area for i in isl)
+    err = math.fsum(i.area_error for i in isl) + 0.01
+    assert union_area_sr(isl) == pytest.approx(tot, abs=err)

@@ -65,7 +65,7 @@ from fractions import Fraction
 import numpy as np
 
 __all__ = ["protocol_summary", "certified_periodic", "orbit_keys", "representatives", "SHAPES",
-           "SYMMETRY_GROUPS"]
+           "SYMMETRY_GROUPS", "fl_summary", "union_area_sr"]
 
 #: the symmetries each group of atlas quantities may use (see the module docstring)
 SYMMETRY_GROUPS = {"cells": "mirrors+exchange", "phi": "mirrors", "fl": "none"}
@@ -249,8 +249,9 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
 
 def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
     """Flowing-layer islands at thickness ``eps`` on the ``r = 0.9`` section:
-    total elliptic island area (sr), number of elliptic orbits, the largest
-    island's period and area.  ``options`` go to :func:`flowing_layer.find_islands`
+    total elliptic island area (sr, the area of the union of the islands'
+    boundary polygons, :func:`union_area_sr`), number of elliptic orbits, the
+    largest island's period and area.  ``options`` go to :func:`flowing_layer.find_islands`
     (scan grid, boundary resolution).
 
     A single-axis protocol (one angle 0 modulo 180) is left out: its map is
@@ -270,6 +271,43 @@ def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
     isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9, **options)
            if i.kind == "elliptic"]
     big = max(isl, key=lambda i: i.area, default=None)
-    return {"eps": float(eps), "island_area_sr": float(sum(i.area for i in isl)),
+    return {"eps": float(eps), "island_area_sr": union_area_sr(isl),
             "n_orbits": len({i.orbit for i in isl}),
             "largest": None if big is None else {"period": int(big.period), "area_sr": float(big.area)}}
+
+
+#: golden-angle points of the section for :func:`union_area_sr`
+UNION_POINTS = 200_000
+
+
+def union_area_sr(regions, n: int = UNION_POINTS) -> float:
+    """Solid angle (sr) of the union of regions of the lower hemisphere, from
+    ``n`` golden-angle points (equal-area, deterministic), each counted when
+    some region contains it.
+
+    The islands of one map can overlap: chains of higher period live inside
+    the islands of lower period, and near a single-axis protocol the finder
+    reports hundreds of nested islands.  Their total is the area of the
+    union, not the sum (the sum was 22.9 sr at (5, 50), more than the
+    hemisphere's 2 pi).  For disjoint islands the union is their polygons'
+    area, within about one point spacing ``sqrt(2 pi / n)`` times the
+    perimeter (0.008 rad for the default ``n``).
+
+    >>> from diffusion import DiscRegion
+    >>> big, small = DiscRegion([0, -1, 0], 0.5), DiscRegion([0.1, -1, 0], 0.1)   # small inside big
+    >>> round(union_area_sr([big, small]), 3), round(big.area, 3)
+    (0.769, 0.769)
+    """
+    regions = list(regions)
+    if not regions:
+        return 0.0
+    k = np.arange(n) + 0.5
+    y = -k / n                                    # uniform in y: equal area on the hemisphere
+    r = np.sqrt(1 - y * y)
+    phi = math.pi * (1 + math.sqrt(5)) * k
+    pts = np.column_stack([r * np.cos(phi), y, r * np.sin(phi)])
+    inside = np.zeros(n, dtype=bool)
+    for g in regions:
+        todo = ~inside
+        inside[todo] = g.contains(pts[todo], validate=False)
+    return float(2 * math.pi * inside.mean())
