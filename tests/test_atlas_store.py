@@ -63,6 +63,10 @@ def test_rerun_same_parameters_continues_and_other_parameters_refused(tmp_path, 
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "other parameters" in err and "max_period" in err
     assert _load(out).identical(before)
+    # another block size changes the store's chunks: refused, naming the option's parameter
+    assert main(args + ["--block-size", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "block_size" in err and "rows_per_block" not in err
 
 
 def test_not_an_atlas_store_refused(tmp_path, capsys):

@@ -168,7 +168,8 @@ def _open_or_create(path, template, rows):
             raise ValueError(f"store {path}: exists and is not an atlas store; use another --out")
         if have != want:
             a, b = json.loads(have), json.loads(want)
-            diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+            names = {"rows_per_block": "block_size"}  # the parameter the user set
+            diff = [names.get(k, k) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
             raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} differ); "
                              "use another --out or remove it")
         return old.load()
@@ -465,7 +466,8 @@ def atlas_json(ds) -> dict:
                      "largest": largest, "computed": bool(V["computed"][i, j, k])}
                 if has_phi:
                     p["phi"] = float(V["phi"][i, j, k])
-                    p["phi_computed"] = bool(V["phi_computed"][i, j, k])
+                    p["phi_computed"] = bool(V["phi_computed"][i, j, k]) if "phi_computed" in V \
+                        else bool(V["computed"][i, j, k])
                 if has_fl:
                     fl = []
                     for e, ev in enumerate(ds["eps"].values):

@@ -36,12 +36,16 @@ maps the frame of U onto that of W and back: ``M U_t M^-1 = W_t`` and
 ``M W_t M^-1 = U_t`` (the same angle and sense, any ``G``, both senses).
 Hence ``M (W_tx o U_tz) M^-1 = U_tx o W_tz``, which is the protocol
 ``(tx, tz, G)`` started with its second action: ``U_tx o W_tz =
-W_tz^-1 o (W_tz o U_tx) o W_tz``.  The conjugating map ``W_tz`` is a piecewise
-isometry, and every cell of ``W_tz o U_tx`` lies in one of its pieces (the
-atoms of ``f^n`` lie in the pieces of the action applied first), so it maps
-cells onto cells congruently, with their periods, and atoms of ``f^n`` that
-return onto atoms that return.  ``(tz, tx, G)`` and ``(tx, tz, G)`` therefore
-have congruent cells, the same coverage and the same certified periodicity.
+W_tz^-1 o (W_tz o U_tx) o W_tz``.  With ``g = U_tx o W_tz`` and
+``h = W_tz o U_tx``, ``h = W_tz o g o W_tz^-1``; the first action of ``g`` is
+``W_tz``, so every cell of ``g`` lies in one piece of ``W_tz``, which carries
+it onto a congruent cell of ``h`` with the same period.  ``(tz, tx, G)`` and
+``(tx, tz, G)`` therefore have congruent cells and the same coverage, and one
+is periodic if and only if the other is.  A filled value is certified for
+the protocol it is filled into; the searches are not conjugate atom by atom
+(they drop different small atoms), so only borderline cells below
+``min_area`` or at it, or the level of certified periodicity, could differ
+from a direct run (none did in about 400 pairs checked).
 
 What each quantity may use (``symmetry_group``):
 
