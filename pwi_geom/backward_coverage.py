@@ -74,8 +74,7 @@ def _inverse_arrays(protocol):
     """Image-piece normals and inverse piece matrices of U and W (see pwi_geom.pwi_map)."""
     normals, mats, ident = [], [], []
     for act in protocol.actions:
-        st, ct = math.sin(act.theta), math.cos(act.theta)
-        normals.append(st * act.downstream - act.sigma * ct * act.E)
+        normals.append(act.image_normal)  # exact geometry rounded once: mirror images round alike
         mats.append([act.rotation.T, act.flipped.T])
         ident.append(act.identity)
     return (np.ascontiguousarray(normals, dtype=float), np.ascontiguousarray(mats, dtype=float),

@@ -76,6 +76,9 @@ class Action:
     rotation: np.ndarray
     flipped: np.ndarray
     identity: bool
+    #: normal of the cut's image, ``sin(theta) D - sigma cos(theta) E`` (the
+    #: inverse map's pieces: piece 1's image is ``image_normal . q > 0``)
+    image_normal: np.ndarray | None = None
 
     @property
     def theta(self) -> float:
@@ -97,6 +100,7 @@ class ExactAction:
     rotation: tuple
     flipped: tuple
     identity: bool
+    image_normal: tuple | None = None
 
 
 @dataclass(frozen=True)
@@ -279,9 +283,10 @@ class Protocol:
             E = cross(a, D)
             st, ct = K.sin_deg(theta), K.cos_deg(theta)
             n = tuple(st * D[i] + sigma * ct * E[i] for i in range(3))
+            m = tuple(st * D[i] - sigma * ct * E[i] for i in range(3))
             R = _rodrigues(a, ct, sigma * st, one, zero)
             F = _halfturn_times(a, R, one)
-            out.append(ExactAction(name, theta, a, sigma, D, E, n, R, F, theta == 0))
+            out.append(ExactAction(name, theta, a, sigma, D, E, n, R, F, theta == 0, m))
         return tuple(out)
 
     @cached_property
@@ -293,7 +298,7 @@ class Protocol:
                 else np.array([float(x) for x in t])
             out.append(Action(ex.name, ex.theta_deg, arr(ex.axis), ex.sigma, arr(ex.downstream),
                               arr(ex.E), arr(ex.cut_normal), arr(ex.rotation), arr(ex.flipped),
-                              ex.identity))
+                              ex.identity, arr(ex.image_normal)))
         return tuple(out)
 
     @cached_property

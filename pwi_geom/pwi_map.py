@@ -80,9 +80,7 @@ def _apply_action_float(act, pts):
 
 
 def _inverse_normal(act):
-    D, E = act.downstream, act.E
-    st, ct = np.sin(act.theta), np.cos(act.theta)
-    return st * D - act.sigma * ct * E
+    return act.image_normal  # from the exact geometry, like the cut normal
 
 
 def _apply_action_inverse_float(act, pts):

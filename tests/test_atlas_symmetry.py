@@ -125,7 +125,7 @@ def test_phi_uses_the_mirrors_not_the_exchange():
     assert d[140.0]["phi_computed"] is False and d[140.0]["computed"] is False  # mirror of (40, 65)
     assert d[65.0]["phi_computed"] is True
     for tz, p in d.items():
-        assert p["phi"] == pytest.approx(backward_coverage(Protocol(tz, 65), 0.02, 5, 40), abs=1e-12)
+        assert p["phi"] == backward_coverage(Protocol(tz, 65), 0.02, 5, 40)  # mirror images: exactly
     ds2 = atlas([40, 65], [40, 65], [90], max_period=2, min_area=1e-2, phi=True, **settings)
     got = atlas_json(ds2)["protocols"]
     swapped = next(p for p in got if (p["theta_z"], p["theta_x"]) == (65.0, 40.0))
@@ -152,3 +152,15 @@ def test_single_axis_islands_are_missing_not_invented():
     fl_entry = atlas_json(ds)["protocols"][0]["fl"][0]
     assert fl_entry == {"eps": 0.15, "island_area_sr": None, "n_orbits": None, "largest": None}
     assert int(ds.fl_n_orbits.values.ravel()[0]) == -1
+
+
+@pytest.mark.parametrize("tz, tx, G", [(37, 71, 60), (1, 2, 100), ("57.5", 123, 90), (89, 91, 45)])
+def test_phi_is_exactly_mirror_invariant(tz, tx, G):
+    """The pixel grid is mirror symmetric and the cut normals are the exact
+    geometry rounded once, so the three mirror images count the same pixels."""
+    from fractions import Fraction
+
+    a, b = Fraction(tz), Fraction(tx)
+    ref = backward_coverage(Protocol(a, b, G), 0.01, 40, 51)
+    for p in [(a, 180 - b, 180 - G), (180 - a, b, 180 - G), (180 - a, 180 - b, G)]:
+        assert backward_coverage(Protocol(*p), 0.01, 40, 51) == ref
