@@ -201,3 +201,19 @@ def test_fl_total_island_area_is_the_union_not_the_sum():
     tot = math.fsum(i.area for i in isl)
     err = math.fsum(i.area_error for i in isl) + 0.01
     assert union_area_sr(isl) == pytest.approx(tot, abs=err)
+
+
+def test_text_summary_names_the_two_axis_extremes(capsys):
+    args = ["atlas", "--theta-z", "0:90:45", "--theta-x", "45:90:45", "--max-period", "4", "--min-area", "1e-3",
+            "--no-progress"]
+    assert main(args) == 0
+    text = capsys.readouterr().out
+    assert main(args + ["--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    two = [p for p in d["protocols"] if p["theta_z"] % 180 and p["theta_x"] % 180]
+    # (0, 45) and (0, 90) are single-axis, periodic and bound 0: not the interesting minimum
+    assert "certified periodic: 3 of 6, 1 of them turning about both axes: (theta_z, theta_x, G) = (90, 90, 90)" \
+        in text
+    least = min((p for p in two if not p["periodic"]), key=lambda p: p["coverage_upper"])
+    assert (f"least coverage bound of a non-periodic two-axis protocol: {least['coverage_upper']:.6f} at "
+            f"(theta_z, theta_x, G) = ({least['theta_z']:g}, {least['theta_x']:g}, 90)") in text

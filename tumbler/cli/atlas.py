@@ -140,14 +140,49 @@ def run_atlas(args) -> int:
         c = ds["computed"].values
         print(f"atlas of {n} protocols (cells of {int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
               f"cells complete to period {P}, area {A} sr")
-        cov = ds["coverage_upper"].values
-        i = int(cov.argmin())
-        idx = [int(x) for x in __import__("numpy").unravel_index(i, cov.shape)]
-        print(f"least coverage bound {cov.ravel()[i]:.6f} at theta_z = {float(ds.theta_z[idx[0]]):g}, "
-              f"theta_x = {float(ds.theta_x[idx[1]]):g}, G = {float(ds.axis_angle[idx[2]]):g}; "
-              f"{int(ds['periodic'].values.sum())} certified periodic")
+        for line in _summary_lines(ds):
+            print(line)
         if args.out:
             print(f"store: {args.out}")
         if args.plot:
             print(f"figure written to {args.plot}")
     return 0
+
+
+def _summary_lines(ds) -> list[str]:
+    """The text summary: the least bound and the periodic protocols among those
+    that turn about both axes (single-axis protocols are trivially periodic),
+    Phi's range and, per eps, where islands survive."""
+    import numpy as np
+
+    tz, tx, G = (ds[d].values for d in ("theta_z", "theta_x", "axis_angle"))
+    both = ((tz % 180 != 0)[:, None, None] & (tx % 180 != 0)[None, :, None]) & np.ones(len(G), bool)
+
+    def at(idx):
+        i, j, k = idx
+        return f"(theta_z, theta_x, G) = ({tz[i]:g}, {tx[j]:g}, {G[k]:g})"
+
+    out = []
+    per = ds["periodic"].values
+    per_both = np.argwhere(per & both)
+    shown = ", ".join(at(p) for p in per_both[:5]) + (", ..." if len(per_both) > 5 else "")
+    out.append(f"certified periodic: {int(per.sum())} of {per.size}, {len(per_both)} of them turning about both "
+               f"axes{': ' + shown if len(per_both) else ''}")
+    cov = np.where(both & ~per, ds["coverage_upper"].values, np.inf)
+    if np.isfinite(cov).any():
+        i = np.unravel_index(int(np.argmin(cov)), cov.shape)
+        out.append(f"least coverage bound of a non-periodic two-axis protocol: {cov[i]:.6f} at {at(i)}")
+    if "phi" in ds:
+        phi = ds["phi"].values
+        out.append(f"Phi: {np.nanmin(phi):.4f} to {np.nanmax(phi):.4f} (median {np.nanmedian(phi):.4f})")
+    if "fl_island_area_sr" in ds:
+        for e, ev in enumerate(ds["eps"].values):
+            area = ds["fl_island_area_sr"].values[..., e]
+            ok = both & np.isfinite(area)
+            n_isl = int((area[ok] >= 0.01).sum())
+            line = f"eps = {ev:g}: islands of at least 0.01 sr at {n_isl} of {int(ok.sum())} two-axis protocols"
+            if n_isl:
+                i = np.unravel_index(int(np.nanargmax(np.where(ok, area, -1))), area.shape)
+                line += f"; the most, {area[i]:.3f} sr, at {at(i)}"
+            out.append(line)
+    return out
