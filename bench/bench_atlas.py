@@ -13,7 +13,12 @@
 4. Time per protocol of the exact cells against Phi at the literature's
    default (400 x 400 pixels, 1000 iterations, eps = 1e-3), same protocols.
 
-Output lines ``RESULT <name> <value> <unit>``.  Run: ``python bench/bench_atlas.py [--quick]``.
+5. With ``--full-domain``: the whole 1-degree G = 90 domain through
+   :func:`tumbler.atlas.atlas` on 2 worker processes (about 8 minutes on a
+   quiet 2-core machine), its wall time and its ratio to the 15-minute target.
+
+Output lines ``RESULT <name> <value> <unit>``.  Run:
+``python bench/bench_atlas.py [--quick] [--full-domain]``.
 """
 
 import argparse
@@ -36,7 +41,17 @@ def _work(pts, P, A):
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--full-domain", action="store_true", help="also time the whole 1-degree G = 90 domain")
     a = ap.parse_args()
+    if a.full_domain:
+        from tumbler.atlas import atlas
+
+        t = time.perf_counter()
+        ds = atlas(range(91), range(91), [90], max_period=20, min_area=1e-4, workers=2)
+        dt = time.perf_counter() - t
+        print(f"RESULT atlas_g90_1deg_domain_2workers {dt:.0f} s")
+        print(f"RESULT atlas_g90_1deg_domain_computed {int(ds.computed.sum())} protocol")
+        print(f"RESULT atlas_g90_1deg_domain_over_15min_target {dt / 900:.3f} ratio")
     n = 24 if a.quick else 80
     P, A = 20, 1e-4
     from pwi_geom import Protocol, backward_coverage
