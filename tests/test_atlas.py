@@ -217,3 +217,18 @@ def test_text_summary_names_the_two_axis_extremes(capsys):
     least = min((p for p in two if not p["periodic"]), key=lambda p: p["coverage_upper"])
     assert (f"least coverage bound of a non-periodic two-axis protocol: {least['coverage_upper']:.6f} at "
             f"(theta_z, theta_x, G) = ({least['theta_z']:g}, {least['theta_x']:g}, 90)") in text
+
+
+def test_workers_beyond_the_usable_cpus_refused_before_computing(capsys, tmp_path):
+    from diffusion import default_workers
+
+    n = default_workers()
+    out = tmp_path / "w.zarr"
+    rc = main(["atlas", "--theta-z", "0:90:5", "--theta-x", "0", "--max-period", "2", "--workers", str(n + 1),
+               "--out", str(out), "--no-progress"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--workers" in err and f"use --workers 1 .. {n}" in err
+    assert not out.exists()
+    with pytest.raises(ValueError, match="workers must be an integer in"):
+        atlas([0, 45], [0], workers=n + 1)

@@ -310,7 +310,9 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     if eps:
         fl_max_period = _check_int(fl_max_period, "fl_max_period", 1, 1000)
     if workers is not None:
-        workers = _check_int(workers, "workers", 1, 4096)
+        from diffusion import check_workers
+
+        workers = check_workers(workers, local=executor is None)  # a local pool: at most the usable CPUs
     if store is not None:
         store = os.fspath(store)
         check_output_path(store, "store", directory=True)

@@ -7,7 +7,7 @@ import math
 import sys
 from fractions import Fraction
 
-from .args import parse_float, parse_int
+from .args import parse_float, parse_int, parse_workers
 
 MAX_POINTS = 10 ** 6
 
@@ -108,7 +108,7 @@ def run_atlas(args) -> int:
     eps = [parse_float(e, "--eps", 0.0, 0.5) for e in (args.eps or [])]
     if len(set(eps)) != len(eps):
         raise ValueError("--eps must not repeat a thickness")
-    workers = None if args.workers is None else parse_int(args.workers, "--workers", 1, 4096)
+    workers = parse_workers(args.workers)
     block_size = parse_int(args.block_size, "--block-size", 1, 10 ** 7)
     check_output_paths({"--plot": args.plot}, {"--plot": FIGURE_SUFFIXES})
     check_output_path(args.out, "--out", directory=True)
