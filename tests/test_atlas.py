@@ -188,8 +188,12 @@ def test_fl_total_island_area_is_the_union_not_the_sum():
     big = DiscRegion([0, -1, 0], 0.5)
     inner = DiscRegion([0.2, -1, 0], 0.1)            # nested in big: adds nothing
     apart = DiscRegion([1, -0.3, 0], 0.2)            # disjoint: adds its area
-    assert union_area_sr([big, inner]) == pytest.approx(big.area, abs=2e-3)
-    assert union_area_sr([big, inner, apart]) == pytest.approx(big.area + apart.area, abs=3e-3)
+    assert union_area_sr([inner, big]) == big.area                     # nested: counted once
+    assert union_area_sr([big, inner, apart]) == big.area + apart.area  # disjoint: exactly the sum
+    half = DiscRegion([0.5, -1, 0], 0.3)                                # half over the edge of big
+    assert big.area < union_area_sr([big, half]) < big.area + half.area
+    tiny_in, tiny_out = DiscRegion([0, -1, 0], 1e-4), DiscRegion([1, -0.3, 0.5], 1e-4)  # below the spacing
+    assert union_area_sr([big, tiny_in, tiny_out]) == big.area + tiny_out.area
     assert union_area_sr([]) == 0.0
     # on a protocol whose islands are disjoint the union is their total (within the area errors)
     from flowing_layer import find_islands

@@ -49,8 +49,8 @@ PHI_VARIABLES = {
 }
 FL_VARIABLES = {
     "fl_island_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "total elliptic island area "
-                                                    "on the r = 0.9 section (flowing layer): the area of "
-                                                    "the union of the islands' cross-sections"}),
+                                                    "on the r = 0.9 section (flowing layer), overlapping "
+                                                    "(nested) islands counted once"}),
     "fl_n_orbits": ("i4", -1, ("eps",), {"units": "1", "long_name": "number of elliptic island orbits (-1: "
                                          "single-axis protocol, integrable, no islands to bound)"}),
     "fl_largest_period": ("i4", -1, ("eps",), {"units": "iterations", "long_name": "period of the largest "

@@ -253,8 +253,8 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
 
 def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
     """Flowing-layer islands at thickness ``eps`` on the ``r = 0.9`` section:
-    total elliptic island area (sr, the area of the union of the islands'
-    boundary polygons, :func:`union_area_sr`), number of elliptic orbits, the
+    total elliptic island area (sr, overlaps counted once,
+    :func:`union_area_sr`), number of elliptic orbits, the
     largest island's period and area.  ``options`` go to :func:`flowing_layer.find_islands`
     (scan grid, boundary resolution).
 
@@ -285,24 +285,28 @@ UNION_POINTS = 200_000
 
 
 def union_area_sr(regions, n: int = UNION_POINTS) -> float:
-    """Solid angle (sr) of the union of regions of the lower hemisphere, from
-    ``n`` golden-angle points (equal-area, deterministic), each counted when
-    some region contains it.
+    """Total area (sr) of regions of the lower hemisphere that may overlap,
+    each region counted once where no larger region covers it.
 
     The islands of one map can overlap: chains of higher period live inside
     the islands of lower period, and near a single-axis protocol the finder
-    reports hundreds of nested islands.  Their total is the area of the
-    union, not the sum (the sum was 22.9 sr at (5, 50), more than the
-    hemisphere's 2 pi).  For disjoint islands the union is their polygons'
-    area, within about one point spacing ``sqrt(2 pi / n)`` times the
-    perimeter (0.008 rad for the default ``n``).
+    reports hundreds of nested islands, so their sum double counts (it was
+    22.9 sr at (5, 50), more than the hemisphere's 2 pi).  Here the regions
+    are taken from the largest ``area_sr`` down; each adds its own area times
+    the share of its polygon (sampled on ``n`` golden-angle points of the
+    hemisphere, equal-area and deterministic) that no larger region covers.
+    Disjoint regions add up to exactly the sum of their areas; a region
+    inside another adds nothing.  (An island's ``area_sr`` is its polygon's
+    area times the confined share of the polygon, a few percent less than the
+    polygon.)
 
     >>> from diffusion import DiscRegion
     >>> big, small = DiscRegion([0, -1, 0], 0.5), DiscRegion([0.1, -1, 0], 0.1)   # small inside big
-    >>> round(union_area_sr([big, small]), 3), round(big.area, 3)
-    (0.769, 0.769)
+    >>> far = DiscRegion([1, -0.2, 0], 0.2)
+    >>> union_area_sr([small, big]) == big.area, union_area_sr([big, far]) == big.area + far.area
+    (True, True)
     """
-    regions = list(regions)
+    regions = sorted(regions, key=lambda g: -float(g.area_sr))
     if not regions:
         return 0.0
     k = np.arange(n) + 0.5
@@ -310,8 +314,23 @@ def union_area_sr(regions, n: int = UNION_POINTS) -> float:
     r = np.sqrt(1 - y * y)
     phi = math.pi * (1 + math.sqrt(5)) * k
     pts = np.column_stack([r * np.cos(phi), y, r * np.sin(phi)])
-    inside = np.zeros(n, dtype=bool)
+    covered = np.zeros(n, dtype=bool)
+    total = []
     for g in regions:
-        todo = ~inside
-        inside[todo] = g.contains(pts[todo], validate=False)
-    return float(2 * math.pi * inside.mean())
+        a = float(g.area_sr)
+        if a <= 0:
+            continue
+        inside = g.contains(pts, validate=False)
+        m = int(inside.sum())
+        if m:
+            share = 1.0 - int((inside & covered).sum()) / m
+        else:  # smaller than the point spacing: in or out by its centre
+            share = 0.0 if _covered_centre(g, regions, a) else 1.0
+        total.append(a * share)
+        covered |= inside
+    return float(math.fsum(total))
+
+
+def _covered_centre(g, regions, a) -> bool:
+    c = np.asarray(g.center_float, float)[None, :]
+    return any(float(h.area_sr) >= a and h is not g and bool(h.contains(c, validate=False)[0]) for h in regions)
