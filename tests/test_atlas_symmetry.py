@@ -7,6 +7,7 @@ import math
 
 import numpy as np
 import pytest
+from test_atlas import _same  # the one comparison of atlas summaries (tests/ is on the path)
 
 import flowing_layer as fl
 from pwi_geom import Protocol, action_map, backward_coverage, forward
@@ -78,20 +79,6 @@ def test_orbit_keys_with_the_exchange():
     assert len(keys) == 8 and keys[:4] == orbit_keys(30, 50, 90)
     assert set(keys) == {(90, a, b) for a, b in [(30, 50), (30, 130), (150, 50), (150, 130),
                                                  (50, 30), (130, 30), (50, 150), (130, 150)]}
-
-
-def _same(a, b):
-    for k in ("n_cells", "n_orbits", "periodic", "periodic_period"):
-        assert a[k] == b[k], k
-    assert math.isclose(a["coverage_upper"], b["coverage_upper"], rel_tol=1e-12, abs_tol=1e-14)
-    for x, y in zip(a["cells_area_sr"], b["cells_area_sr"]):
-        assert math.isclose(x, y, rel_tol=1e-12, abs_tol=1e-14)
-    if a["largest"] is None:
-        assert b["largest"] is None
-    else:
-        for k in ("period", "shape"):
-            assert a["largest"][k] == b["largest"][k], k
-        assert math.isclose(a["largest"]["area_sr"], b["largest"]["area_sr"], rel_tol=1e-12)
 
 
 @pytest.mark.parametrize("G, sense", [(60, "paper"), (60, "right"), (90, "paper")])
