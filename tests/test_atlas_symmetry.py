@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from test_atlas import _same  # the one comparison of atlas summaries (tests/ is on the path)
+from test_atlas import _same  # one summary comparison (tests/ is on the path)
 
 import flowing_layer as fl
 from pwi_geom import Protocol, action_map, backward_coverage, forward
