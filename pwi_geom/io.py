@@ -188,6 +188,7 @@ def check_output_path(path, option: str = "output file", *, suffixes=None, direc
             raise ValueError(f"{option} {p}: folder {target} does not exist")
         if not os.access(target, os.W_OK | os.X_OK):
             raise ValueError(f"{option} {p}: folder {target} is not writable")
+        _probe_write(target, option, p)
         return path
     if os.path.isdir(full):
         raise ValueError(f"{option} {p}: is a folder, expected a file name")
@@ -202,7 +203,20 @@ def check_output_path(path, option: str = "output file", *, suffixes=None, direc
         raise ValueError(f"{option} {p}: folder {d} is not writable")
     if os.path.exists(full) and not os.access(full, os.W_OK):
         raise ValueError(f"{option} {p}: file exists and is not writable")
+    _probe_write(d, option, p)
     return path
+
+
+def _probe_write(folder: str, option: str, shown: str) -> None:
+    """Create and remove a file in ``folder``: ``os.access`` says yes to root
+    for folders where nothing can be created (``/proc``, read-only mounts)."""
+    try:
+        fd, name = tempfile.mkstemp(dir=folder, prefix=".tumbler-probe-")
+    except OSError as e:
+        raise ValueError(f"{option} {shown}: cannot create a file in folder {folder} ({e.strerror})") from None
+    os.close(fd)
+    with contextlib.suppress(OSError):
+        os.unlink(name)
 
 
 def check_output_paths(paths: Mapping[str, object], suffixes: Mapping[str, tuple] | None = None) -> None:

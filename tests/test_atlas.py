@@ -236,3 +236,19 @@ def test_workers_beyond_the_usable_cpus_refused_before_computing(capsys, tmp_pat
     assert not out.exists()
     with pytest.raises(ValueError, match="workers must be an integer in"):
         atlas([0, 45], [0], workers=n + 1)
+
+
+@pytest.mark.parametrize("opt, path", [("--plot", "/proc/atlas.png"), ("--out", "/proc/atlas.zarr")])
+def test_output_in_a_folder_where_nothing_can_be_created_refused_first(capsys, monkeypatch, opt, path):
+    """os.access says yes to root for /proc; a probe file says no, before computing."""
+    import tumbler.atlas
+
+    def never(*a, **k):
+        raise AssertionError("computed before the output path was checked")
+
+    monkeypatch.setattr(tumbler.atlas, "atlas", never)
+    rc = main(["atlas", "--theta-z", "0:90:5", "--theta-x", "0:90:5", "--max-period", "16", opt, path,
+               "--no-progress"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and f"{opt} {path}: cannot create a file in folder /proc" in err
