@@ -252,3 +252,23 @@ def test_output_in_a_folder_where_nothing_can_be_created_refused_first(capsys, m
     assert rc == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and f"{opt} {path}: cannot create a file in folder /proc" in err
+
+
+def test_runs_that_cannot_fit_are_refused_before_computing(capsys, monkeypatch, tmp_path):
+    import diffusion.resources
+
+    monkeypatch.setattr(diffusion.resources, "available_memory", lambda: 10 ** 9)  # a 1 GB machine
+    out = tmp_path / "m.zarr"
+    rc = main(["atlas", "--theta-z", "45", "--theta-x", "45", "--max-period", "2", "--phi", "--phi-pixels", "4000",
+               "--out", str(out), "--no-progress"])
+    assert rc == 2 and not out.exists()
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "not enough memory" in err and "1 GB available" in err
+    # more than a day: refused unless --yes
+    rc = main(["atlas", "--theta-z", "0:180:1", "--theta-x", "0:180:1", "--phi", "--phi-pixels", "1000",
+               "--phi-iterations", "1000000", "--no-progress"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "would take at least" in err and "--yes" in err
+    with pytest.raises(ValueError, match="confirm=True"):
+        atlas(range(0, 180), range(0, 180), phi=True, phi_iterations=10 ** 6, phi_pixels=1000)

@@ -13,7 +13,7 @@ import numpy as np
 
 from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
 
-__all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES"]
+__all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "estimate_resources"]
 
 DIMS = ("theta_z", "theta_x", "axis_angle")
 
@@ -245,7 +245,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
           min_area: float = 1e-4, phi: bool = False, phi_eps: float = 1e-3, phi_iterations: int = 1000,
           phi_pixels: int = 400, eps=(), fl_max_period: int = 4, fl_options: dict | None = None,
           symmetry: bool = True, store=None,
-          executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False):
+          executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False,
+          confirm: bool = False):
     """The atlas of a grid of protocols, as an :class:`xarray.Dataset`.
 
     Parameters
@@ -278,6 +279,10 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         Results do not depend on it.
     block_size : int
         Target number of computed protocols per task (whole ``theta_z`` rows).
+    confirm : bool
+        Run even when the estimated time exceeds a day (:func:`estimate_resources`);
+        a run whose local worker processes would not fit in the available
+        memory is always refused.
 
     Returns
     -------
@@ -326,6 +331,16 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     per_row = work.reshape(len(tz), -1).sum(axis=1)
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
+    n_local = 1 if executor is not None or workers is None else min(workers, -(-len(tz) // rows))
+    est = estimate_resources(int(computed.sum()), int(phi_computed.sum()), int(work.sum()) * len(eps), phi_par,
+                             workers=n_local if executor is None else _executor_width(executor))
+    from diffusion import check_memory, check_time
+
+    if executor is None:  # the memory of a cluster is the cluster's
+        check_memory(est["memory_bytes"], f"the atlas ({n_local} process{'es' if n_local > 1 else ''})",
+                     "use fewer --phi-pixels or --workers")
+    check_time(est["seconds"], f"the atlas of {rep.size} protocols", confirm=confirm,
+               how="pass --yes (in Python: confirm=True)")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
                      rows)
     variables = _variables(phi_par, eps)
@@ -372,6 +387,42 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
             if filled[r0:r1].any():
                 _write_region(store, ds, r0, r1, None)
     return ds
+
+
+#: optimistic single-core rates of this machine (so that a refusal is sure): exact
+#: cells of one protocol, Phi pixel-iterations per second, one find_islands call
+SECONDS_PER_CELLS = 0.02
+PHI_PIXEL_ITERATIONS_PER_SECOND = 2e8
+SECONDS_PER_ISLANDS = 0.5
+#: memory of one worker process and of one Phi pixel (measured: 0.96 GB at 3000 x 3000)
+PROCESS_BYTES = 250e6
+PHI_BYTES_PER_PIXEL = 120
+
+
+def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | None, workers: int = 1) -> dict:
+    """Lower estimate of the wall time (s) and peak memory (bytes) of an atlas
+    run computing ``n_cells`` cell searches, ``n_phi`` Phi maps (settings
+    ``phi``) and ``n_islands`` island searches on ``workers`` processes.
+
+    >>> e = estimate_resources(0, 1, 0, {"eps": 1e-3, "iterations": 10 ** 7, "pixels": 20000})
+    >>> e["seconds"] > 86400, e["memory_bytes"] > 40e9
+    (True, True)
+    """
+    pix = 0 if phi is None else phi["pixels"] ** 2
+    seconds = n_cells * SECONDS_PER_CELLS + n_islands * SECONDS_PER_ISLANDS
+    if phi is not None:
+        seconds += n_phi * pix * math.pi / 4 * phi["iterations"] / PHI_PIXEL_ITERATIONS_PER_SECOND
+    workers = max(1, int(workers))
+    return {"seconds": seconds / workers, "memory_bytes": workers * (PROCESS_BYTES + PHI_BYTES_PER_PIXEL * pix)}
+
+
+def _executor_width(executor) -> int:
+    from diffusion import executor_slots
+
+    try:
+        return max(1, int(executor_slots(executor)))
+    except Exception:  # noqa: BLE001 - an executor that does not say: count one
+        return 1
 
 
 def _in_flight(executor, ex) -> int:

@@ -85,7 +85,8 @@ def register(sub):
                    help="compute every grid point (no filling by symmetry)")
     p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle")
     p.add_argument("--json", action="store_true", help="print one JSON object (grid and protocols)")
-    p.add_argument("--yes", action="store_true", help=f"allow a grid of more than {MAX_POINTS} points")
+    p.add_argument("--yes", action="store_true", help=f"allow a grid of more than {MAX_POINTS} points or a run "
+                   "estimated at more than a day")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="progress bar (default: on when stderr is a terminal)")
     p.set_defaults(func=run_atlas)
@@ -123,7 +124,8 @@ def run_atlas(args) -> int:
     try:
         ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
                    phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
-                   executor=client, workers=workers, block_size=block_size, progress=progress)
+                   executor=client, workers=workers, block_size=block_size, progress=progress,
+                   confirm=args.yes)
     finally:
         if client is not None:
             client.close()
