@@ -132,7 +132,8 @@ def test_phi_and_fl_in_atlas():
 
 @pytest.mark.parametrize("rng, word", [
     ("10:5:1", "below START"), ("0:10:0", "STEP must be > 0"), ("0:10:-1", "STEP must be > 0"),
-    ("a:b:c", "with numbers"), ("", "empty"), ("0:90", "START:STOP:STEP"), ("1:2:3:4", "START:STOP:STEP")])
+    ("a:b:c", "with numbers"), ("", "empty"), ("0:90", "START:STOP:STEP"), ("1:2:3:4", "START:STOP:STEP"),
+    ("0:90:25", "use STOP 75 or 100"), ("1e400", "[-1000000, 1000000] degrees")])
 def test_bad_ranges_one_line(capsys, rng, word):
     rc = main(["atlas", "--theta-z", rng, "--theta-x", "0", "--no-progress"])
     assert rc == 2

@@ -12,6 +12,10 @@ from .args import parse_float, parse_int, parse_workers
 MAX_POINTS = 10 ** 6
 
 
+#: angles of a grid are limited to a million degrees (the grid's labels are floats)
+MAX_ANGLE = 10 ** 6
+
+
 def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> list[Fraction]:
     """``START:STOP:STEP`` (degrees, STOP included) or one angle, as exact Fractions.
 
@@ -43,8 +47,15 @@ def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> 
         n = int((b - a) // step) + 1
         if n > MAX_POINTS:
             raise ValueError(f"{name}: {s!r} has {n} values, more than {MAX_POINTS}")
+        if (b - a) % step:
+            last = a + (n - 1) * step
+            raise ValueError(f"{name}: STOP {format_degrees(b)} is not START plus a whole number of STEPs in "
+                             f"{s!r} (the range would end at {format_degrees(last)}); use STOP "
+                             f"{format_degrees(last)} or {format_degrees(last + step)}")
         out = [a + k * step for k in range(n)]
     for v in out:
+        if abs(v) > MAX_ANGLE:
+            raise ValueError(f"{name} values must be in [-{MAX_ANGLE}, {MAX_ANGLE}] degrees, got {s[:40]!r}")
         if (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and v >= hi):
             lb = "(" if lo_open else "["
             raise ValueError(f"{name} values must be in {lb}{lo}, {hi}) degrees, got {format_degrees(v)} in {s!r}")
