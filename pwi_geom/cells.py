@@ -489,6 +489,7 @@ def find_cells(protocol, max_period: int = 10, min_area: float = 0.0, progress: 
 
 def coverage_upper(cells, total: float = 2 * math.pi) -> float:
     """Certified upper bound on the coverage ``1 - (area of all cells)/2 pi``
-    from a subset of the cells (their certified lower area bounds)."""
+    from a subset of the cells (their certified lower area bounds), in
+    ``[0, 1]`` (the coverage is a share: with no cell the bound is exactly 1)."""
     lo = sum(c.area_interval[0] for c in cells)
-    return math.nextafter(1 - lo * (1 - 1e-15) / total, math.inf)
+    return min(1.0, max(0.0, math.nextafter(1 - lo * (1 - 1e-15) / total, math.inf)))

@@ -33,7 +33,10 @@ def test_atlas_json_equals_tumbler_cells_protocol_by_protocol(capsys):
         c = _cells_json(capsys, int(p["theta_z"]), int(p["theta_x"]), 90, P, A)
         cells = c["cells"]
         assert p["computed"] is True  # all in the fundamental domain [0, 90]^2
-        assert p["coverage_upper"] == c["coverage_upper"]
+        if p["periodic"]:  # certified periodic: exactly 0; the cells' bound is within rounding of it
+            assert p["coverage_upper"] == 0.0 and 0 <= c["coverage_upper"] < 1e-12
+        else:
+            assert p["coverage_upper"] == c["coverage_upper"]
         assert p["n_cells"] == len(cells)
         assert p["n_orbits"] == len({x["orbit"] for x in cells})
         lo, hi = p["cells_area_sr"]
@@ -273,3 +276,15 @@ def test_runs_that_cannot_fit_are_refused_before_computing(capsys, monkeypatch, 
     assert err.count("\n") == 1 and "would take at least" in err and "--yes" in err
     with pytest.raises(ValueError, match="confirm=True"):
         atlas(range(0, 180), range(0, 180), phi=True, phi_iterations=10 ** 6, phi_pixels=1000)
+
+
+def test_bounds_are_shares():
+    """coverage_upper is a share: exactly 1 with no cell, exactly 0 when certified periodic."""
+    from pwi_geom import coverage_upper
+
+    assert coverage_upper([]) == 1.0
+    s = protocol_summary(Protocol(90, 90), 2, 1e-3)
+    assert s["periodic"] and s["coverage_upper"] == 0.0
+    ds = atlas(range(0, 91, 15), range(0, 91, 15), max_period=6, min_area=1e-3)
+    c = ds.coverage_upper.values
+    assert np.all((c >= 0) & (c <= 1))

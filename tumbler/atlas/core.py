@@ -241,7 +241,8 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
         largest = {"period": d["period"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
                    "shape": d["shape"]}
     return {
-        "coverage_upper": coverage_upper(cells),
+        # certified periodic: every point is periodic, the coverage is exactly 0
+        "coverage_upper": 0.0 if period_n else coverage_upper(cells),
         "cells_area_sr": [lo, hi],
         "n_cells": len(shown),
         "n_orbits": len({c.orbit for c in shown}),
