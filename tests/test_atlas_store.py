@@ -120,3 +120,28 @@ def test_sigkill_midway_and_rerun_gives_the_same_store(tmp_path):
     atlas(**KW, store=ref)
     assert _load(killed).identical(_load(ref))
     assert int(_load(ref).n_cells.min()) >= 0
+
+
+def test_interrupted_run_says_the_store_keeps_its_blocks(tmp_path, capsys, monkeypatch):
+    import tumbler.atlas
+
+    def interrupted(*a, **k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(tumbler.atlas, "atlas", interrupted)
+    out = str(tmp_path / "i.zarr")
+    assert main(["atlas", "--theta-z", "45", "--theta-x", "57", "--out", out, "--no-progress"]) == 130
+    err = capsys.readouterr().err
+    assert f"the store {out} keeps the finished blocks; rerun the same command to continue" in err
+    assert main(["atlas", "--theta-z", "45", "--theta-x", "57", "--no-progress"]) == 130
+    assert "no partial result file was left" in capsys.readouterr().err
+
+
+def test_changing_the_grid_names_only_the_grid(tmp_path, capsys):
+    out = str(tmp_path / "g.zarr")
+    base = ["atlas", "--theta-x", "57", "--max-period", "2", "--out", out, "--no-progress"]
+    assert main(base + ["--theta-z", "45:90:45"]) == 0
+    capsys.readouterr()
+    assert main(base + ["--theta-z", "45:135:45"]) == 2
+    err = capsys.readouterr().err
+    assert "(theta_z differs)" in err

@@ -82,7 +82,7 @@ def grid_values(values, name: str) -> list[Fraction]:
     return out
 
 
-def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, symmetry, rows):
+def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, symmetry, block_size):
     from pwi_geom import format_degrees
 
     out = {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
@@ -90,7 +90,7 @@ def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_
            "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
            "fl_max_period": fl_max_period if eps else None,
            "symmetry": dict(SYMMETRY_GROUPS) if symmetry else "none",
-           "rows_per_block": rows}
+           "block_size": block_size}  # with the grid it fixes the rows per block (the store's chunks)
     if eps:
         out["fl_options"] = {k: fl_options[k] for k in sorted(fl_options or {})}
     return out
@@ -168,9 +168,9 @@ def _open_or_create(path, template, rows):
             raise ValueError(f"store {path}: exists and is not an atlas store; use another --out")
         if have != want:
             a, b = json.loads(have), json.loads(want)
-            names = {"rows_per_block": "block_size"}  # the parameter the user set
-            diff = [names.get(k, k) for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
-            raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} differ); "
+            diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+            raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} "
+                             f"differ{'s' if len(diff) == 1 else ''}); "
                              "use another --out or remove it")
         return old.load()
     tmp = f"{path}.tmp-{os.getpid()}"
@@ -342,7 +342,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     check_time(est["seconds"], f"the atlas of {rep.size} protocols", confirm=confirm,
                how="pass --yes (in Python: confirm=True)")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
-                     rows)
+                     block_size)
     variables = _variables(phi_par, eps)
     template = _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows)
     ds = _open_or_create(store, template, rows) if store is not None else template

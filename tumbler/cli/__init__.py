@@ -97,6 +97,15 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _left(args) -> str:
+    """What an interrupted run left: a resumable store keeps its finished blocks."""
+    if getattr(args, "command", None) == "atlas" and getattr(args, "out", None):
+        return f"the store {args.out} keeps the finished blocks; rerun the same command to continue"
+    if getattr(args, "checkpoint", None):
+        return f"no partial result file was left; rerun the same command to resume from {args.checkpoint}"
+    return "no partial result file was left"
+
+
 def main(argv=None) -> int:
     import signal
     import threading
@@ -113,10 +122,10 @@ def main(argv=None) -> int:
     try:
         rc = args.func(args)
     except KeyboardInterrupt:
-        print("tumbler: interrupted (no partial result file was left)", file=sys.stderr)
+        print(f"tumbler: interrupted ({_left(args)})", file=sys.stderr)
         return 130
     except _Terminated:
-        print("tumbler: terminated (no partial result file was left)", file=sys.stderr)
+        print(f"tumbler: terminated ({_left(args)})", file=sys.stderr)
         return 143
     except BrokenPipeError:  # output piped into e.g. `head`
         import os
