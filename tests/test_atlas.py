@@ -288,3 +288,9 @@ def test_bounds_are_shares():
     ds = atlas(range(0, 91, 15), range(0, 91, 15), max_period=6, min_area=1e-3)
     c = ds.coverage_upper.values
     assert np.all((c >= 0) & (c <= 1))
+
+
+def test_phi_settings_without_phi_refused(capsys):
+    assert main(["atlas", "--theta-z", "45", "--theta-x", "45", "--phi-pixels", "50", "--no-progress"]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "--phi-pixels" in err and "--phi" in err

@@ -75,17 +75,19 @@ def register(sub):
     p.add_argument("--axis-angle", default="90", metavar="G|START:STOP:STEP",
                    help="axis angles, 0 < G < 180 degrees (default 90)")
     p.add_argument("--sense", choices=("paper", "right"), default="paper",
-                   help="rotation senses: 'paper' or 'right' (both right-handed)")
+                   help="rotation senses: 'paper' (the default: U left-handed, W right-handed) or 'right' "
+                        "(both actions right-handed)")
     p.add_argument("--max-period", default="20", metavar="P", help="largest period of the cells (default 20)")
     p.add_argument("--min-area", default="1e-4", metavar="A",
                    help="completeness threshold, steradians, 0 <= A < 2 pi (default 1e-4)")
     p.add_argument("--phi", action="store_true", help="also the sampled coverage Phi (backward pixel method)")
-    p.add_argument("--phi-eps", default="1e-3", metavar="E", help="Phi: distance to the free surface, radians "
+    p.add_argument("--phi-eps", default=None, metavar="E", help="Phi: distance to the free surface, radians "
                    "(default 1e-3)")
-    p.add_argument("--phi-iterations", default="1000", metavar="N", help="Phi: backward iterations (default 1000)")
-    p.add_argument("--phi-pixels", default="400", metavar="N", help="Phi: N x N pixels (default 400)")
+    p.add_argument("--phi-iterations", default=None, metavar="N", help="Phi: backward iterations (default 1000)")
+    p.add_argument("--phi-pixels", default=None, metavar="N", help="Phi: N x N pixels (default 400)")
     p.add_argument("--eps", action="append", default=None, metavar="E",
-                   help="flowing-layer islands at thickness E (repeatable)")
+                   help="flowing-layer islands at layer thickness E, 0 <= E < 0.5 (repeatable; periods <= 4, "
+                        "section r = 0.9)")
     p.add_argument("--out", metavar="STORE.zarr", help="zarr store, written as computed; rerun to continue")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", default=None, metavar="N", help="local worker processes (default 1)")
@@ -94,7 +96,8 @@ def register(sub):
                    help="protocols to compute per task, in whole theta_z rows (default 64)")
     p.add_argument("--no-symmetry", dest="symmetry", action="store_false",
                    help="compute every grid point (no filling by symmetry)")
-    p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle")
+    p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle "
+                   "(.png, .pdf, .svg, .jpg, .jpeg, .gif)")
     p.add_argument("--json", action="store_true", help="print one JSON object (grid and protocols)")
     p.add_argument("--yes", action="store_true", help=f"allow a grid of more than {MAX_POINTS} points or a run "
                    "estimated at more than a day")
@@ -114,9 +117,14 @@ def run_atlas(args) -> int:
         raise ValueError(f"the grid has {n} protocols, more than {MAX_POINTS}; add --yes to run it")
     P = parse_int(args.max_period, "--max-period", 1, 100000)
     A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
-    phi_eps = parse_float(args.phi_eps, "--phi-eps", 0.0, math.pi / 2, lo_open=True)
-    phi_n = parse_int(args.phi_iterations, "--phi-iterations", 1, 10 ** 7)
-    phi_px = parse_int(args.phi_pixels, "--phi-pixels", 2, 20000)
+    given = [o for o, v in (("--phi-eps", args.phi_eps), ("--phi-iterations", args.phi_iterations),
+                            ("--phi-pixels", args.phi_pixels)) if v is not None]
+    if given and not args.phi:
+        raise ValueError(f"{given[0]} sets Phi, which is computed only with --phi; add --phi or leave it out")
+    phi_eps = parse_float("1e-3" if args.phi_eps is None else args.phi_eps, "--phi-eps", 0.0, math.pi / 2,
+                          lo_open=True)
+    phi_n = parse_int("1000" if args.phi_iterations is None else args.phi_iterations, "--phi-iterations", 1, 10 ** 7)
+    phi_px = parse_int("400" if args.phi_pixels is None else args.phi_pixels, "--phi-pixels", 2, 20000)
     eps = [parse_float(e, "--eps", 0.0, 0.5) for e in (args.eps or [])]
     if len(set(eps)) != len(eps):
         raise ValueError("--eps must not repeat a thickness")
@@ -151,7 +159,7 @@ def run_atlas(args) -> int:
         sys.stdout.write(dumps_json(atlas_json(ds)) + "\n")
     else:
         c = ds["computed"].values
-        print(f"atlas of {n} protocols (cells of {int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
+        print(f"atlas of {n} protocol{'s' if n != 1 else ''} (cells of {int(c.sum())} computed, {int(n - c.sum())} filled by symmetry); "
               f"cells complete to period {P}, area {A} sr")
         for line in _summary_lines(ds):
             print(line)
