@@ -77,12 +77,17 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
                 cb.set_ticks(ticks[:: max(1, len(ticks) // 10)])
             cb.set_label(title.split("\n")[0].split(": ")[-1], fontsize=8)
             if float(G) == 90:
-                for p in PAPER_PROTOCOLS:
-                    if tz[0] <= p[0] <= tz[-1] and tx[0] <= p[1] <= tx[-1]:
-                        ax.plot(*p, marker="o", mfc="none", mec="red", ms=7, mew=1.5)
+                # the paper's protocols, where they are grid points (a circle between points would mislead)
+                on = [p for p in PAPER_PROTOCOLS if np.isclose(tz, p[0]).any() and np.isclose(tx, p[1]).any()]
+                for n, p in enumerate(on):
+                    ax.plot(*p, marker="o", mfc="none", mec="red", ms=7, mew=1.5, ls="none",
+                            label="the paper's protocols" if n == 0 else None)
+                if on and r == 0 and c == 0:
+                    ax.legend(loc="lower left", fontsize=7, framealpha=0.8)
             ax.set_xlabel("theta_z (degrees)")
             ax.set_ylabel("theta_x (degrees)")
-            note = "\n(white: no cell within the limits)" if name.startswith("largest_") else ""
+            note = "\n(white: no cell within the limits)" if name.startswith("largest_") else \
+                "\n(white: no island, or single-axis)" if name.startswith("fl_") else ""
             ax.set_title(f"{title}, G = {float(G):g} deg{note}", fontsize=9)
     if path is not None:
         save_figure(fig, path, dpi=dpi)
