@@ -294,3 +294,23 @@ def test_phi_settings_without_phi_refused(capsys):
     assert main(["atlas", "--theta-z", "45", "--theta-x", "45", "--phi-pixels", "50", "--no-progress"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "--phi-pixels" in err and "--phi" in err
+
+
+def test_grid_must_increase_and_islands_settings_are_recorded():
+    with pytest.raises(ValueError, match="theta_z must be increasing"):
+        atlas([90, 45], [57], max_period=2)
+    ds = atlas([57], [57], max_period=2, min_area=1e-2, eps=[0.15], fl_max_period=2,
+               fl_options={"grid": 300, "boundary": False})
+    fl_set = atlas_json(ds)["fl_settings"]
+    assert fl_set["max_period"] == 2 and fl_set["section_radius"] == 0.9 and fl_set["eps"] == [0.15]
+    assert fl_set["find_islands_options"] == {"boundary": False, "grid": 300}
+
+
+def test_angles_off_the_half_turn_say_how_they_are_computed(capsys):
+    assert main(["atlas", "--theta-z", "-57", "--theta-x", "57", "--max-period", "3", "--min-area", "1e-3",
+                 "--json", "--no-progress"]) == 0
+    cap = capsys.readouterr()
+    assert "--theta-z -57 is computed as 123" in cap.err
+    p = json.loads(cap.out)["protocols"][0]
+    ref = protocol_summary(Protocol(123, 57), 3, 1e-3)
+    assert p["theta_z"] == -57.0 and p["coverage_upper"] == ref["coverage_upper"]

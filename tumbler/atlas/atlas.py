@@ -73,6 +73,8 @@ def grid_values(values, name: str) -> list[Fraction]:
         raise ValueError(f"{name} must hold at least one angle, got none")
     if len(set(out)) != len(out):
         raise ValueError(f"{name} must not repeat an angle")
+    if any(b <= a for a, b in zip(out, out[1:])):
+        raise ValueError(f"{name} must be increasing (the axis of the maps), got {[float(v) for v in out][:8]}")
     if name == "axis_angle":
         from pwi_geom import format_degrees
 
@@ -94,6 +96,13 @@ def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_
     if eps:
         out["fl_options"] = {k: fl_options[k] for k in sorted(fl_options or {})}
     return out
+
+
+def _fl_settings(params) -> dict:
+    """How the islands were found: periods, section, the options of find_islands."""
+    return {"max_period": params["fl_max_period"], "section_radius": 0.9, "eps": [float(e) for e in params["eps"]],
+            "find_islands_options": params.get("fl_options", {}),
+            "total": "overlapping islands counted once (tumbler.atlas.core.union_area_sr)"}
 
 
 def _variables(phi, eps):
@@ -138,6 +147,7 @@ def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
                      "(180 - tz, 180 - tx, G) and the exchange (tz, tx, G) ~ (tx, tz, G); "
                      "phi: mirrors only (phi_computed); flowing-layer islands: computed at every point"),
         "phi": json.dumps(params["phi"]) if params["phi"] is not None else "not computed",
+        "fl": json.dumps(_fl_settings(params)) if params["eps"] else "not computed",
         "atlas_parameters": json.dumps(params, sort_keys=True),
         "references": "Zaman et al., Nat. Commun. 9, 3122 (2018)",
     })
@@ -498,6 +508,8 @@ def atlas_json(ds) -> dict:
     has_phi, has_fl = "phi" in ds, "fl_island_area_sr" in ds
     if has_phi:
         out["phi_settings"] = json.loads(ds.attrs["phi"])
+    if has_fl and ds.attrs.get("fl", "not computed") != "not computed":
+        out["fl_settings"] = json.loads(ds.attrs["fl"])
     V = {n: ds[n].values for n in ds.data_vars if n != "block_done"}
     for i, tz in enumerate(out["grid"]["theta_z"]):
         for j, tx in enumerate(out["grid"]["theta_x"]):
