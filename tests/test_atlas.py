@@ -275,7 +275,7 @@ def test_runs_that_cannot_fit_are_refused_before_computing(capsys, monkeypatch, 
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "would take at least" in err and "--yes" in err
     with pytest.raises(ValueError, match="confirm=True"):
-        atlas(range(0, 180), range(0, 180), phi=True, phi_iterations=10 ** 6, phi_pixels=1000)
+        atlas(range(180), range(180), phi=True, phi_iterations=10 ** 6, phi_pixels=1000)
 
 
 def test_bounds_are_shares():

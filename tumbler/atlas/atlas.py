@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import concurrent.futures as cf
+import itertools
 import json
 import math
 import os
@@ -73,7 +74,7 @@ def grid_values(values, name: str) -> list[Fraction]:
         raise ValueError(f"{name} must hold at least one angle, got none")
     if len(set(out)) != len(out):
         raise ValueError(f"{name} must not repeat an angle")
-    if any(b <= a for a, b in zip(out, out[1:])):
+    if any(b <= a for a, b in itertools.pairwise(out)):
         raise ValueError(f"{name} must be increasing (the axis of the maps), got {[float(v) for v in out][:8]}")
     if name == "axis_angle":
         from pwi_geom import format_degrees
