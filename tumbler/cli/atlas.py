@@ -112,14 +112,7 @@ def run_atlas(args) -> int:
     tz = parse_range(args.theta_z, "--theta-z")
     tx = parse_range(args.theta_x, "--theta-x")
     G = parse_range(args.axis_angle, "--axis-angle", lo=0, hi=180, lo_open=True)
-    from pwi_geom import format_degrees
 
-    for name, vals in (("--theta-z", tz), ("--theta-x", tx)):
-        off = [v for v in vals if not 0 <= v < 180]
-        if off:  # as the model subcommands: say it, compute the reduced protocol, keep the grid's labels
-            print(f"tumbler atlas: note: {name} {format_degrees(off[0])} is computed as "
-                  f"{format_degrees(off[0] % 180)} (angles reduced modulo 180; {len(off)} such value"
-                  f"{'s' if len(off) > 1 else ''}, the grid keeps them as given)", file=sys.stderr)
     n = len(tz) * len(tx) * len(G)
     if n > MAX_POINTS and not args.yes:
         raise ValueError(f"the grid has {n} protocols, more than {MAX_POINTS}; add --yes to run it")
@@ -156,6 +149,7 @@ def run_atlas(args) -> int:
     finally:
         if client is not None:
             client.close()
+    _note_reduced(tz, tx)
     if args.plot:
         import matplotlib
 
@@ -215,3 +209,16 @@ def _summary_lines(ds) -> list[str]:
                 line += f"; the most, {area[i]:.3f} sr, at {at(i)}"
             out.append(line)
     return out
+
+
+def _note_reduced(tz, tx) -> None:
+    """As the model subcommands: say which angles were computed reduced modulo
+    180 (the grid keeps its labels)."""
+    from pwi_geom import format_degrees
+
+    for name, vals in (("--theta-z", tz), ("--theta-x", tx)):
+        off = [v for v in vals if not 0 <= v < 180]
+        if off:
+            print(f"tumbler atlas: note: {name} {format_degrees(off[0])} is computed as "
+                  f"{format_degrees(off[0] % 180)} (angles reduced modulo 180; {len(off)} such value"
+                  f"{'s' if len(off) > 1 else ''}, the grid keeps them as given)", file=sys.stderr)
