@@ -200,4 +200,5 @@ def test_an_output_folder_that_cannot_be_created_is_named_before_computing(capsy
     # /proc refuses new folders even to root (whose os.access says yes)
     assert main(["reproduce", "--figure", "fig2", "--quick", "--out", "/proc/tumbler-nope", "--no-progress"]) == 2
     err = capsys.readouterr().err
-    assert "--out /proc/tumbler-nope: cannot create the folder" in err and len(err.strip().splitlines()) == 1
+    # the output-path check's probe file (or, past it, the folder's creation) refuses it, naming --out
+    assert "--out /proc/tumbler-nope: cannot create" in err and len(err.strip().splitlines()) == 1
