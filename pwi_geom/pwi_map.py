@@ -79,14 +79,10 @@ def _apply_action_float(act, pts):
     return out
 
 
-def _inverse_normal(act):
-    return act.image_normal  # from the exact geometry, like the cut normal
-
-
 def _apply_action_inverse_float(act, pts):
     if act.identity:
         return pts.copy()
-    m = _inverse_normal(act)
+    m = act.image_normal  # from the exact geometry, like the cut normal
     s = pts @ m
     out = pts @ act.rotation  # R^-1 = R^T: rows p @ R
     one = s > 0

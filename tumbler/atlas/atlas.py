@@ -41,8 +41,6 @@ ATLAS_VARIABLES = {
     "computed": ("bool", False, (), {"long_name": "cells computed directly (false: filled from a conjugate "
                                      "protocol by a mirror or the exchange theta_z <-> theta_x)"}),
 }
-#: the variables each symmetry group fills (the rest of ATLAS_VARIABLES are the cells')
-_PHI_NAMES = ("phi",)
 PHI_VARIABLES = {
     "phi": ("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage Phi of the backward pixel method"}),
     "phi_computed": ("bool", False, (), {"long_name": "Phi computed directly (false: filled from a mirror "
@@ -343,9 +341,10 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
     n_local = 1 if executor is not None or workers is None else min(workers, -(-len(tz) // rows))
+    from diffusion import check_memory, check_time, executor_slots
+
     est = estimate_resources(int(computed.sum()), int(phi_computed.sum()), int(work.sum()) * len(eps), phi_par,
-                             workers=n_local if executor is None else _executor_width(executor))
-    from diffusion import check_memory, check_time
+                             workers=n_local if executor is None else executor_slots(executor))
 
     if executor is None:  # the memory of a cluster is the cluster's
         check_memory(est["memory_bytes"], f"the atlas ({n_local} process{'es' if n_local > 1 else ''})",
@@ -427,15 +426,6 @@ def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | Non
     return {"seconds": seconds / workers, "memory_bytes": workers * (PROCESS_BYTES + PHI_BYTES_PER_PIXEL * pix)}
 
 
-def _executor_width(executor) -> int:
-    from diffusion import executor_slots
-
-    try:
-        return max(1, int(executor_slots(executor)))
-    except Exception:  # noqa: BLE001 - an executor that does not say: count one
-        return 1
-
-
 def _in_flight(executor, ex) -> int:
     """How many blocks to keep submitted: twice the executor's workers (so a
     block is written as soon as it finishes, also with a sequential executor)."""
@@ -489,7 +479,7 @@ def _fill(ds, rep, rep_phi, variables):
     for name in variables:
         if name in ("computed", "phi_computed") or name in FL_VARIABLES:
             continue
-        src = (rep_phi if name in _PHI_NAMES else rep).ravel()
+        src = (rep_phi if name in PHI_VARIABLES else rep).ravel()
         v = ds[name].values
         shp = v.shape
         flat = v.reshape((rep.size,) + shp[3:])

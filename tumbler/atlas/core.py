@@ -47,7 +47,7 @@ the protocol it is filled into; the searches are not conjugate atom by atom
 ``min_area`` or at it, or the level of certified periodicity, could differ
 from a direct run (none did in about 400 pairs checked).
 
-What each quantity may use (``symmetry_group``):
+What each quantity may use (:data:`SYMMETRY_GROUPS`):
 
 * the exact cells: the mirrors and the exchange (at ``G = 90`` a group of
   order 8; the fundamental domain is ``0 <= theta_z <= theta_x <= 90``);
@@ -63,6 +63,7 @@ What each quantity may use (``symmetry_group``):
 
 from __future__ import annotations
 
+import functools
 import math
 from fractions import Fraction
 
@@ -310,11 +311,7 @@ def union_area_sr(regions, n: int = UNION_POINTS) -> float:
     regions = sorted(regions, key=lambda g: -float(g.area_sr))
     if not regions:
         return 0.0
-    k = np.arange(n) + 0.5
-    y = -k / n                                    # uniform in y: equal area on the hemisphere
-    r = np.sqrt(1 - y * y)
-    phi = math.pi * (1 + math.sqrt(5)) * k
-    pts = np.column_stack([r * np.cos(phi), y, r * np.sin(phi)])
+    pts = _golden_points(n)
     covered = np.zeros(n, dtype=bool)
     total = []
     for g in regions:
@@ -330,6 +327,18 @@ def union_area_sr(regions, n: int = UNION_POINTS) -> float:
         total.append(a * share)
         covered |= inside
     return float(math.fsum(total))
+
+
+@functools.lru_cache(maxsize=2)
+def _golden_points(n: int) -> np.ndarray:
+    """``n`` golden-angle points of the lower hemisphere (uniform in ``y``: equal area)."""
+    k = np.arange(n) + 0.5
+    y = -k / n
+    r = np.sqrt(1 - y * y)
+    phi = math.pi * (1 + math.sqrt(5)) * k
+    pts = np.column_stack([r * np.cos(phi), y, r * np.sin(phi)])
+    pts.setflags(write=False)
+    return pts
 
 
 def _covered_centre(g, regions, a) -> bool:
