@@ -27,7 +27,8 @@ import numpy as np
 
 from .resources import usable_cpus
 
-__all__ = ["as_executor", "SequentialExecutor", "Runner", "check_workers", "default_workers",
+__all__ = ["as_executor", "SequentialExecutor", "Runner", "check_workers", "connect", "connect_timeout",
+           "default_workers",
            "die_with_parent", "executor_slots", "process_pool"]
 
 _THREAD_VARS = ("NUMBA_NUM_THREADS", "OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS")
@@ -377,13 +378,95 @@ class Runner:
         return False
 
 
-def connect(address: str, timeout: float = 20.0):
-    """A dask ``distributed.Client`` for a scheduler address (needs the ``dask`` extra)."""
+class _NotScheduler(ValueError):
+    """The server at a scheduler address answered, but not as a dask scheduler."""
+
+
+def connect_timeout() -> float:
+    """dask's connect timeout in seconds (``distributed.comm.timeouts.connect``,
+    30 s by default; the environment variable
+    ``DASK_DISTRIBUTED__COMM__TIMEOUTS__CONNECT`` sets it, e.g. ``5s``)."""
+    import dask.config
+    from dask.utils import parse_timedelta
+
+    return float(parse_timedelta(dask.config.get("distributed.comm.timeouts.connect"), default="s"))
+
+
+def _probe_scheduler(address: str, timeout: float, name: str) -> None:
+    """Open a comm to ``address`` and read the scheduler's identity within
+    ``timeout`` seconds in all (``distributed.Client`` bounds the TCP
+    connection but waits for the handshake forever), then close it."""
+    import asyncio
+
+    from distributed.comm import connect as comm_connect
+
+    async def probe():
+        try:
+            comm = await comm_connect(address, timeout=timeout)  # reads dask's handshake too
+        except (OSError, asyncio.TimeoutError, TimeoutError):
+            raise
+        except (Exception, MemoryError) as exc:  # noqa: BLE001 - junk fails anywhere in dask's decoding
+            raise _NotScheduler(f"{name} {address!r}: the server there is not a dask scheduler "
+                                f"(its handshake is not a dask message: {type(exc).__name__})") from None
+        try:
+            await comm.write({"op": "identity"})
+            reply = await comm.read()
+        except (Exception, MemoryError) as exc:  # noqa: BLE001 - junk fails anywhere in dask's decoding
+            raise _NotScheduler(f"{name} {address!r}: the server there is not a dask scheduler "
+                                f"(its reply is not a dask message: {type(exc).__name__})") from None
+        finally:
+            comm.abort()
+        if not isinstance(reply, dict) or reply.get("type") != "Scheduler":
+            raise _NotScheduler(f"{name} {address!r}: the server there is not a dask scheduler "
+                                f"(it answered {type(reply).__name__} {str(reply)[:60]!r})")
+
+    from distributed.comm.addressing import parse_address
+    from distributed.comm.registry import get_backend
+
+    try:
+        get_backend(parse_address(address)[0])
+    except ValueError as exc:
+        raise ValueError(f"{name} {address!r}: cannot connect: {exc}") from None
+
+    async def bounded():
+        return await asyncio.wait_for(probe(), timeout)
+
+    try:
+        asyncio.run(bounded())
+    except _NotScheduler:
+        raise
+    except (asyncio.TimeoutError, TimeoutError):
+        raise ValueError(f"{name} {address!r}: no dask scheduler answered within {timeout:g} s "
+                         "(nothing listens there, or another kind of server does)") from None
+    except (OSError, ValueError, TypeError) as exc:
+        raise ValueError(f"{name} {address!r}: cannot connect: {exc}") from None
+
+
+def connect(address: str, timeout: float | None = None, *, name: str = "scheduler"):
+    """A dask ``distributed.Client`` for a scheduler address (needs the ``dask`` extra).
+
+    The whole connection, handshake included, is bounded by ``timeout``
+    seconds (default: :func:`connect_timeout`, dask's own setting): an
+    address where no dask scheduler answers raises ValueError naming the
+    address within about that time (plus the import of dask), as does a
+    server that answers something else (an HTTP server, junk).  ``name``
+    is the parameter named in the messages.
+    """
+    if not isinstance(address, str) or not address.strip():
+        raise ValueError(f"{name} must be a dask scheduler address such as 'tcp://127.0.0.1:8786', "
+                         f"got {address!r}")
     try:
         from distributed import Client
     except ImportError as exc:  # pragma: no cover
-        raise ValueError("--scheduler needs dask.distributed: pip install 'tumbler[dask]'") from exc
+        raise ValueError(f"{name} needs dask.distributed: pip install 'tumbler[dask]'") from exc
+    if timeout is None:
+        timeout = connect_timeout()
+    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 0 < timeout <= 3600:
+        raise ValueError(f"timeout must be a number of seconds in (0, 3600], got {timeout!r}")
+    _probe_scheduler(address, float(timeout), name)
     try:
         return Client(address, timeout=timeout)
+    except MemoryError:
+        raise ValueError(f"{name} {address!r}: the server there is not a dask scheduler") from None
     except (OSError, ValueError, TypeError) as exc:
-        raise ValueError(f"--scheduler: cannot connect to {address!r}: {exc}") from None
+        raise ValueError(f"{name} {address!r}: cannot connect: {exc}") from None

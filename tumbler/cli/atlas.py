@@ -135,9 +135,9 @@ def run_atlas(args) -> int:
     check_output_path(args.out, "--out", directory=True)
     client = None
     if args.scheduler is not None:
-        from diffusion.executor import connect
+        from diffusion import connect
 
-        client = connect(args.scheduler)
+        client = connect(args.scheduler, name="--scheduler")
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     from tumbler.atlas import atlas, atlas_json, figure_atlas
 

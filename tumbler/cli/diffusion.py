@@ -125,12 +125,12 @@ def run_residence(args) -> int:
     import concurrent.futures as cf
 
     from diffusion import DEFAULT_DIAMETER, run_study
-    from diffusion.executor import connect
+    from diffusion import connect
     from pwi_geom import dumps_json
 
     d = DEFAULT_DIAMETER if d is None else d
 
-    client = connect(args.scheduler) if args.scheduler else None
+    client = connect(args.scheduler, name="--scheduler") if args.scheduler else None
     try:
         res = run_study(prot, eps, diameter=d, n_tracers=n_tracers, n_iter=n_iter,
                         seed=seed, where=args.where, shell=shell, radial=args.radial,
