@@ -180,6 +180,10 @@ def check_output_path(path, option: str = "output file", *, suffixes=None, direc
     if not p.strip():
         raise ValueError(f"{option}: empty path")
     full = os.path.abspath(p)
+    if suffixes is not None:
+        ext = os.path.splitext(p.rstrip(os.sep))[1].lower()
+        if ext not in tuple(x.lower() for x in suffixes):
+            raise ValueError(f"{option} {p}: unknown format {ext or '(none)'!r}; accepted: {', '.join(suffixes)}")
     if directory:
         if os.path.exists(full) and not os.path.isdir(full):
             raise ValueError(f"{option} {p}: exists and is not a folder")
@@ -192,10 +196,6 @@ def check_output_path(path, option: str = "output file", *, suffixes=None, direc
         return path
     if os.path.isdir(full):
         raise ValueError(f"{option} {p}: is a folder, expected a file name")
-    if suffixes is not None:
-        ext = os.path.splitext(p)[1].lower()
-        if ext not in tuple(s.lower() for s in suffixes):
-            raise ValueError(f"{option} {p}: unknown format {ext or '(none)'!r}; accepted: {', '.join(suffixes)}")
     d = os.path.dirname(full)
     if not os.path.isdir(d):
         raise ValueError(f"{option} {p}: folder {d} does not exist")

@@ -128,9 +128,17 @@ def test_interrupted_run_says_the_store_keeps_its_blocks(tmp_path, capsys, monke
     def interrupted(*a, **k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(tumbler.atlas, "atlas", interrupted)
     out = str(tmp_path / "i.zarr")
-    assert main(["atlas", "--theta-z", "45", "--theta-x", "57", "--out", out, "--no-progress"]) == 130
+    cmd = ["atlas", "--theta-z", "45", "--theta-x", "57", "--max-period", "2", "--out", out, "--no-progress"]
+    real = tumbler.atlas.atlas
+    monkeypatch.setattr(tumbler.atlas, "atlas", interrupted)
+    assert main(cmd) == 130  # stopped before the store was made: it says so
+    assert f"no store was written to {out} yet" in capsys.readouterr().err
+    assert not os.path.exists(out)
+    monkeypatch.setattr(tumbler.atlas, "atlas", real)
+    assert main(cmd) == 0
+    monkeypatch.setattr(tumbler.atlas, "atlas", interrupted)
+    assert main(cmd) == 130
     err = capsys.readouterr().err
     assert f"the store {out} keeps the finished blocks; rerun the same command to continue" in err
     assert main(["atlas", "--theta-z", "45", "--theta-x", "57", "--no-progress"]) == 130

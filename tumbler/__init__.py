@@ -11,4 +11,16 @@ Nat. Commun. 9, 3122 (2018) (:mod:`tumbler.reproduce`).
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+__all__ = ["__version__", "atlas", "cli", "reproduce"]
+
+_SUBPACKAGES = ("atlas", "cli", "reproduce")
+
+
+def __getattr__(name):
+    """The application's subpackages as attributes (``tumbler.atlas``),
+    imported on first use so that ``tumbler --help`` stays fast."""
+    if name in _SUBPACKAGES:
+        import importlib
+
+        return importlib.import_module(f"{__name__}.{name}")
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

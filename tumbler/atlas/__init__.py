@@ -25,6 +25,7 @@ Examples
 from .atlas import ATLAS_VARIABLES, atlas, atlas_json, grid_values
 from .core import certified_periodic, orbit_keys, protocol_summary
 from .plotting import figure_atlas
+from .store import STORE_FORMAT, AtlasStoreWarning
 
 __all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "protocol_summary", "certified_periodic",
-           "orbit_keys", "figure_atlas"]
+           "orbit_keys", "figure_atlas", "STORE_FORMAT", "AtlasStoreWarning"]

@@ -2,17 +2,16 @@
 
 from __future__ import annotations
 
-import concurrent.futures as cf
 import itertools
 import json
 import math
 import os
-import shutil
 from fractions import Fraction
 
 import numpy as np
 
 from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
+from .store import FLAGS, STORE_FORMAT, STORE_SUFFIX, StoreLock, open_store, write_blocks
 
 __all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "estimate_resources"]
 
@@ -67,6 +66,9 @@ def grid_values(values, name: str) -> list[Fraction]:
 
     if isinstance(values, (str, int, float, Fraction)):
         values = [values]
+    if values is None or isinstance(values, bytes) or not hasattr(values, "__iter__"):
+        raise TypeError(f"{name} must be an angle or a sequence of angles (degrees), got "
+                        f"{type(values).__name__} {values!r}")
     out = [parse_degrees(v, name) for v in values]
     if not out:
         raise ValueError(f"{name} must hold at least one angle, got none")
@@ -133,11 +135,12 @@ def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
                                                                    "long_name": "flowing-layer thickness"})
     ds = xr.Dataset(data, coords=coords)
     n_blocks = -(-len(tz) // rows)
-    ds["block_done"] = (("block",), np.zeros(n_blocks, dtype="i1"),
-                        {"long_name": "1 when the block of theta_z rows is stored"})
+    for flag, text in FLAGS.items():
+        ds[flag] = (("block",), np.zeros(n_blocks, dtype="i1"), {"long_name": text})
     P, A = params["max_period"], float(params["min_area_sr"])
     ds.attrs.update({
         "title": "tumbler protocol atlas",
+        "atlas_format": STORE_FORMAT,
         "sense": params["sense"], "max_period": P, "min_area_sr": A,
         "completeness": f"all cells of period <= {P} and area >= {A} sr",
         "symmetry": ("none: every grid point computed" if params["symmetry"] == "none" else
@@ -153,57 +156,7 @@ def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
     return ds
 
 
-def _encoding(ds, rows):
-    enc = {}
-    for name, var in ds.data_vars.items():
-        if name == "block_done":
-            enc[name] = {"chunks": (1,)}
-        else:
-            enc[name] = {"chunks": tuple(rows if d == "theta_z" else ds.sizes[d] for d in var.dims)}
-    return enc
-
-
-def _open_or_create(path, template, rows):
-    import xarray as xr
-
-    want = template.attrs["atlas_parameters"]
-    if os.path.exists(path):
-        try:
-            old = xr.open_zarr(path, consolidated=False)
-            have = old.attrs.get("atlas_parameters")
-        except Exception:  # noqa: BLE001 - any unreadable store is refused the same way
-            have = None
-        if have is None:
-            raise ValueError(f"store {path}: exists and is not an atlas store; use another --out")
-        if have != want:
-            a, b = json.loads(have), json.loads(want)
-            diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
-            raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} "
-                             f"differ{'s' if len(diff) == 1 else ''}); "
-                             "use another --out or remove it")
-        return old.load()
-    tmp = f"{path}.tmp-{os.getpid()}"
-    if os.path.exists(tmp):
-        shutil.rmtree(tmp)
-    try:
-        template.to_zarr(tmp, mode="w", encoding=_encoding(template, rows), consolidated=False)
-        os.replace(tmp, path)  # the store appears complete or not at all
-    except BaseException:
-        shutil.rmtree(tmp, ignore_errors=True)
-        raise
-    return template.copy(deep=True)
-
-
-def _write_region(path, ds, r0, r1, b):
-    region = ds.isel(theta_z=slice(r0, r1)).drop_vars(
-        [n for n in ds.variables if "theta_z" not in ds[n].dims])
-    region.to_zarr(path, region={"theta_z": slice(r0, r1)}, mode="r+", consolidated=False)
-    if b is not None:
-        done = ds[["block_done"]].isel(block=slice(b, b + 1))
-        done.to_zarr(path, region={"block": slice(b, b + 1)}, mode="r+", consolidated=False)
-
-
-def _put(ds, i, j, k, s, eps):
+def _put(ds, i, j, k, s):
     """Write one protocol summary (the parts it holds) into the dataset arrays."""
     if "coverage_upper" in s:
         _put_cells(ds, i, j, k, s)
@@ -248,6 +201,78 @@ def _check_int(v, name, lo, hi):
     if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
         raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
     return int(v)
+
+
+def _check_flag(v, name) -> bool:
+    """Flags take booleans only (``bool`` and ``numpy.bool_``): ``'no'`` is not False."""
+    if not isinstance(v, (bool, np.bool_)):
+        raise TypeError(f"{name} must be True or False, got {type(v).__name__} {v!r}")
+    return bool(v)
+
+
+def _check_eps(eps) -> tuple[float, ...]:
+    """Flowing-layer thicknesses: one number or a sequence of numbers in [0, 0.5)."""
+    import numbers
+
+    form = "eps must be a flowing-layer thickness in [0, 0.5) or a sequence of them"
+    if isinstance(eps, numbers.Real) and not isinstance(eps, bool):
+        eps = (eps,)
+    if isinstance(eps, (str, bytes)) or not hasattr(eps, "__iter__"):
+        raise TypeError(f"{form}, got {type(eps).__name__} {eps!r}")
+    out = []
+    for e in eps:
+        if isinstance(e, bool) or not isinstance(e, numbers.Real):
+            raise TypeError(f"{form}, got {type(e).__name__} {e!r} in it")
+        if not (math.isfinite(e) and 0 <= e < 0.5):
+            raise ValueError(f"{form}, got {e!r}")
+        out.append(float(e))
+    if len(set(out)) != len(out):
+        raise ValueError("eps must not repeat a thickness")
+    return tuple(out)
+
+
+#: keyword arguments of find_islands the atlas sets itself
+_FL_FIXED = ("protocol", "eps", "max_period", "radius", "progress")
+
+
+def _check_fl_options(opts) -> dict:
+    import inspect
+
+    from flowing_layer import find_islands
+
+    if opts is None:
+        return {}
+    allowed = [n for n in inspect.signature(find_islands).parameters if n not in _FL_FIXED]
+    if not isinstance(opts, dict) or not all(isinstance(k, str) for k in opts):
+        raise TypeError(f"fl_options must be a dict of keyword arguments of flowing_layer.find_islands "
+                        f"({', '.join(allowed)}), got {type(opts).__name__} {opts!r}")
+    bad = [k for k in opts if k not in allowed]
+    if bad:
+        raise ValueError(f"fl_options: {bad[0]!r} is not an option of flowing_layer.find_islands the atlas "
+                         f"passes on; accepted: {', '.join(allowed)}")
+    return dict(opts)
+
+
+def _check_store(store):
+    from pwi_geom import check_output_path
+
+    if store is None:
+        return None
+    if not isinstance(store, (str, os.PathLike)):
+        raise TypeError(f"store must be a path (str or os.PathLike) of a zarr store, got {type(store).__name__} "
+                        f"{store!r}")
+    store = os.fspath(store)
+    if not store.rstrip(os.sep).lower().endswith(STORE_SUFFIX):
+        raise ValueError(f"store {store}: a zarr store's name must end in {STORE_SUFFIX}")
+    check_output_path(store, "store", directory=True)
+    return store.rstrip(os.sep)
+
+
+def _grid_bytes(n_points: int, variables, n_eps: int) -> float:
+    """Memory of the grid's own arrays: the dataset (twice: with a store, the
+    template beside the store's values), the symmetry classes and masks."""
+    per = sum(np.dtype(dt).itemsize * (n_eps if extra else 1) for dt, _, extra, _ in variables.values())
+    return float(n_points) * (2 * per + 2 * 8 + 8 + 3 + 16)
 
 
 def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_period: int = 20,
@@ -299,8 +324,6 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         Dimensions ``theta_z``, ``theta_x``, ``axis_angle`` (and ``eps`` for the
         islands); units and completeness in the attributes.
     """
-    from pwi_geom import check_output_path
-
     if sense not in ("paper", "right"):
         raise ValueError(f"sense must be one of ('paper', 'right'), got {sense!r}")
     tz = grid_values(theta_z, "theta_z")
@@ -311,92 +334,160 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
             or not 0 <= min_area < 2 * math.pi:
         raise ValueError(f"min_area must be a number of steradians in [0, 2 pi), got {min_area!r}")
     block_size = _check_int(block_size, "block_size", 1, 10 ** 7)
+    phi = _check_flag(phi, "phi")
+    symmetry = _check_flag(symmetry, "symmetry")
+    progress = _check_flag(progress, "progress")
+    confirm = _check_flag(confirm, "confirm")
     phi_par = None
     if phi:
         from pwi_geom.backward_coverage import check_settings
 
         e, n, m = check_settings(phi_eps, phi_iterations, phi_pixels)
         phi_par = {"eps": e, "iterations": n, "pixels": m}
-    eps = tuple(float(e) for e in eps)
-    for e in eps:
-        if not (math.isfinite(e) and 0 <= e < 0.5):
-            raise ValueError(f"eps must be flowing-layer thicknesses in [0, 0.5), got {e!r}")
+    eps = _check_eps(eps)
+    fl_options = _check_fl_options(fl_options)
     if eps:
         fl_max_period = _check_int(fl_max_period, "fl_max_period", 1, 1000)
     if workers is not None:
         from diffusion import check_workers
 
         workers = check_workers(workers, local=executor is None)  # a local pool: at most the usable CPUs
-    if store is not None:
-        store = os.fspath(store)
-        check_output_path(store, "store", directory=True)
+    store = _check_store(store)
 
+    from diffusion import check_memory, check_time, executor_slots
+
+    size = len(tz) * len(tx) * len(G)
+    variables = _variables(phi_par, eps)
+    grid_bytes = _grid_bytes(size, variables, len(eps))
+    check_memory(grid_bytes, f"the atlas's grid of {size} protocols", "use a smaller grid")
     rep = representatives(tz, tx, G, symmetry, exchange=True)  # the cells: mirrors and the exchange
     flat = np.arange(rep.size).reshape(rep.shape)
     computed = rep == flat
     rep_phi = representatives(tz, tx, G, symmetry, exchange=False) if phi_par is not None else rep
     phi_computed = (rep_phi == flat) if phi_par is not None else np.zeros_like(computed)
+    del flat
     work = computed | phi_computed | bool(eps)  # the islands are computed at every point
     per_row = work.reshape(len(tz), -1).sum(axis=1)
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
     n_local = 1 if executor is not None or workers is None else min(workers, -(-len(tz) // rows))
-    from diffusion import check_memory, check_time, executor_slots
 
     est = estimate_resources(int(computed.sum()), int(phi_computed.sum()), int(work.sum()) * len(eps), phi_par,
-                             workers=n_local if executor is None else executor_slots(executor))
-
-    if executor is None:  # the memory of a cluster is the cluster's
-        check_memory(est["memory_bytes"], f"the atlas ({n_local} process{'es' if n_local > 1 else ''})",
-                     "use fewer --phi-pixels or --workers")
-    check_time(est["seconds"], f"the atlas of {rep.size} protocols", confirm=confirm,
+                             workers=n_local if executor is None else executor_slots(executor),
+                             grid_bytes=grid_bytes)
+    # the grid lives in this process whatever the executor; the workers' memory
+    # is counted only for local processes (a cluster's memory is the cluster's)
+    local = est["memory_bytes"] if executor is None else grid_bytes
+    check_memory(local, f"the atlas of {size} protocols ({n_local} process{'es' if n_local > 1 else ''})",
+                 "use a smaller grid, fewer --phi-pixels or fewer --workers")
+    check_time(est["seconds"], f"the atlas of {size} protocols", confirm=confirm,
                how="pass --yes (in Python: confirm=True)")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
                      block_size)
-    variables = _variables(phi_par, eps)
     template = _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows)
-    ds = _open_or_create(store, template, rows) if store is not None else template
-    n_blocks = ds.sizes["block"]
-
-    todo = []
-    for b in range(n_blocks):
-        if ds["block_done"].values[b]:
-            continue
-        r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
-        pts = [(i, j, k, tz[i], tx[j], G[k], bool(computed[i, j, k]), bool(phi_computed[i, j, k]))
-               for i in range(r0, r1) for j in range(len(tx)) for k in range(len(G)) if work[i, j, k]]
-        todo.append((b, r0, r1, pts))
-
-    def finish(b, r0, r1, results):
-        for i, j, k, s in results:
-            _put(ds, i, j, k, s, eps)
-        ds["block_done"].values[b] = 1
-        if store is not None:
-            _write_region(store, ds, r0, r1, b)
-
-    bar = None
-    if progress:
-        from tqdm.auto import tqdm
-
-        bar = tqdm(total=sum(len(t[3]) for t in todo), desc="atlas", unit="protocol")
-    args = (sense, max_period, float(min_area), phi_par, eps, fl_max_period, dict(fl_options or {}))
-    busy = [t for t in todo if t[3]]
-    for b, r0, r1, pts in todo:
-        if not pts:
-            finish(b, r0, r1, [])
-    if busy:
-        _run_all(busy, args, executor, workers, finish, bar)
-    if bar is not None:
-        bar.close()
-
-    _fill(ds, rep, rep_phi, variables)
-    if store is not None:
-        filled = ~computed | (~phi_computed if phi_par is not None else False)
-        for b in range(n_blocks):
-            r0, r1 = b * rows, min(len(tz), (b + 1) * rows)
-            if filled[r0:r1].any():
-                _write_region(store, ds, r0, r1, None)
+    lock = StoreLock(store).acquire() if store is not None else None
+    try:
+        missing = {n: v[1] for n, v in variables.items()}
+        ds = open_store(store, template, rows, missing) if store is not None else template
+        del template
+        _compute(ds, store, (tz, tx, G), rows, work, computed, phi_computed, rep, rep_phi, variables,
+                 (sense, max_period, float(min_area), phi_par, eps, fl_max_period, fl_options),
+                 executor, workers, progress)
+    finally:
+        if lock is not None:
+            lock.release()
     return ds
+
+
+def _compute(ds, path, axes, rows, work, computed, phi_computed, rep, rep_phi, variables, args, executor,
+             workers, progress):
+    """Compute the blocks not yet computed and fill each block as soon as the
+    blocks its conjugates lie in are computed; write each to the store, values
+    before flags."""
+    from diffusion import Runner
+
+    tz, tx, G = axes
+    n_blocks = ds.sizes["block"]
+    per_row = len(tx) * len(G)
+    fill_names = [n for n in variables if n not in ("computed", "phi_computed") and n not in FL_VARIABLES]
+    srcs = {n: (rep_phi if n in PHI_VARIABLES else rep).ravel() for n in fill_names}
+    # which blocks each block's values come from; a block is done once they are computed
+    deps = []
+    for b in range(n_blocks):
+        lo, hi = b * rows * per_row, min(len(tz), (b + 1) * rows) * per_row
+        src = np.union1d(rep.ravel()[lo:hi], rep_phi.ravel()[lo:hi]) // per_row // rows
+        deps.append(np.unique(src))
+    done, comp = ds["block_done"].values, ds["block_computed"].values
+    waiting = np.array([int((comp[d] == 0).sum()) for d in deps])
+    dependents = [[] for _ in range(n_blocks)]
+    for b, d in enumerate(deps):
+        if not done[b]:
+            for c in d:
+                if not comp[c]:
+                    dependents[c].append(b)
+
+    def rows_of(b):
+        return b * rows, min(len(tz), (b + 1) * rows)
+
+    def fill(b):
+        r0, r1 = rows_of(b)
+        lo, hi = r0 * per_row, r1 * per_row
+        for n in fill_names:
+            v = ds[n].values
+            flat = v.reshape((-1,) + v.shape[3:])
+            src = srcs[n][lo:hi]
+            off = src != np.arange(lo, hi)
+            flat[lo:hi][off] = flat[src[off]]
+        done[b] = 1
+
+    def store(blocks):
+        if path is not None and blocks:
+            write_blocks(path, ds, blocks, rows)
+
+    def computed_block(b, results) -> list[int]:
+        """Put a block's results; returns the blocks to write (it and those it completes)."""
+        for i, j, k, s in results:
+            _put(ds, i, j, k, s)
+        comp[b] = 1
+        out = [b]
+        for c in dependents[b]:
+            waiting[c] -= 1
+            if waiting[c] == 0:
+                fill(c)
+                out.append(c)
+        return out
+
+    resumed = [b for b in range(n_blocks) if comp[b] and not done[b] and waiting[b] == 0]
+    for b in resumed:  # computed in an earlier run, their fill not stored
+        fill(b)
+    store(resumed)
+
+    def points(b):
+        r0, r1 = rows_of(b)
+        idx = np.argwhere(work[r0:r1])
+        return [(r0 + i, j, k, tz[r0 + i], tx[j], G[k], bool(computed[r0 + i, j, k]),
+                 bool(phi_computed[r0 + i, j, k])) for i, j, k in idx.tolist()]
+
+    todo = [b for b in range(n_blocks) if not comp[b]]
+    n_work = [int(work[slice(*rows_of(b))].sum()) for b in todo]
+    store([c for b, n in zip(todo, n_work) if n == 0 for c in computed_block(b, [])])
+    busy = [b for b, n in zip(todo, n_work) if n]
+    if not busy:
+        return
+    size = dict(zip(todo, n_work))
+    with Runner(executor, workers if executor is not None else (workers or 1), max_tasks=len(busy),
+                progress=progress, total=sum(size[b] for b in busy), unit="protocol", desc="atlas") as run:
+        queue = list(busy)
+
+        def on_done(b, results):
+            store(computed_block(b, results))
+            run.advance(size[b])
+
+        while queue or run.in_flight:
+            while queue and not run.full:
+                b = queue.pop(0)
+                run.submit(b, _run_block, points(b), *args)
+            run.wait(on_done)
 
 
 #: optimistic single-core rates of this machine (so that a refusal is sure): exact
@@ -409,10 +500,12 @@ PROCESS_BYTES = 250e6
 PHI_BYTES_PER_PIXEL = 120
 
 
-def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | None, workers: int = 1) -> dict:
+def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | None, workers: int = 1,
+                       grid_bytes: float = 0.0) -> dict:
     """Lower estimate of the wall time (s) and peak memory (bytes) of an atlas
     run computing ``n_cells`` cell searches, ``n_phi`` Phi maps (settings
-    ``phi``) and ``n_islands`` island searches on ``workers`` processes.
+    ``phi``) and ``n_islands`` island searches on ``workers`` processes,
+    with ``grid_bytes`` for the grid's own arrays in the calling process.
 
     >>> e = estimate_resources(0, 1, 0, {"eps": 1e-3, "iterations": 10 ** 7, "pixels": 20000})
     >>> e["seconds"] > 86400, e["memory_bytes"] > 40e9
@@ -423,68 +516,8 @@ def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | Non
     if phi is not None:
         seconds += n_phi * pix * math.pi / 4 * phi["iterations"] / PHI_PIXEL_ITERATIONS_PER_SECOND
     workers = max(1, int(workers))
-    return {"seconds": seconds / workers, "memory_bytes": workers * (PROCESS_BYTES + PHI_BYTES_PER_PIXEL * pix)}
-
-
-def _in_flight(executor, ex) -> int:
-    """How many blocks to keep submitted: twice the executor's workers (so a
-    block is written as soon as it finishes, also with a sequential executor)."""
-    from diffusion import SequentialExecutor, executor_slots
-
-    if isinstance(ex, SequentialExecutor):
-        return 1
-    return max(2, 2 * executor_slots(executor if executor is not None else ex))
-
-
-def _run_all(busy, args, executor, workers, finish, bar):
-    from diffusion import SequentialExecutor, as_executor
-
-    own = None
-    if executor is None and (workers or 1) == 1:
-        ex = SequentialExecutor()
-    elif executor is None:
-        ex = own = as_executor(None, workers=min(workers, len(busy)))  # never more workers than blocks
-    else:
-        ex = as_executor(executor)
-    limit = _in_flight(executor, ex)
-    queue = list(busy)
-    futs = {}
-    try:
-        while queue or futs:
-            while queue and len(futs) < limit:
-                b, r0, r1, pts = queue.pop(0)
-                futs[ex.submit(_run_block, pts, *args)] = (b, r0, r1, pts)
-            done, _ = cf.wait(list(futs), return_when=cf.FIRST_COMPLETED)
-            for fut in sorted(done, key=lambda f: futs[f][0]):
-                b, r0, r1, pts = futs.pop(fut)
-                finish(b, r0, r1, fut.result())
-                if bar is not None:
-                    bar.update(len(pts))
-    except BaseException:
-        for f in futs:
-            f.cancel()
-        if own is not None:
-            own.shutdown(wait=False, cancel_futures=True)
-            own = None
-        raise
-    finally:
-        if own is not None:
-            own.shutdown()
-
-
-def _fill(ds, rep, rep_phi, variables):
-    """Copy each computed value to the grid points conjugate to it: the cells'
-    by ``rep`` (mirrors and exchange), Phi by ``rep_phi`` (mirrors); the
-    islands are computed everywhere and not filled."""
-    for name in variables:
-        if name in ("computed", "phi_computed") or name in FL_VARIABLES:
-            continue
-        src = (rep_phi if name in PHI_VARIABLES else rep).ravel()
-        v = ds[name].values
-        shp = v.shape
-        flat = v.reshape((rep.size,) + shp[3:])
-        flat[:] = flat[src]
-        ds[name].values[...] = flat.reshape(shp)
+    return {"seconds": seconds / workers,
+            "memory_bytes": grid_bytes + workers * (PROCESS_BYTES + PHI_BYTES_PER_PIXEL * pix)}
 
 
 # ---------------------------------------------------------------------------
@@ -501,7 +534,7 @@ def atlas_json(ds) -> dict:
         out["phi_settings"] = json.loads(ds.attrs["phi"])
     if has_fl and ds.attrs.get("fl", "not computed") != "not computed":
         out["fl_settings"] = json.loads(ds.attrs["fl"])
-    V = {n: ds[n].values for n in ds.data_vars if n != "block_done"}
+    V = {n: ds[n].values for n in ds.data_vars if "block" not in ds[n].dims}
     for i, tz in enumerate(out["grid"]["theta_z"]):
         for j, tx in enumerate(out["grid"]["theta_x"]):
             for k, G in enumerate(out["grid"]["axis_angle"]):

@@ -102,33 +102,88 @@ def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction, exchange: bool = False) 
     return keys
 
 
+def _ranks(values, modulus: int | None):
+    """Order-preserving integer ranks of exact angles (each reduced modulo
+    ``modulus`` when given) over their union: ``(ranks per list, count)``."""
+    flat = [Fraction(v) for vals in values for v in vals]
+    D = math.lcm(*(v.denominator for v in flat)) if flat else 1
+    if D < 2 ** 40 and all(abs(v) < 2 ** 20 for v in flat):  # exact in int64: no Fraction sorting
+        ints = np.array([v.numerator * (D // v.denominator) for v in flat], dtype=np.int64)
+        if modulus is not None:
+            ints %= modulus * D
+        uniq, inv = np.unique(ints, return_inverse=True)
+    else:
+        red = [v % modulus if modulus is not None else v for v in flat]
+        order = sorted(set(red))
+        rank = {v: r for r, v in enumerate(order)}
+        uniq, inv = order, np.array([rank[v] for v in red], dtype=np.int64)
+    out, k = [], 0
+    for vals in values:
+        out.append(inv[k:k + len(vals)])
+        k += len(vals)
+    return out, len(uniq)
+
+
 def representatives(tz_values, tx_values, G_values, symmetry: bool = True, exchange: bool = True) -> np.ndarray:
     """For each grid point the flat index of the grid point that is computed
     for it (itself when computed): the first grid point of the least conjugate
-    protocol present in the grid (mirrors, and the exchange when ``exchange``).
+    protocol present in the grid (mirrors, and the exchange when ``exchange``;
+    the least in the order of :func:`orbit_keys`' tuples).
     Shape ``(n_tz, n_tx, n_G)``.
+
+    Vectorised: the angles are replaced by order-preserving integer ranks
+    (exact: the ranks come from the exact values), so a grid of 10^6 points
+    takes about a second.
 
     >>> representatives([40, 50], [40, 50], [90]).ravel().tolist()   # (50, 40) is (40, 50)
     [0, 1, 1, 3]
     >>> representatives([40, 50], [40, 50], [90], exchange=False).ravel().tolist()
     [0, 1, 2, 3]
+    >>> representatives([0, 180], [90], [90]).ravel().tolist()   # 180 is 0 modulo 180
+    [0, 0]
     """
     shape = (len(tz_values), len(tx_values), len(G_values))
-    first: dict[tuple, int] = {}
-    keys = []
-    for i, tz in enumerate(tz_values):
-        for j, tx in enumerate(tx_values):
-            for k, G in enumerate(G_values):
-                key = orbit_keys(tz, tx, G)[0]
-                keys.append(key)
-                first.setdefault(key, (i * shape[1] + j) * shape[2] + k)
-    rep = np.empty(len(keys), dtype=np.int64)
-    for f, key in enumerate(keys):
-        if symmetry:
-            cands = [c for c in orbit_keys(key[1], key[2], key[0], exchange) if c in first]
-        else:
-            cands = [key]
-        rep[f] = first[min(cands)]
+    size = shape[0] * shape[1] * shape[2]
+    if not symmetry or size == 0:
+        return np.arange(size, dtype=np.int64).reshape(shape)
+    neg = lambda vals: [-Fraction(v) for v in vals]  # noqa: E731
+    (a, na, b, nb), NZ = _ranks([tz_values, neg(tz_values), tx_values, neg(tx_values)], 180)
+    (g, ng), NG = _ranks([G_values, [180 - Fraction(v) for v in G_values]], None)
+    if NG * NZ * NZ >= 2 ** 62:
+        raise ValueError(f"the grid has too many distinct angles for its symmetry classes ({NZ} angles, "
+                         f"{NG} axis angles); use symmetry=False")
+
+    def code(gg, aa, bb):  # lexicographic (G, first, second) as one int64
+        return (gg * NZ + aa) * NZ + bb
+
+    def firsts(ranks, n):  # rank -> first index on the axis with that value (-1: absent)
+        out = np.full(n, -1, dtype=np.int64)
+        out[ranks[::-1]] = np.arange(len(ranks) - 1, -1, -1)  # the last write is the first index
+        return out
+
+    fz, fx, fg = firsts(a, NZ), firsts(b, NZ), firsts(g, NG)
+    # The grid is a product, so a key (G', z', x') is in it iff each value is on
+    # its axis, and its first grid point is made of the first index on each axis.
+    rep = np.empty(size, dtype=np.int64)
+    big = np.iinfo(np.int64).max
+    step = max(1, 2 ** 20 // max(1, shape[1] * shape[2]))  # rows per chunk (bounded temporaries)
+    for r0 in range(0, shape[0], step):
+        sl = slice(r0, min(shape[0], r0 + step))
+        full = (sl.stop - sl.start, shape[1], shape[2])
+        A, nA = a[sl, None, None], na[sl, None, None]
+        B, nB = b[None, :, None], nb[None, :, None]
+        Gk, nGk = g[None, None, :], ng[None, None, :]
+        cands = [(Gk, A, B), (nGk, A, nB), (nGk, nA, B), (Gk, nA, nB)]
+        if exchange:
+            cands += [(Gk, B, A), (nGk, nB, A), (nGk, B, nA), (Gk, nB, nA)]
+        best = np.full(full, big, dtype=np.int64)
+        for gg, zz, xx in cands:
+            present = (fg[gg] >= 0) & (fz[zz] >= 0) & (fx[xx] >= 0)
+            best = np.minimum(best, np.where(present, code(gg, zz, xx), big))
+        zx, gg = np.divmod(best, NZ * NZ)[1], best // (NZ * NZ)
+        zz, xx = np.divmod(zx, NZ)
+        lo, hi = sl.start * shape[1] * shape[2], sl.stop * shape[1] * shape[2]
+        rep[lo:hi] = ((fz[zz] * shape[1] + fx[xx]) * shape[2] + fg[gg]).ravel()
     return rep.reshape(shape)
 
 

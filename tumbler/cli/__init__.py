@@ -100,7 +100,11 @@ def build_parser() -> argparse.ArgumentParser:
 def _left(args) -> str:
     """What an interrupted run left: a resumable store keeps its finished blocks."""
     if getattr(args, "command", None) == "atlas" and getattr(args, "out", None):
-        return f"the store {args.out} keeps the finished blocks; rerun the same command to continue"
+        import os
+
+        if os.path.isdir(args.out) and os.listdir(args.out):
+            return f"the store {args.out} keeps the finished blocks; rerun the same command to continue"
+        return f"no store was written to {args.out} yet"
     if getattr(args, "checkpoint", None):
         return f"no partial result file was left; rerun the same command to resume from {args.checkpoint}"
     return "no partial result file was left"

@@ -88,7 +88,8 @@ def register(sub):
     p.add_argument("--eps", action="append", default=None, metavar="E",
                    help="flowing-layer islands at layer thickness E, 0 <= E < 0.5 (repeatable; periods <= 4, "
                         "section r = 0.9)")
-    p.add_argument("--out", metavar="STORE.zarr", help="zarr store, written as computed; rerun to continue")
+    p.add_argument("--out", metavar="STORE.zarr", help="zarr store (a name ending in .zarr; an empty folder is "
+                   "used), written as computed by one run at a time; rerun to continue")
     g = p.add_mutually_exclusive_group()
     g.add_argument("--workers", default=None, metavar="N", help="local worker processes (default 1)")
     g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler address")
@@ -132,7 +133,7 @@ def run_atlas(args) -> int:
     workers = parse_workers(args.workers)
     block_size = parse_int(args.block_size, "--block-size", 1, 10 ** 7)
     check_output_paths({"--plot": args.plot}, {"--plot": FIGURE_SUFFIXES})
-    check_output_path(args.out, "--out", directory=True)
+    check_output_path(args.out, "--out", directory=True, suffixes=(".zarr",))
     client = None
     if args.scheduler is not None:
         from diffusion import connect
@@ -141,11 +142,26 @@ def run_atlas(args) -> int:
     progress = sys.stderr.isatty() if args.progress is None else args.progress
     from tumbler.atlas import atlas, atlas_json, figure_atlas
 
+    import warnings
+
+    from tumbler.atlas import AtlasStoreWarning
+
+    shown = warnings.showwarning
+
+    def note(message, category, *rest, **kw):  # what the run mended in a store: one line each
+        if issubclass(category, AtlasStoreWarning):
+            print(f"tumbler atlas: note: {message}", file=sys.stderr)
+        else:
+            shown(message, category, *rest, **kw)
+
     try:
-        ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
-                   phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
-                   executor=client, workers=workers, block_size=block_size, progress=progress,
-                   confirm=args.yes)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always", AtlasStoreWarning)
+            warnings.showwarning = note
+            ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
+                       phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
+                       executor=client, workers=workers, block_size=block_size, progress=progress,
+                       confirm=args.yes)
     finally:
         if client is not None:
             client.close()
