@@ -42,7 +42,12 @@ __all__ = ["RealCyclotomicField", "FieldElement", "field_for_angles", "MAX_DEGRE
 MAX_DEGREE = 1200
 
 
+#: every ``N`` above this has ``phi(N) / 2 > MAX_DEGREE`` (see :func:`_cyclotomic_degree`)
+_MAX_N = 8 * MAX_DEGREE ** 2
+
+
 def _euler_phi(n: int) -> int:
+    """Euler's totient by trial division (only called for ``n <= 2 * _MAX_N``)."""
     result, m, p = n, n, 2
     while p * p <= m:
         if m % p == 0:
@@ -53,6 +58,26 @@ def _euler_phi(n: int) -> int:
     if m > 1:
         result -= result // m
     return result
+
+
+def _cyclotomic_degree(N: int) -> tuple[int, bool]:
+    """``(degree, exact)`` of ``Q(cos 2pi/N)``: ``phi(N)/2`` (1 for ``N <= 2``) when
+    ``N <= 8 MAX_DEGREE^2``; otherwise a lower bound over the limit, found without
+    factoring ``N``: ``phi(n) >= sqrt(n/2)`` for every ``n >= 1``, so the degree is at
+    least ``ceil(sqrt(N/2)/2) > MAX_DEGREE``.
+
+    >>> _cyclotomic_degree(120), _cyclotomic_degree(2)
+    ((16, True), (1, True))
+    >>> _cyclotomic_degree(10 ** 20 + 39)
+    (3535533906, False)
+    """
+    if N <= 2:
+        return 1, True
+    if N <= _MAX_N:
+        return _euler_phi(N) // 2, True
+    k = math.isqrt(N // 8)  # the least k with 8 k^2 >= N is ceil(sqrt(N/2)/2)
+    return (k if 8 * k * k >= N else k + 1), False
+
 
 _prec_lock = threading.RLock()
 
@@ -106,10 +131,13 @@ class RealCyclotomicField:
             pass
         self = super().__new__(cls)
         self.N = N
-        deg = 1 if N <= 2 else _euler_phi(N) // 2
+        deg, exact = _cyclotomic_degree(N)
         if deg > MAX_DEGREE:
+            from .angles import abbreviate
+
             raise ValueError(
-                f"the angles need the field Q(cos 2pi/{N}) of degree {deg}; tumbler supports degree "
+                f"the angles need the field Q(cos 2pi/N) with N = {abbreviate(N)}, of degree "
+                f"{'' if exact else 'at least '}{abbreviate(deg)}; tumbler supports degree "
                 f"<= {MAX_DEGREE} (angles to about 0.1 degree, e.g. 57.3); give coarser angles")
         if N <= 2:
             self.minpoly = fmpq_poly([-2 if N == 1 else 2, 1])  # c = 2 or -2

@@ -38,7 +38,7 @@ def _stand_in(monkeypatch, module, name, seen=None):
 
 
 # -- angles -------------------------------------------------------------------
-@pytest.mark.parametrize("given, reduced", [("-57", "123"), ("1e300", str(Fraction(10) ** 300 % 180)),
+@pytest.mark.parametrize("given, reduced", [("-57", "123"), ("1e6", "100"),
                                             ("-115/2", "245/2"), ("237", "57")])
 def test_reduced_angles_are_announced_and_named(given, reduced, capsys):
     assert main(["cells", given, "57", "--max-period", "2", "--json"]) == 0

@@ -23,6 +23,7 @@ def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> 
     STOP < START, values outside ``[lo, hi]``.
     """
     from pwi_geom import format_degrees, parse_degrees
+    from pwi_geom.angles import AngleBoundError
 
     s = "" if text is None else str(text).strip()
     form = "an angle or START:STOP:STEP in degrees (e.g. 0:90:1)"
@@ -33,6 +34,8 @@ def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> 
         raise ValueError(f"{name} must be {form}, got {s!r}")
     try:
         vals = [parse_degrees(p.strip(), name) for p in parts]
+    except AngleBoundError:
+        raise  # the shared bound, as every subcommand says it
     except (ValueError, TypeError):
         raise ValueError(f"{name} must be {form} with numbers, got {s!r}") from None
     if len(vals) == 1:
