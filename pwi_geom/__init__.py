@@ -1,11 +1,12 @@
 """Exact piecewise-isometry (eps = 0) model of the biaxial spherical tumbler.
 
 Atoms are convex spherical polygons bounded by great-circle arcs, cut and
-shuffled exactly over the real cyclotomic field of the protocol's angles.
+shuffled exactly over the real number field of the protocol's angles (the
+real cyclotomic field for rational degrees).
 """
 
-from .angles import format_degrees, parse_degrees
-from .field import FieldElement, RealCyclotomicField, field_for_angles
+from .angles import AlgebraicAngle, format_degrees, parse_degrees
+from .field import FieldElement, NumberField, RealCyclotomicField, field_for_angles
 from .predicates import LazyVec, orient, predicate_stats, reset_predicate_stats, side
 from .protocol import Action, PackedActions, Protocol, check_protocol
 from .polygon import SphericalPolygon, lower_hemisphere
@@ -26,9 +27,9 @@ __version__ = "0.1.0"
 __all__ = [
     "__version__",
     # angles and protocol
-    "parse_degrees", "format_degrees", "Protocol", "Action", "PackedActions", "check_protocol",
+    "parse_degrees", "format_degrees", "AlgebraicAngle", "Protocol", "Action", "PackedActions", "check_protocol",
     # exact arithmetic and predicates
-    "RealCyclotomicField", "FieldElement", "field_for_angles",
+    "NumberField", "RealCyclotomicField", "FieldElement", "field_for_angles",
     "LazyVec", "orient", "side", "predicate_stats", "reset_predicate_stats",
     # the map
     "forward", "forward_fast", "inverse", "half_map", "action_map", "action_inverse",

@@ -243,22 +243,12 @@ class Cell:
         }
 
 
-@lru_cache(maxsize=None)
 def _possible_orders(N, degree):
-    """Orders ``m`` a rotation with cosine in ``Q(cos 2pi/N)`` can have.
+    """Orders ``m`` a rotation with cosine in ``Q(cos 2pi/N)`` can have (see
+    :meth:`pwi_geom.field.RealCyclotomicField.possible_rotation_orders`)."""
+    from .field import _cyclotomic_orders
 
-    If the angle is ``2 pi k/m`` in lowest terms, ``Q(cos 2pi/m)`` is a subfield
-    of ``Q(zeta_N)``, so its conductor divides ``N``: the conductor is ``m``
-    (or ``m/2`` for ``m = 2 mod 4``) except for ``m in {1, 2, 3, 4, 6}``
-    (conductor 1).  Hence ``m`` divides ``2N`` or is 3 or 6; also the degree
-    ``phi(m)/2`` (1 for ``m <= 2``) divides the field degree."""
-    cands = {d for d in range(1, 2 * N + 1) if (2 * N) % d == 0} | {3, 4, 6}
-    out = []
-    for m in sorted(cands):
-        d = 1 if m <= 2 else _euler_phi(m) // 2
-        if degree % d == 0:
-            out.append(m)
-    return tuple(out)
+    return _cyclotomic_orders(N, degree)
 
 
 def rotation_axis(R):
@@ -320,7 +310,7 @@ class CellSearch:
         self.cells: list[Cell] = []
         self._orbits: dict[tuple, int] = {}
         self.level = 0
-        self._orders = _possible_orders(protocol.field.N, protocol.field.degree)
+        self._orders = protocol.field.possible_rotation_orders()
         self.candidates_exact = 0
         #: coverage convergence: (period, cells so far, certified coverage upper bound)
         self.history: list[tuple[int, int, float]] = []

@@ -50,7 +50,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .angles import format_degrees, parse_degrees, reduce_mod_180
+from .angles import format_degrees, is_algebraic_text, parse_degrees, reduce_mod_180
 from .exact_linalg import cross
 
 __all__ = ["check_protocol", "Protocol", "Action", "PackedActions"]
@@ -196,15 +196,33 @@ class Protocol:
     __slots__ = ("theta_z", "theta_x", "axis_angle", "sense", "__dict__")
 
     def __init__(self, theta_z, theta_x, axis_angle=90, sense: str = "paper"):
-        self.theta_z = reduce_mod_180(parse_degrees(theta_z, "theta_z"))
-        self.theta_x = reduce_mod_180(parse_degrees(theta_x, "theta_x"))
-        G = parse_degrees(axis_angle, "axis_angle")
+        labels = {}
+        values = []
+        for name, given in (("theta_z", theta_z), ("theta_x", theta_x), ("axis_angle", axis_angle)):
+            v = parse_degrees(given, name)
+            r = v if name == "axis_angle" else reduce_mod_180(v)
+            if (is_algebraic_text(given) or type(given).__module__.startswith("sympy")) and r == v:
+                labels[name] = str(given).strip()  # printed as written
+            values.append(r)
+        self.theta_z, self.theta_x, G = values
         if not 0 < G < 180:
             raise ValueError(f"axis_angle must be in the open range (0, 180) degrees, got {format_degrees(G)}")
         self.axis_angle = G
         if sense not in SENSES:
             raise ValueError(f"sense must be one of {SENSES}, got {sense!r}")
         self.sense = sense
+        if labels:
+            self.__dict__["_labels"] = labels
+
+    def _text(self, name) -> str:
+        """The angle as written (algebraic forms) or its exact reduced value."""
+        label = self.__dict__.get("_labels", {}).get(name)
+        return label if label is not None else format_degrees(getattr(self, name))
+
+    @property
+    def is_rational(self) -> bool:
+        """True when every angle is a rational number of degrees (the cyclotomic fast path)."""
+        return all(isinstance(v, Fraction) for v in (self.theta_z, self.theta_x, self.axis_angle))
 
     # -- identity -------------------------------------------------------------
     def _key(self):
@@ -221,25 +239,29 @@ class Protocol:
         return h
 
     def __reduce__(self):
+        if "_labels" in self.__dict__:
+            return (Protocol, (self._text("theta_z"), self._text("theta_x"), self._text("axis_angle"),
+                               self.sense))
         return (Protocol, (self.theta_z, self.theta_x, self.axis_angle, self.sense))
 
     def __repr__(self):
         extra = ""
         if self.axis_angle != 90:
-            extra += f", axis_angle={format_degrees(self.axis_angle)!r}"
+            extra += f", axis_angle={self._text('axis_angle')!r}"
         if self.sense != "paper":
             extra += f", sense={self.sense!r}"
-        tz, tx = format_degrees(self.theta_z), format_degrees(self.theta_x)
-        tz = tz if "/" not in tz else repr(tz)
-        tx = tx if "/" not in tx else repr(tx)
+        tz, tx = self._text("theta_z"), self._text("theta_x")
+        tz = tz if "/" not in tz and "(" not in tz else repr(tz)
+        tx = tx if "/" not in tx and "(" not in tx else repr(tx)
         return f"Protocol({tz}, {tx}{extra})"
 
     def to_dict(self) -> dict:
-        """JSON-friendly description (angles as exact strings and floats)."""
+        """JSON-friendly description (angles as exact strings, as written for
+        algebraic forms, and floats in degrees)."""
         return {
-            "theta_z": format_degrees(self.theta_z),
-            "theta_x": format_degrees(self.theta_x),
-            "axis_angle": format_degrees(self.axis_angle),
+            "theta_z": self._text("theta_z"),
+            "theta_x": self._text("theta_x"),
+            "axis_angle": self._text("axis_angle"),
             "sense": self.sense,
             "theta_z_deg": float(self.theta_z),
             "theta_x_deg": float(self.theta_x),
@@ -261,7 +283,10 @@ class Protocol:
     # -- exact field ----------------------------------------------------------
     @cached_property
     def field(self):
-        """The real cyclotomic field holding every matrix entry of the map."""
+        """The number field holding every matrix entry of the map: the real
+        cyclotomic field of the angles when they are rational degrees, else the
+        field generated over it by the cosines and sines of the algebraic angles
+        (:func:`pwi_geom.field.field_for_angles`)."""
         from .field import field_for_angles
 
         return field_for_angles(self.theta_z, self.theta_x, self.axis_angle)

@@ -93,8 +93,8 @@ def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction, exchange: bool = False) 
     >>> [tuple(map(int, k)) for k in orbit_keys(30, 50, 60, exchange=True)[4:]]
     [(60, 50, 30), (120, 130, 30), (120, 50, 150), (60, 130, 150)]
     """
-    tz, tx = _mod180(Fraction(tz)), _mod180(Fraction(tx))
-    G = Fraction(G)
+    tz, tx, G = (a if hasattr(a, "key") else Fraction(a) for a in (tz, tx, G))  # Fraction or AlgebraicAngle
+    tz, tx = _mod180(tz), _mod180(tx)
     keys = [(G, tz, tx), (180 - G, tz, _mod180(-tx)), (180 - G, _mod180(-tz), tx),
             (G, _mod180(-tz), _mod180(-tx))]
     if exchange:

@@ -35,7 +35,7 @@ class _UsageError(Exception):
 # Negative numbers are arguments, not options: "-57", "-1e300", "-115/2", "-inf"
 # (argparse alone reads only "-57" and "-5.7" so).  No tumbler option has a
 # single dash followed by a digit, "." or "inf"/"nan".
-_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan)", re.IGNORECASE)
+_NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan|acos\(|asin\(|atan\()", re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):
