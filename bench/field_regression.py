@@ -7,7 +7,7 @@ separate processes, ``--repeat`` times each; prints the times and the median
 ratio new/base.
 
     git worktree add /tmp/tumbler-base <base-commit>
-    python -m bench.bench_field_regression --base /tmp/tumbler-base --repeat 5
+    python -m bench.field_regression --base /tmp/tumbler-base --repeat 5
 """
 
 from __future__ import annotations
