@@ -17,7 +17,9 @@ from .plotting import figure_cells, figure_exceptional, plot_cells, plot_excepti
 from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
-from .backward_coverage import backward_coverage, backward_hits, lambert_pixels
+from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
+from .periodic import certified_periodic
+from .converged import converged_coverage
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
@@ -47,5 +49,7 @@ __all__ = [
     # compiled kernels
     "njit_variant",
     # sampled coverage of the backward pixel method
-    "backward_coverage", "backward_hits", "lambert_pixels",
+    "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
+    # the sampled coverage outside the certified cells, and both sides pinned together
+    "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage",
 ]

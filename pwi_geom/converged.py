@@ -1,0 +1,214 @@
+"""Converged coverage: the mixing share pinned from both sides.
+
+The coverage of a protocol (the measure of the region where mixing is
+possible, the complement of the periodic cells, as a share of the
+hemisphere) lies between two computable numbers:
+
+* above: the certified bound :func:`pwi_geom.coverage_upper` of the cells
+  found up to period ``P`` (complete for area ``>= A``), which falls as ``P``
+  grows and ``A`` falls;
+* below, up to discretisation: the sampled coverage outside those cells
+  (:func:`pwi_geom.sampled_coverage`), the share of pixels outside every
+  certified cell whose backward orbit reaches the free surface within ``N``
+  iterations, which grows with ``N``.
+
+:func:`converged_coverage` raises ``P`` (then lowers ``A``) and ``N`` until the
+two differ by at most a tolerance or a cap is reached.  The pixels inside a
+certified cell are never iterated, and the sampler continues the pixels not
+hit yet from where they stopped, so doubling ``N`` costs only the new
+iterations of the unresolved pixels.
+
+The gap ``coverage_upper - sampled_coverage`` is made of the pixel share
+outside the certified cells that no orbit hit yet (unresolved cells of
+higher period or smaller area, or orbits that need more iterations) and of
+the pixel discretisation of the cells' area (``outside_share`` against
+``coverage_upper``), which can make it slightly negative.
+
+Examples
+--------
+>>> from pwi_geom import Protocol
+>>> r = converged_coverage(Protocol(90, 90))
+>>> r["coverage_upper"], r["sampled_coverage"], r["gap"], r["converged"], r["periodic"]
+(0.0, 0.0, 0.0, True, True)
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["converged_coverage", "CAPS"]
+
+#: Names of the caps that can stop :func:`converged_coverage`.
+CAPS = ("max_period_limit", "min_area_limit", "max_iterations", "time_budget")
+
+
+def _check(name, v, lo, hi, integer=False, lo_open=False):
+    ok_type = isinstance(v, (int, np.integer)) if integer else isinstance(v, (int, float, np.integer, np.floating))
+    if isinstance(v, bool) or not ok_type or not math.isfinite(v) or not (v > lo if lo_open else v >= lo) \
+            or not v <= hi:
+        kind = "an integer" if integer else "a number"
+        lb = "(" if lo_open else "["
+        raise ValueError(f"{name} must be {kind} in {lb}{lo}, {hi}], got {v!r}")
+    return int(v) if integer else float(v)
+
+
+def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int = 40, *,
+                       min_area: float = 1e-4, min_area_limit: float | None = None, eps: float = 1e-3,
+                       pixels: int = 400, max_iterations: int = 100000, start_period: int = 10,
+                       period_step: int = 5, start_iterations: int = 1000, time_budget: float | None = None,
+                       method: str = "numba", parallel: bool = False, progress=None) -> dict:
+    """Pin the coverage of ``protocol`` between the certified bound and the sampled estimate.
+
+    Parameters
+    ----------
+    protocol : Protocol
+    tolerance : float
+        Stop when ``coverage_upper - sampled_coverage <= tolerance`` (0 < T < 1).
+    max_period_limit : int
+        Cap on the period limit ``P`` of the cell search.
+    min_area : float
+        Area limit ``A`` (sr) of the search to start with.
+    min_area_limit : float, optional
+        Cap on lowering ``A``: when ``P`` has reached its cap, ``A`` is divided
+        by 10 (not below this) and the search rerun at the capped ``P``.
+        Default: ``min_area`` (``A`` is not lowered).
+    eps, pixels : as :func:`pwi_geom.backward_coverage` (not raised).
+    max_iterations : int
+        Cap on the iterations ``N`` of the sampled estimate.
+    start_period, period_step : int
+        ``P`` starts at ``start_period`` and grows by ``period_step`` a round.
+    start_iterations : int
+        ``N`` starts here and doubles every round.
+    time_budget : float, optional
+        Seconds: no new round starts after this much wall time (the only cap
+        that makes the result depend on the machine's speed).
+    method, parallel : as :func:`pwi_geom.backward_coverage`.
+    progress : callable, optional
+        Called with each round's record (a dict, as in ``history``).
+
+    Returns
+    -------
+    dict
+        ``coverage_upper`` (certified, for ``max_period`` and ``min_area``),
+        ``sampled_coverage`` (for ``eps``, ``iterations``, ``pixels``),
+        ``gap``, ``converged``, ``stopped_by`` (the caps reached when not
+        converged, from :data:`CAPS`, else empty), ``periodic`` and
+        ``periodic_period`` (certified periodic: coverage exactly 0, no
+        sampling, ``iterations`` 0), ``outside_share`` (pixel share outside
+        the certified cells), ``n_cells``, ``pixel_iterations``,
+        ``history`` (one record per round) and the settings and caps.
+    """
+    from .backward_coverage import BackwardSampler, check_settings, inside_cells
+    from .cells import CellSearch, coverage_upper
+    from .periodic import certified_periodic
+    from .protocol import check_protocol
+
+    check_protocol(protocol)
+    tolerance = _check("tolerance", tolerance, 0.0, 1.0, lo_open=True)
+    Pmax = _check("max_period_limit", max_period_limit, 1, 100000, integer=True)
+    P0 = _check("start_period", start_period, 1, 100000, integer=True)
+    step = _check("period_step", period_step, 1, 100000, integer=True)
+    A = _check("min_area", min_area, 0.0, 2 * math.pi)
+    Amin = A if min_area_limit is None else _check("min_area_limit", min_area_limit, 0.0, 2 * math.pi)
+    if Amin > A:
+        raise ValueError(f"min_area_limit must be at most min_area ({A}), got {min_area_limit!r}")
+    eps, _, pixels = check_settings(eps, 1, pixels)
+    Nmax = _check("max_iterations", max_iterations, 1, 10 ** 7, integer=True)
+    N = min(_check("start_iterations", start_iterations, 1, 10 ** 7, integer=True), Nmax)
+    budget = None if time_budget is None else _check("time_budget", time_budget, 0.0, 1e9, lo_open=True)
+    if P0 > Pmax:
+        raise ValueError(f"start_period must be at most max_period_limit ({Pmax}), got {start_period!r}")
+
+    t0 = time.perf_counter()
+    P = P0
+    history = []
+
+    def grow(search, upto):
+        """Run the search level by level to ``upto``; the first certified periodic level or 0."""
+        for p in range(search.level + 1, upto + 1):
+            search.max_period = p
+            search.run()
+            if certified_periodic(search):
+                return p
+        return 0
+
+    search = CellSearch(protocol, max_period=1, min_area=A)
+    period_n = grow(search, P)
+    out = {"protocol": protocol.to_dict(), "tolerance": tolerance,
+           "caps": {"max_period_limit": Pmax, "min_area_limit": Amin, "max_iterations": Nmax, "pixels": pixels,
+                    "time_budget": budget},
+           "eps": eps, "pixels": pixels}
+    if period_n:
+        out.update(coverage_upper=0.0, sampled_coverage=0.0, gap=0.0, converged=True, stopped_by=[],
+                   periodic=True, periodic_period=period_n, max_period=period_n, min_area=A, iterations=0,
+                   n_cells=len(search.cells), outside_share=0.0, pixel_iterations=0,
+                   history=[{"max_period": period_n, "min_area": A, "coverage_upper": 0.0, "iterations": 0,
+                             "sampled_coverage": 0.0, "gap": 0.0}],
+                   seconds=time.perf_counter() - t0)
+        return out
+    sampler = BackwardSampler(protocol, eps, pixels, method=method, parallel=parallel)
+    n_seen = 0
+
+    def skip_new(cells):
+        nonlocal n_seen
+        new = cells[n_seen:]
+        n_seen = len(cells)
+        if new:
+            free = np.flatnonzero(~sampler.skipped)
+            mask = np.zeros(sampler.n_pixels, dtype=bool)
+            mask[free] = inside_cells(new, sampler.points[free])
+            sampler.skip(mask)
+
+    skip_new(search.cells)
+    sampler.run(N)
+    stopped = []
+    while True:
+        # in find_cells' order, so that the bound is the float `tumbler cells` prints
+        bound = coverage_upper(sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word)))
+        samp = sampler.sampled_coverage()
+        rec = {"max_period": search.level, "min_area": search.min_area, "coverage_upper": bound,
+               "iterations": sampler.iterations, "sampled_coverage": samp, "gap": bound - samp}
+        history.append(rec)
+        if progress is not None:
+            progress(rec)
+        if bound - samp <= tolerance:
+            break
+        can_P = search.level < Pmax
+        can_A = not can_P and search.min_area > Amin
+        can_N = sampler.iterations < Nmax
+        if not (can_P or can_A or can_N):
+            stopped = [c for c, hit in (("max_period_limit", True), ("min_area_limit", Amin < A),
+                                        ("max_iterations", True)) if hit]
+            break
+        if budget is not None and time.perf_counter() - t0 >= budget:
+            stopped = ["time_budget"]
+            break
+        if can_P:
+            period_n = grow(search, min(search.level + step, Pmax))
+        elif can_A:
+            # a smaller area limit keeps every atom the larger one kept: the cells found so far
+            # are found again, with more; the skipped pixels stay skipped
+            search = CellSearch(protocol, max_period=1, min_area=max(Amin, search.min_area / 10))
+            period_n = grow(search, Pmax)
+            n_seen = 0
+        if period_n:
+            # every point periodic: coverage exactly 0 (cannot follow a non-periodic level of the same
+            # search in practice, but the certificate is the same)
+            history.append({"max_period": period_n, "min_area": search.min_area, "coverage_upper": 0.0,
+                            "iterations": sampler.iterations, "sampled_coverage": 0.0, "gap": 0.0})
+            break
+        skip_new(search.cells)
+        if can_N:
+            sampler.run(min(2 * sampler.iterations, Nmax))
+    if period_n:
+        bound = samp = 0.0
+    out.update(coverage_upper=bound, sampled_coverage=samp, gap=bound - samp,
+               converged=bound - samp <= tolerance, stopped_by=stopped, periodic=bool(period_n),
+               periodic_period=period_n, max_period=search.level, min_area=search.min_area,
+               iterations=sampler.iterations, n_cells=len(search.cells),
+               outside_share=float(np.count_nonzero(~sampler.skipped) / sampler.n_pixels),
+               pixel_iterations=sampler.work, history=history, seconds=time.perf_counter() - t0)
+    return out
