@@ -91,3 +91,43 @@ def test_identity_protocol_pictures(tmp_path, capsys):
         f = tmp_path / f"{method}.png"
         assert main(["pwi", "0", "0", "--method", method, "--iterations", "3", "--plot", str(f)]) == 0
         assert f.exists()
+
+
+def test_coverage_9090_is_exactly_zero(capsys):
+    assert main(["coverage", "90", "90", "--json"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert (d["coverage_upper"], d["sampled_coverage"], d["gap"], d["converged"]) == (0.0, 0.0, 0.0, True)
+    assert d["periodic"] and d["iterations"] == 0
+    assert main(["coverage", "90", "90"]) == 0
+    assert "coverage 0 exactly" in capsys.readouterr().out
+
+
+def test_coverage_json_small_case(capsys):
+    argv = ["coverage", "45", "90", "--tolerance", "0.3", "--max-period-limit", "12", "--pixels", "60",
+            "--max-iterations", "300", "--json", "--no-progress"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    for k in ("coverage_upper", "sampled_coverage", "gap", "converged", "max_period", "min_area", "eps",
+              "iterations", "pixels", "stopped_by", "caps"):
+        assert k in d
+    assert d["gap"] == d["coverage_upper"] - d["sampled_coverage"]
+    assert d["caps"] == {"max_period_limit": 12, "min_area_limit": 1e-4, "max_iterations": 300, "pixels": 60,
+                         "time_budget": None}
+    assert d["converged"] == (d["gap"] <= 0.3)
+    assert d["converged"] or d["stopped_by"]
+
+
+@pytest.mark.parametrize("argv, needle", [
+    (["coverage", "57", "57", "--tolerance", "2"], "--tolerance"),
+    (["coverage", "57", "57", "--max-period-limit", "0"], "--max-period-limit"),
+    (["coverage", "57", "57", "--max-iterations", "1.5"], "--max-iterations"),
+    (["coverage", "57", "57", "--pixels", "1"], "--pixels"),
+    (["coverage", "57", "57", "--eps", "2"], "--eps"),
+    (["coverage", "57", "57", "--time-budget", "-3"], "--time-budget"),
+    (["coverage", "57", "57", "--min-area-limit", "0.5"], "--min-area-limit"),
+    (["coverage", "57", "57", "--max-period-limit", "100000"], "--yes"),
+])
+def test_coverage_errors_are_one_line(argv, needle, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err

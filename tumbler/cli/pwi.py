@@ -1,4 +1,4 @@
-"""Subcommands ``tumbler cells`` and ``tumbler pwi``."""
+"""Subcommands ``tumbler cells``, ``tumbler pwi`` and ``tumbler coverage``."""
 
 from __future__ import annotations
 
@@ -40,6 +40,30 @@ def register(sub):
     add_progress_arg(q)
     add_yes_arg(q)
     q.set_defaults(func=run_pwi)
+
+    c = sub.add_parser("coverage", help="the mixing share pinned from both sides (certified bound, sampled estimate)",
+                       description="Raise the period limit (then lower the area limit) of the exact cell search "
+                                   "and the iterations of the sampled coverage outside the certified cells until "
+                                   "coverage_upper - sampled_coverage <= --tolerance or a cap is reached.")
+    _protocol_args(c)
+    c.add_argument("--tolerance", default="0.02", metavar="T", help="target gap, 0 < T < 1 (default 0.02)")
+    c.add_argument("--max-period-limit", default="40", metavar="PMAX",
+                   help="cap on the period limit of the cell search (default 40)")
+    c.add_argument("--min-area", default="1e-4", metavar="A",
+                   help="area limit of the search to start with, steradians (default 1e-4)")
+    c.add_argument("--min-area-limit", default=None, metavar="AMIN",
+                   help="cap on lowering the area limit once PMAX is reached (default: --min-area, not lowered)")
+    c.add_argument("--max-iterations", default="100000", metavar="NMAX",
+                   help="cap on the backward iterations of the sampled estimate (default 100000)")
+    c.add_argument("--eps", default="1e-3", metavar="E",
+                   help="angular distance to the free surface that counts, radians, 0 < E < pi/2 (default 1e-3)")
+    c.add_argument("--pixels", default="400", metavar="N", help="pixels x pixels Lambert grid (default 400)")
+    c.add_argument("--time-budget", default=None, metavar="S",
+                   help="optional cap: no new round after S seconds (the result then depends on the machine)")
+    c.add_argument("--json", action="store_true", help="print one JSON object")
+    add_progress_arg(c)
+    add_yes_arg(c)
+    c.set_defaults(func=run_coverage)
 
 
 def run_cells(args) -> int:
@@ -125,4 +149,62 @@ def run_pwi(args) -> int:
     ex = exceptional_set(proto, N, progress=progress_from_args(args))
     figure_exceptional(proto, ex, args.plot, cells=cells)
     print(f"{args.protocol_label}: {len(ex['blue'])} blue and {len(ex['red'])} red arcs; figure written to {args.plot}")
+    return 0
+
+
+# lower bounds of the cost of tumbler coverage (measured on the 2-core machine, rounded up in speed):
+# the cell search of (57, 57) took 1.4 s to P = 20 and 23 s to P = 40 at A = 1e-4 (about P^4);
+# the sampler ran 3e7 to 6e7 pixel-iterations per second and thread.
+COVERAGE_CELL_SECONDS_P20 = 0.1
+COVERAGE_PIXEL_ITERATIONS_PER_S = 2e8
+COVERAGE_BYTES_PER_PIXEL = 120
+
+
+def run_coverage(args) -> int:
+    from pwi_geom import converged_coverage, dumps_json
+
+    from .resources import BASE_BYTES, check_memory, check_time
+
+    proto = protocol_from_args(args)
+    T = parse_float(args.tolerance, "--tolerance", 0.0, 1.0, lo_open=True)
+    P = parse_int(args.max_period_limit, "--max-period-limit", 1, 100000)
+    A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
+    Amin = A if args.min_area_limit is None else parse_float(args.min_area_limit, "--min-area-limit", 0.0, A,
+                                                             hi_open=False)
+    N = parse_int(args.max_iterations, "--max-iterations", 1, 10 ** 7)
+    eps = parse_float(args.eps, "--eps", 0.0, math.pi / 2, lo_open=True)
+    px = parse_int(args.pixels, "--pixels", 2, 20000)
+    budget = None if args.time_budget is None else parse_float(args.time_budget, "--time-budget", 0.0, 1e9,
+                                                               lo_open=True)
+    what = f"--max-period-limit {args.max_period_limit} --max-iterations {args.max_iterations} --pixels {args.pixels}"
+    check_memory(BASE_BYTES + COVERAGE_BYTES_PER_PIXEL * px * px, what, "reduce --pixels")
+    seconds = COVERAGE_CELL_SECONDS_P20 * (P / 20) ** 4 * (1 + math.log10(A / Amin) if Amin > 0 else 10)
+    seconds += 0.785 * px * px * N / COVERAGE_PIXEL_ITERATIONS_PER_S * 0.01  # at least 1% of the pixels run to NMAX
+    if budget is not None:
+        seconds = min(seconds, budget)
+    check_time(seconds, what, args.yes)
+    show = progress_from_args(args)
+
+    def progress(rec):
+        if show:
+            print(f"P <= {rec['max_period']}, A >= {rec['min_area']:g}: coverage_upper {rec['coverage_upper']:.4f}; "
+                  f"N = {rec['iterations']}: sampled_coverage {rec['sampled_coverage']:.4f}; gap {rec['gap']:+.4f}",
+                  file=sys.stderr)
+
+    r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, eps=eps, pixels=px, max_iterations=N,
+                           time_budget=budget, progress=progress)
+    if args.json:
+        sys.stdout.write(dumps_json(r, indent=1) + "\n")
+        return 0
+    if r["periodic"]:
+        print(f"{args.protocol_label}: certified periodic at level {r['periodic_period']} (every point periodic): "
+              f"coverage 0 exactly")
+        return 0
+    state = "converged" if r["converged"] else f"not converged (stopped by {', '.join(r['stopped_by'])})"
+    print(f"{args.protocol_label}: coverage in [{r['sampled_coverage']:.4f}, {r['coverage_upper']:.4f}], "
+          f"gap {r['gap']:+.4f}, {state}")
+    print(f"  coverage_upper {r['coverage_upper']:.6f}: certified, {r['n_cells']} cells of period <= "
+          f"{r['max_period']} (complete for area >= {r['min_area']:g} sr)")
+    print(f"  sampled_coverage {r['sampled_coverage']:.6f}: eps {r['eps']:g}, N = {r['iterations']}, "
+          f"{r['pixels']} x {r['pixels']} pixels ({r['outside_share']:.4f} of them outside the cells)")
     return 0
