@@ -10,8 +10,8 @@
    of an empty task) as a share of a block's time.
 3. Phi: pixel-iterations per second of the compiled kernel against the
    plain numpy version, same protocol, same pixels, same run.
-4. Time per protocol of the exact cells against Phi at the literature's
-   default (400 x 400 pixels, 1000 iterations, eps = 1e-3), same protocols.
+4. Time per protocol of the exact cells against Phi at 400 x 400 pixels,
+   1000 iterations, eps = 1e-3 (one of the field's settings), same protocols.
 
 5. With ``--full-domain``: the whole 1-degree G = 90 domain through
    :func:`tumbler.atlas.atlas` on 2 worker processes (about 8 minutes on a
@@ -119,7 +119,7 @@ def main():
     print(f"RESULT phi_numpy_pixel_iterations_per_s {work / t_np:.3e} pixel-iterations/s")
     print(f"RESULT phi_kernel_speedup_vs_numpy {t_np / t_nb:.1f} ratio")
 
-    # -- exact cells against Phi at the literature's default --------------------
+    # -- exact cells against Phi at N = 1000 ------------------------------------
     some = pts[:4 if a.quick else 10]
     t = time.perf_counter()
     for tz, tx in some:

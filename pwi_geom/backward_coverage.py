@@ -13,6 +13,9 @@ set.  ``Phi`` is the covered share of the pixels in the disc.
 This is a resolution-dependent estimate (it depends on ``eps``, the number
 of iterations and of pixels).  The exact counterpart is the certified bound
 :func:`pwi_geom.coverage_upper` from the periodic cells.
+:func:`sampled_coverage` is ``Phi`` restricted to the pixels outside given
+certified cells (which need no iteration), the lower side of
+:func:`pwi_geom.converged_coverage`.
 
 Pixels: an ``n x n`` grid over the square ``[-1, 1]^2`` around the unit disc
 of the Lambert azimuthal equal-area view centred on the bottom point
@@ -219,7 +222,7 @@ def backward_coverage(protocol, eps: float = 1e-3, iterations: int = 1000, pixel
     protocol : Protocol
     eps : float
         Angular distance (radians) to the free surface that counts, ``0 < eps < pi/2``
-        (default 1e-3, the literature's setting).
+        (default 1e-3, as the field's input files, which use N = 1000 and N = 100000).
     iterations : int
         Backward iterations ``N`` (default 1000).
     pixels : int
