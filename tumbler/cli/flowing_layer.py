@@ -90,6 +90,17 @@ def run_section(args) -> int:
     return 0
 
 
+def islands_json(proto, eps: float, interface: str, radius: float, max_period: int, islands) -> dict:
+    """The object ``tumbler islands --json`` prints (without ``--tubes``)."""
+    return {"protocol": proto.to_dict(), "eps": eps, "interface": interface, "radius": radius,
+            "max_period": max_period,
+            "size_measure": {"area_sr": "solid angle (steradians) of the island cross-section on the named "
+                                        "surface (area on that sphere / its radius^2)",
+                             "radius_deg": "angular radius (degrees) of the cap of equal solid angle; "
+                                           "null for hyperbolic orbits"},
+            "islands": [i.to_dict() for i in islands]}
+
+
 def run_islands(args) -> int:
     from flowing_layer import find_islands
 
@@ -124,13 +135,7 @@ def run_islands(args) -> int:
         plot_section_figure(sec, args.plot, islands=[i for i in isl if i.kind == "elliptic"],
                             cells=True if args.cells else None)
     if args.json:
-        out = {"protocol": proto.to_dict(), "eps": eps, "interface": args.interface, "radius": r,
-               "max_period": P,
-               "size_measure": {"area_sr": "solid angle (steradians) of the island cross-section on the named "
-                                           "surface (area on that sphere / its radius^2)",
-                                "radius_deg": "angular radius (degrees) of the cap of equal solid angle; "
-                                              "null for hyperbolic orbits"},
-               "islands": [i.to_dict() for i in isl]}
+        out = islands_json(proto, eps, args.interface, r, P, isl)
         if args.tubes:
             out["size_measure"]["tube"] = ("cross-sections of the island on spheres |p| = radius (area as "
                                            "above, on that sphere), where the family of periodic points reaches")

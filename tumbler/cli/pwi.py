@@ -42,9 +42,28 @@ def register(sub):
     q.set_defaults(func=run_pwi)
 
 
+def cells_json(proto, search, shown, max_period: int, min_area: float) -> dict:
+    """The object ``tumbler cells --json`` prints: ``search`` has run (a
+    :class:`pwi_geom.CellSearch`), ``shown`` are its cells of area upper bound
+    ``>= min_area`` in the printed order."""
+    from pwi_geom import coverage_upper, predicate_stats
+
+    return {
+        "protocol": proto.to_dict(),
+        "max_period": max_period,
+        "min_area_sr": min_area,
+        "complete": f"all cells of period <= {max_period} and area >= {min_area} sr",
+        "cells": [c.to_dict() for c in shown],
+        "coverage_upper": coverage_upper(search.cells),
+        "coverage_by_period": [{"max_period": p, "cells": n, "coverage_upper": cv}
+                               for p, n, cv in search.history],
+        "atoms_final": len(search.partition.atoms),
+        "predicates": predicate_stats(),
+    }
+
+
 def run_cells(args) -> int:
     from pwi_geom import CellSearch, coverage_upper
-    from pwi_geom import predicate_stats
 
     proto = protocol_from_args(args)
     check_outputs(args, figures=["--plot"])
@@ -62,20 +81,9 @@ def run_cells(args) -> int:
 
         figure_cells(proto, shown, args.plot, exceptional=exceptional_set(proto, N))
     if args.json:
-        out = {
-            "protocol": proto.to_dict(),
-            "max_period": P,
-            "min_area_sr": A,
-            "complete": f"all cells of period <= {P} and area >= {A} sr",
-            "cells": [c.to_dict() for c in shown],
-            "coverage_upper": cov,
-            "coverage_by_period": [{"max_period": p, "cells": n, "coverage_upper": cv}
-                                   for p, n, cv in search.history],
-            "atoms_final": len(search.partition.atoms),
-            "predicates": predicate_stats(),
-        }
         from pwi_geom import dumps_json
 
+        out = cells_json(proto, search, shown, P, A)
         sys.stdout.write(dumps_json(out, indent=1) + "\n")
     else:
         print(f"{args.protocol_label}: {len(shown)} cells of period <= {P} with area >= {A} sr "
