@@ -103,6 +103,10 @@ def _worker_main(conn, parent_pid: int, warm: bool) -> None:
 class Runner:
     """The server's single worker and its queue (see the module docstring).
 
+    A second, idle worker is kept started so that a cancelled computation's
+    replacement is ready at once; it only computes after the first one was
+    stopped, so one computation at a time still holds.
+
     Parameters
     ----------
     warm : bool
@@ -117,6 +121,7 @@ class Runner:
         self._current: Job | None = None
         self._proc = None
         self._conn = None
+        self._spare = None  # a started (warming) worker that replaces a killed one at once
         self._stopped = False
         self._ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
         self.killed_pids: list[int] = []
@@ -194,7 +199,7 @@ class Runner:
                 self._current.cancel_requested = True
             self._lock.notify_all()
         self._thread.join(10)
-        self._kill_worker()
+        self._kill_worker(spare=True)
 
     # -- internals --------------------------------------------------------------
     def _finish(self, job, state, text=None, result=None, error=None):
@@ -208,15 +213,40 @@ class Runner:
         if error is not None:
             job.error = error
 
-    def _start_worker(self):
+    def _spawn(self):
         parent, child = self._ctx.Pipe()
         proc = self._ctx.Process(target=_worker_main, args=(child, os.getpid(), self._warm),
                                  name="tumbler-explore-worker", daemon=True)
         proc.start()
         child.close()
-        self._proc, self._conn = proc, parent
+        return proc, parent
 
-    def _kill_worker(self):
+    def _start_worker(self):
+        """The spare worker becomes the worker (a new one if it died), and a new spare starts."""
+        spare, self._spare = self._spare, None
+        if spare is not None and spare[0].is_alive():
+            self._proc, self._conn = spare
+        else:
+            if spare is not None:
+                self._end(*spare)
+            self._proc, self._conn = self._spawn()
+        if not self._stopped:
+            self._spare = self._spawn()
+
+    def _end(self, proc, conn):
+        if proc.is_alive():
+            proc.kill()
+        proc.join(10)
+        self.killed_pids.append(proc.pid)
+        try:
+            conn.close()
+        except OSError:
+            pass
+
+    def _kill_worker(self, spare: bool = False):
+        if spare and self._spare is not None:
+            self._end(*self._spare)
+            self._spare = None
         proc, conn = self._proc, self._conn
         self._proc = self._conn = None
         if proc is None:

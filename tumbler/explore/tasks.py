@@ -28,7 +28,7 @@ import time
 __all__ = ["cells_task", "islands_task", "warm_up", "TASKS", "CLOSED_FORM_SECONDS"]
 
 #: time allowed for the closed forms (sympy) of one protocol's cells; the rest are marked not computed
-CLOSED_FORM_SECONDS = 4.0
+CLOSED_FORM_SECONDS = 2.0
 
 
 def _protocol(params):

@@ -1,0 +1,217 @@
+"""tumbler explore without a browser: the shipped atlas, the page's inputs, the
+worker runner, the command line."""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+
+import numpy as np
+import pytest
+
+from tumbler.explore import cells_command, cells_request, islands_request, open_store, protocol_from_text
+from tumbler.explore.make_default_atlas import DEFAULT_PARAMS
+
+
+def test_shipped_atlas_holds_the_paper_protocols():
+    ds = open_store()
+    assert ds.attrs["max_period"] == DEFAULT_PARAMS["max_period"] == 12
+    assert ds.sizes["theta_z"] == ds.sizes["theta_x"] == 31 and list(ds["axis_angle"].values) == [90.0]
+    p57 = ds.sel(theta_z=57, theta_x=57, axis_angle=90)
+    assert int(p57.largest_period) == 3 and int(p57.n_cells) == 24
+    p90 = ds.sel(theta_z=90, theta_x=90, axis_angle=90)
+    assert bool(p90.periodic) and float(p90.coverage_upper) == 0.0
+
+
+def test_shipped_atlas_equals_a_fresh_computation():
+    # a subset of the grid (the full one takes minutes), computed without symmetry filling
+    from tumbler.atlas import atlas
+
+    ds = open_store()
+    tz, tx = [0, 57, 90], [33, 57, 90]
+    fresh = atlas(tz, tx, [90], max_period=DEFAULT_PARAMS["max_period"], min_area=DEFAULT_PARAMS["min_area"],
+                  sense=DEFAULT_PARAMS["sense"], symmetry=False, progress=False)
+    sub = ds.sel(theta_z=tz, theta_x=tx)
+    for v in ("coverage_upper", "cells_area_lo_sr", "cells_area_hi_sr", "n_cells", "n_orbits", "periodic",
+              "periodic_period", "largest_period", "largest_area_sr", "largest_radius_deg", "largest_shape"):
+        a, b = np.asarray(sub[v].values), np.asarray(fresh[v].values)
+        if a.dtype.kind == "f":
+            np.testing.assert_allclose(a, b, rtol=1e-12, atol=1e-15, equal_nan=True, err_msg=v)
+        else:
+            assert np.array_equal(a, b), v
+
+
+def test_package_data_is_declared():
+    import tomllib
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[1]
+    conf = tomllib.loads((root / "pyproject.toml").read_text())
+    globs = conf["tool"]["setuptools"]["package-data"]["tumbler.explore"]
+    data = root / "tumbler" / "explore"
+    assert any((data / "data" / "atlas_g90_3deg.npz").match(str(data / g)) for g in globs)
+    extra = conf["project"]["optional-dependencies"]
+    assert any(d.startswith("bokeh") for d in extra["explore"])
+    assert set(extra["explore"]) <= set(extra["test"])
+
+
+def test_npz_round_trip(tmp_path):
+    from tumbler.explore import load_npz, save_npz
+
+    ds = open_store()
+    save_npz(ds, tmp_path / "a.npz")
+    back = load_npz(tmp_path / "a.npz")
+    assert back.identical(ds)
+
+
+@pytest.mark.parametrize("path, words", [("missing.zarr", "no such file"), ("bad.npz", "not an atlas .npz")])
+def test_bad_store_is_refused(tmp_path, path, words):
+    if path.endswith(".npz"):
+        (tmp_path / path).write_bytes(b"not a zip")
+    with pytest.raises(ValueError, match=words):
+        open_store(tmp_path / path)
+
+
+# ---------------------------------------------------------------- the page's inputs
+def test_angles_read_as_the_command_line_reads_them():
+    proto, label, notes = protocol_from_text(" 115/2 ", "-57", "90", "paper")
+    assert label == "Protocol(115/2, 123)" and notes == ["theta_x -57 reduced modulo 180 to 123"]
+    assert proto.to_dict()["theta_z_deg"] == 57.5
+
+
+@pytest.mark.parametrize("args, words", [
+    (("fifty", "57", "90", "paper", "12", "1e-4", "40"), "theta_z must be a finite number of degrees"),
+    (("57", "", "90", "paper", "12", "1e-4", "40"), "theta_x is empty"),
+    (("57", "57", "200", "paper", "12", "1e-4", "40"), "axis"),
+    (("57", "57", "90", "left", "12", "1e-4", "40"), "sense must be one of paper, right"),
+    (("57", "57", "90", "paper", "0", "1e-4", "40"), r"max period must be an integer in \[1, 10\^5\]"),
+    (("57", "57", "90", "paper", "31", "1e-4", "40"), "max period must be at most 30 in the explorer"),
+    (("57", "57", "90", "paper", "12", "7", "40"), r"min area must be a number in \[0.0, 6.28"),
+    (("57", "57", "90", "paper", "12", "nan", "40"), "min area"),
+    (("57", "57", "90", "paper", "12", "1e-4", "2001"), "iterations must be at most 2000"),
+    (("57", "57", "90", "paper", "12", "1e-4", "x" * 300), "iterations must be an integer"),
+    (("5" * 201, "57", "90", "paper", "12", "1e-4", "40"), "longer than 200"),
+    (("__import__('os')", "57", "90", "paper", "12", "1e-4", "40"), "theta_z must be a finite number"),
+])
+def test_bad_inputs_name_the_field(args, words):
+    with pytest.raises(ValueError, match=words):
+        cells_request(*args)
+
+
+def test_islands_request_bounds_and_estimates():
+    r = islands_request("57", "57", "90", "paper", "0.15")
+    assert (r["eps"], r["fl_max_period"], r["grid"], r["interface"]) == (0.15, 3, 6000, "paper")
+    with pytest.raises(ValueError, match=r"eps must be a number in \[0.0, 0.5\)"):
+        islands_request("57", "57", "90", "paper", "0.5")
+    with pytest.raises(ValueError, match="fl grid must be at most 60000"):
+        islands_request("57", "57", "90", "paper", "0.15", grid="70000")
+    with pytest.raises(ValueError, match="interface must be one of"):
+        islands_request("57", "57", "90", "paper", "0.15", interface="../etc")
+
+
+def test_command_line_reproduces_the_json(capsys):
+    # the page's JSON is the CLI's, for the command line the page prints
+    from tumbler.cli import main
+    from tumbler.explore import cells_task
+
+    params = cells_request("90", "90", "90", "paper", "4", "1e-4", "2")
+    res = cells_task(params, lambda *a, **k: None)
+    cmd = cells_command(params).split()
+    assert cmd[:2] == ["tumbler", "cells"]
+    argv = [a for a in cmd[1:] if a not in ("--plot", "cells.png")]
+    assert main(argv) == 0
+    cli, page = json.loads(capsys.readouterr().out), json.loads(res["json"])
+    cli.pop("predicates"), page.pop("predicates")
+    assert cli == page
+    assert len(page["cells"]) == 4 and {c["period"] for c in page["cells"]} == {2}
+    assert res["png"][:8] == b"\x89PNG\r\n\x1a\n"
+
+
+# ---------------------------------------------------------------- the runner
+def _wait(cond, timeout=60.0):
+    t = time.monotonic()
+    while time.monotonic() - t < timeout:
+        if cond():
+            return True
+        time.sleep(0.05)
+    return False
+
+
+def test_runner_one_at_a_time_cancel_kills_the_worker():
+    from tumbler.explore import Runner
+
+    runner = Runner(warm=False)
+    try:
+        slow = cells_request("57", "57", "90", "paper", "30", "0", "40")   # minutes: period 30, no area cut
+        a = runner.submit("tab A", "cells", slow)
+        b = runner.submit("tab B", "cells", cells_request("90", "90", "90", "paper", "2", "1e-4", "1"))
+        assert _wait(lambda: a.state == "running")
+        assert b.state == "queued" and runner.snapshot(b)["ahead"] == 1
+        pid = a.pid
+        assert os.path.exists(f"/proc/{pid}")
+        runner.cancel(a)
+        assert _wait(lambda: a.state == "cancelled")
+        assert not os.path.exists(f"/proc/{pid}")          # killed and reaped: nothing of it runs
+        assert pid in runner.killed_pids and runner.worker_pid != pid
+        assert _wait(lambda: b.state == "done"), runner.snapshot(b)
+        assert [c["period"] for c in b.result["cells"]] == [2, 2, 2, 2]
+        # a new request of the same tab replaces its old one
+        c = runner.submit("tab B", "cells", slow)
+        d = runner.submit("tab B", "cells", cells_request("90", "90", "90", "paper", "2", "1e-4", "1"))
+        assert _wait(lambda: d.state == "done") and c.state == "cancelled"
+    finally:
+        pids = [runner.worker_pid]
+        runner.shutdown()
+    assert all(p is None or not os.path.exists(f"/proc/{p}") for p in pids)
+
+
+def test_runner_reports_task_errors_as_one_line():
+    from tumbler.explore import Runner
+
+    runner = Runner(warm=False)
+    try:
+        bad = dict(cells_request("57", "57", "90", "paper", "2", "1e-4", "1"), theta_z="nope")
+        job = runner.submit("tab", "cells", bad)
+        assert _wait(lambda: job.finished)
+        assert job.state == "error" and job.text.startswith("theta_z must be") and "\n" not in job.text
+        with pytest.raises(ValueError, match="unknown computation"):
+            runner.submit("tab", "os.system", {})
+    finally:
+        runner.shutdown()
+
+
+# ---------------------------------------------------------------- the command line
+def test_cli_without_the_extra_names_it(monkeypatch, capsys):
+    import tumbler.cli.explore as ce
+    from tumbler.cli import main
+
+    monkeypatch.setattr(ce, "_missing_extra", lambda: "bokeh")
+    assert main(["explore"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "'explore' extra" in err[0] and "pip install" in err[0]
+
+
+@pytest.mark.parametrize("argv, words", [(["--port", "70000"], "--port must be an integer in [0, 65535]"),
+                                         (["--port", "x"], "--port must be an integer"),
+                                         (["--host", " "], "--host must name an interface"),
+                                         (["/nonexistent/a.zarr"], "no such file")])
+def test_cli_bad_arguments(argv, words, capsys):
+    from tumbler.cli import main
+
+    assert main(["explore", *argv]) == 2
+    assert words in capsys.readouterr().err
+
+
+def test_cli_other_host_warns(monkeypatch, capsys):
+    import tumbler.explore.server as srv
+    from tumbler.cli import main
+
+    seen = {}
+    monkeypatch.setattr(srv, "serve", lambda stores, **kw: seen.update(kw, n=len(stores)) or 0)
+    assert main(["explore", "--host", "0.0.0.0", "--port", "0"]) == 0
+    assert seen["host"] == "0.0.0.0" and seen["port"] == 0 and seen["open_browser"] is False and seen["n"] == 1
+    assert "warning: listening on 0.0.0.0" in capsys.readouterr().err
+    assert main(["explore"]) == 0
+    assert seen["host"] == "127.0.0.1" and seen["port"] == 5006
+    assert capsys.readouterr().err == ""
