@@ -85,6 +85,7 @@ def _grid_data(ds, choice, G):
         data["fl_island_area_sr"] = var("fl_island_area_sr", choice.eps)
     w = float(np.min(np.diff(tz))) if len(tz) > 1 else 1.0
     h = float(np.min(np.diff(tx))) if len(tx) > 1 else 1.0
+    data["w"], data["h"] = np.full(TZ.size, w), np.full(TZ.size, h)
     return data, w, h
 
 
@@ -114,13 +115,14 @@ def make_document(doc, *, stores, runner, defaults=None):
                        width=420, name="store")
     quantity = Select(title="map", width=300, name="quantity")
     gsel = Select(title="axis angle G (degrees)", width=150, name="axis_angle")
-    grid_src = ColumnDataSource(data={"theta_z": [], "theta_x": [], "value": []}, name="grid_source")
+    grid_src = ColumnDataSource(data={"theta_z": [], "theta_x": [], "value": [], "w": [], "h": []},
+                                name="grid_source")
     marks = ColumnDataSource(data={"theta_z": [], "theta_x": []}, name="paper_marks")
     mapper = LinearColorMapper(palette=Viridis256, nan_color="white")
     fmap = figure(width=520, height=470, title="atlas", x_axis_label="theta_z (degrees)",
                   y_axis_label="theta_x (degrees)", tools="pan,wheel_zoom,box_zoom,reset,save",
                   name="atlas_map", toolbar_location="above")
-    rects = fmap.rect("theta_z", "theta_x", width=1, height=1, source=grid_src,
+    rects = fmap.rect("theta_z", "theta_x", width="w", height="h", source=grid_src,
                       fill_color={"field": "value", "transform": mapper}, line_color=None,
                       selection_line_color="red", selection_line_width=2, nonselection_fill_alpha=1.0)
     fmap.scatter("theta_z", "theta_x", source=marks, marker="circle", size=12, fill_color=None,
@@ -161,7 +163,6 @@ def make_document(doc, *, stores, runner, defaults=None):
         G = float(gsel.value)
         Gval = ds["axis_angle"].values[np.argmin(np.abs(ds["axis_angle"].values - G))]
         data, w, h = _grid_data(ds, ch, Gval)
-        rects.glyph.width, rects.glyph.height = w, h
         grid_src.selected.indices = []
         grid_src.data = data
         v = data["value"][np.isfinite(data["value"])]
@@ -193,6 +194,10 @@ def make_document(doc, *, stores, runner, defaults=None):
     go = Button(label="Exact cells", button_type="primary", width=110, name="compute")
     cancel = Button(label="Cancel", button_type="warning", width=80, name="cancel", disabled=True)
     eps_in = TextInput(title="flowing layer: eps", value=d["eps"], width=120, name="eps")
+    flp_in = TextInput(title=f"islands: max period (<= {PAGE_LIMITS['fl max period']})", value="3", width=150,
+                       name="fl_max_period")
+    flg_in = TextInput(title=f"islands: grid (<= {PAGE_LIMITS['fl grid']})", value="6000", width=140,
+                       name="fl_grid")
     fl_go = Button(label="Flowing-layer islands", width=160, name="compute_fl")
     status = Div(text="Click the map or type a protocol.", width=620, name="status")
     progress = Div(text="", width=620, name="progress")
@@ -261,12 +266,15 @@ def make_document(doc, *, stores, runner, defaults=None):
                 params = cells_request(tz_in.value, tx_in.value, g_in.value, sense.value, mp_in.value,
                                        ma_in.value, it_in.value)
             else:
-                params = islands_request(tz_in.value, tx_in.value, g_in.value, sense.value, eps_in.value)
+                params = islands_request(tz_in.value, tx_in.value, g_in.value, sense.value, eps_in.value,
+                                         flp_in.value, flg_in.value)
         except ValueError as exc:
             show_message(str(exc))
+            status.tags = ["invalid"]
             return
         job = runner.submit(owner, kind, params)
         state["job"], state["seen"], state["view"] = job, None, kind
+        status.tags = [f"submitted:{job.id}"]
         clear_exports()
         if kind == "cells":
             cells_src.data = {k: [] for k in cells_src.data}
@@ -417,7 +425,7 @@ def make_document(doc, *, stores, runner, defaults=None):
         w.on_change("value", lambda a, o, n: None)
     left = column(Div(text="<h2 style='margin:4px 0'>tumbler explore</h2>"), row(store_sel),
                   row(quantity, gsel), fmap, store_info)
-    right = column(row(tz_in, tx_in, g_in, sense), row(mp_in, ma_in, it_in), row(go, cancel, eps_in, fl_go),
+    right = column(row(tz_in, tx_in, g_in, sense), row(mp_in, ma_in, it_in), row(go, cancel), row(eps_in, flp_in, flg_in, fl_go),
                    status, progress, summary, row(fcells), table, fl_view, fl_table,
                    row(Div(text="export:", width=50), png_btn, json_btn), command, worker)
     doc.add_root(row(left, right, name="explore_root"))

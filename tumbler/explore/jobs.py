@@ -77,6 +77,7 @@ def _worker_main(conn, parent_pid: int, warm: bool) -> None:
             warm_up()
         except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
             pass
+    conn.send(("ready",))
     while True:
         try:
             msg = conn.recv()
@@ -121,7 +122,8 @@ class Runner:
         self._current: Job | None = None
         self._proc = None
         self._conn = None
-        self._spare = None  # a started (warming) worker that replaces a killed one at once
+        self._spare = None  # a started (warm) worker that replaces a killed one at once
+        self._ready = False  # the worker has warmed up (the spare starts only then, when idle)
         self._stopped = False
         self._ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
         self.killed_pids: list[int] = []
@@ -230,8 +232,7 @@ class Runner:
             if spare is not None:
                 self._end(*spare)
             self._proc, self._conn = self._spawn()
-        if not self._stopped:
-            self._spare = self._spawn()
+        self._ready = False
 
     def _end(self, proc, conn):
         if proc.is_alive():
@@ -264,7 +265,8 @@ class Runner:
         while True:
             with self._lock:
                 while not self._queue and not self._stopped:
-                    self._lock.wait()
+                    self._idle()
+                    self._lock.wait(0.2)
                 if self._stopped:
                     return
                 job = self._queue.popleft()
@@ -280,6 +282,19 @@ class Runner:
             finally:
                 with self._lock:
                     self._current = None
+
+    def _idle(self):
+        """While nothing runs: note when the worker is warm, then start the spare."""
+        conn = self._conn
+        if not self._ready and conn is not None:
+            try:
+                while conn.poll(0):
+                    if conn.recv()[0] == "ready":
+                        self._ready = True
+            except (OSError, EOFError):
+                return
+        if self._ready and self._spare is None and not self._stopped:
+            self._spare = self._spawn()
 
     def _follow(self, job, conn):
         while True:
@@ -303,7 +318,9 @@ class Runner:
                 if msg is not None:
                     kind = msg[0]
                     with self._lock:
-                        if kind == "progress":
+                        if kind == "ready":
+                            self._ready = True
+                        elif kind == "progress":
                             job.progress, job.text = msg[2], msg[3]
                             if msg[4]:
                                 job.partial.update(msg[4])

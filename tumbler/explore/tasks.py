@@ -38,8 +38,11 @@ def _protocol(params):
 
 
 def _png(draw) -> bytes:
-    """Bytes of the figure ``draw(path)`` writes (a temporary file, removed)."""
-    fd, path = tempfile.mkstemp(suffix=".png", prefix="tumbler-explore-")
+    """Bytes of the figure ``draw(path)`` writes (a temporary file in the user's
+    cache folder, removed)."""
+    from .store import cache_dir
+
+    fd, path = tempfile.mkstemp(suffix=".png", prefix="figure-", dir=cache_dir())
     os.close(fd)
     try:
         draw(path)
