@@ -6,7 +6,7 @@ cells complete to period 12 and area 1e-3 sr, the same as::
 
     tumbler atlas --theta-z 0:90:3 --theta-x 0:90:3 --max-period 12 --min-area 1e-3 --out atlas.zarr
 
-(about five minutes on one core).  A test checks that the shipped file equals
+(about a minute and a half of one core).  A test checks that the shipped file equals
 a fresh computation on a subset of its grid.
 """
 
