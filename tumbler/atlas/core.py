@@ -107,9 +107,11 @@ def orbit_keys(tz: Fraction, tx: Fraction, G: Fraction, exchange: bool = False) 
 def _ranks(values, modulus: int | None):
     """Order-preserving integer ranks of exact angles (each reduced modulo
     ``modulus`` when given) over their union: ``(ranks per list, count)``."""
-    flat = [Fraction(v) for vals in values for v in vals]
-    D = math.lcm(*(v.denominator for v in flat)) if flat else 1
-    if D < 2 ** 40 and all(abs(v) < 2 ** 20 for v in flat):  # exact in int64: no Fraction sorting
+    flat = [v if isinstance(v, Fraction) or not isinstance(v, (int, float, str)) else Fraction(v)
+            for vals in values for v in vals]
+    rational = all(isinstance(v, Fraction) for v in flat)  # else exact algebraic angles: sorted exactly
+    D = math.lcm(*(v.denominator for v in flat)) if flat and rational else 1
+    if rational and D < 2 ** 40 and all(abs(v) < 2 ** 20 for v in flat):  # exact in int64: no sorting
         ints = np.array([v.numerator * (D // v.denominator) for v in flat], dtype=np.int64)
         if modulus is not None:
             ints %= modulus * D
@@ -148,9 +150,12 @@ def representatives(tz_values, tx_values, G_values, symmetry: bool = True, excha
     size = shape[0] * shape[1] * shape[2]
     if not symmetry or size == 0:
         return np.arange(size, dtype=np.int64).reshape(shape)
-    neg = lambda vals: [-Fraction(v) for v in vals]  # noqa: E731
+    def exact(v):
+        return v if not isinstance(v, (int, float, str)) else Fraction(v)
+
+    neg = lambda vals: [-exact(v) for v in vals]  # noqa: E731
     (a, na, b, nb), NZ = _ranks([tz_values, neg(tz_values), tx_values, neg(tx_values)], 180)
-    (g, ng), NG = _ranks([G_values, [180 - Fraction(v) for v in G_values]], None)
+    (g, ng), NG = _ranks([G_values, [180 - exact(v) for v in G_values]], None)
     if NG * NZ * NZ >= 2 ** 62:
         raise ValueError(f"the grid has too many distinct angles for its symmetry classes ({NZ} angles, "
                          f"{NG} axis angles); use symmetry=False")
