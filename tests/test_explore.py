@@ -92,7 +92,7 @@ def test_angles_read_as_the_command_line_reads_them():
     (("57", "57", "90", "paper", "12", "1e-4", "2001"), "iterations must be at most 2000"),
     (("57", "57", "90", "paper", "12", "1e-4", "x" * 300), "iterations must be an integer"),
     (("5" * 201, "57", "90", "paper", "12", "1e-4", "40"), "longer than 200"),
-    (("__import__('os')", "57", "90", "paper", "12", "1e-4", "40"), "theta_z must be a finite number"),
+    (("__import__('os')", "57", "90", "paper", "12", "1e-4", "40"), "theta_z must be .*'__import__' is not in the grammar"),
 ])
 def test_bad_inputs_name_the_field(args, words):
     with pytest.raises(ValueError, match=words):
