@@ -19,7 +19,7 @@ from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
-from .periodic import certified_periodic
+from .periodic import Periodicity, Tile, certified_periodic, periodicity, root_of_unity_order
 from .converged import converged_coverage
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
@@ -53,4 +53,6 @@ __all__ = [
     "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
     # the sampled coverage outside the certified cells, and both sides pinned together
     "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage",
+    # the periodicity verdict (certified periodic, certified non-periodic, undecided)
+    "periodicity", "Periodicity", "Tile", "root_of_unity_order",
 ]

@@ -314,6 +314,9 @@ class CellSearch:
         self.candidates_exact = 0
         #: coverage convergence: (period, cells so far, certified coverage upper bound)
         self.history: list[tuple[int, int, float]] = []
+        #: the least level n searched at which the protocol is certified periodic
+        #: (:func:`pwi_geom.certified_periodic`), 0 until then
+        self.periodic_level = 0
 
     def run(self, progress: bool = False) -> list[Cell]:
         it = range(self.level + 1, self.max_period + 1)
@@ -321,13 +324,35 @@ class CellSearch:
             from tqdm.auto import tqdm
             it = tqdm(it, desc="cells", unit="period")
         for p in it:
-            self.partition.step()
-            self.level = p
-            self._scan_level(p)
-            self.history.append((p, len(self.cells), coverage_upper(self.cells)))
+            self.run_level()
             if progress:
                 it.set_postfix(atoms=len(self.partition.atoms), cells=len(self.cells))
         return self.cells
+
+    def run_level(self) -> list[Cell]:
+        """Search one more level: refine the partition to the atoms of
+        ``f^(level + 1)`` and find the cells of that period; returns them.
+        (The level may exceed ``max_period``, which only bounds :meth:`run`.)"""
+        p = self.level + 1
+        k = len(self.cells)
+        self.partition.step()
+        self.level = p
+        self._scan_level(p)
+        self.history.append((p, len(self.cells), coverage_upper(self.cells)))
+        if not self.periodic_level:
+            from .periodic import certified_periodic
+
+            if certified_periodic(self):
+                self.periodic_level = p
+        return self.cells[k:]
+
+    def periodicity(self, max_period: int | None = None, *, stop: bool = True, tiles: bool = True):
+        """The exact periodicity verdict, running the search level by level up
+        to ``max_period`` (default :attr:`max_period`): see
+        :func:`pwi_geom.periodicity`."""
+        from .periodic import periodicity
+
+        return periodicity(self, max_period, stop=stop, tiles=tiles)
 
     # ---------------------------------------------------------------------------
     def _scan_level(self, p):

@@ -219,16 +219,10 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
 
 
 def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
-    from pwi_geom import CellSearch, coverage_upper
+    from pwi_geom import CellSearch, coverage_upper, periodicity
 
     search = CellSearch(protocol, max_period=max_period, min_area=min_area)
-    period_n = 0
-    for p in range(1, max_period + 1):
-        search.max_period = p
-        search.run()
-        if not period_n and certified_periodic(search):
-            period_n = p
-    search.max_period = max_period
+    period_n = periodicity(search, stop=False, tiles=False).level  # the exact verdict, level by level
     cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
     shown = [c for c in cells if c.area_interval[1] >= min_area]
     lo = math.fsum(c.area_interval[0] for c in shown)

@@ -69,16 +69,23 @@ def register(sub):
 def cells_json(proto, search, shown, max_period: int, min_area: float) -> dict:
     """The object ``tumbler cells --json`` prints: ``search`` has run (a
     :class:`pwi_geom.CellSearch`), ``shown`` are its cells of area upper bound
-    ``>= min_area`` in the printed order."""
-    from pwi_geom import coverage_upper, predicate_stats
+    ``>= min_area`` in the printed order.  ``periodic``/``periodic_period``
+    and ``periodicity`` are the exact verdict of :func:`pwi_geom.periodicity`
+    up to the level searched; a certified periodic protocol has
+    ``coverage_upper`` exactly 0 (every point periodic)."""
+    from pwi_geom import coverage_upper, periodicity, predicate_stats
 
+    v = periodicity(search, search.level, stop=False, tiles=False)  # no further level: the verdict so far
     return {
         "protocol": proto.to_dict(),
         "max_period": max_period,
         "min_area_sr": min_area,
         "complete": f"all cells of period <= {max_period} and area >= {min_area} sr",
         "cells": [c.to_dict() for c in shown],
-        "coverage_upper": coverage_upper(search.cells),
+        "coverage_upper": 0.0 if v.periodic else coverage_upper(search.cells),
+        "periodic": v.periodic,
+        "periodic_period": v.level,
+        "periodicity": v.to_dict(tiles=False),
         "coverage_by_period": [{"max_period": p, "cells": n, "coverage_upper": cv}
                                for p, n, cv in search.history],
         "atoms_final": len(search.partition.atoms),
@@ -98,7 +105,8 @@ def run_cells(args) -> int:
     progress = progress_from_args(args)
     cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
     shown = [c for c in cells if c.area_interval[1] >= A]
-    cov = coverage_upper(cells)
+    level = search.periodic_level  # certified periodic: every point periodic, coverage exactly 0
+    cov = 0.0 if level else coverage_upper(cells)
     if args.plot:
         from pwi_geom import exceptional_set
         from pwi_geom import figure_cells
@@ -112,6 +120,8 @@ def run_cells(args) -> int:
     else:
         print(f"{args.protocol_label}: {len(shown)} cells of period <= {P} with area >= {A} sr "
               f"(complete); coverage <= {cov:.6f}")
+        if level:
+            print(f"certified periodic at level {level}: every atom of f^{level} maps onto itself, coverage 0 exactly")
         print(f"{'period':>6} {'orbit':>5} {'shape':>7} {'radius_deg':>10} {'area_sr':>12} "
               f"{'rotation_deg':>12}  center")
         for c in shown:
