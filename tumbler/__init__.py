@@ -11,9 +11,9 @@ Nat. Commun. 9, 3122 (2018) (:mod:`tumbler.reproduce`).
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "atlas", "cli", "reproduce"]
+__all__ = ["__version__", "atlas", "cli", "periodic", "reproduce"]
 
-_SUBPACKAGES = ("atlas", "cli", "reproduce")
+_SUBPACKAGES = ("atlas", "cli", "periodic", "reproduce")
 
 
 def __getattr__(name):

@@ -17,7 +17,7 @@ import sys
 __all__ = ["main", "build_parser"]
 
 _PACKAGES = ("tumbler.cli.pwi", "tumbler.cli.flowing_layer", "tumbler.cli.diffusion", "tumbler.cli.reproduce",
-             "tumbler.cli.atlas", "tumbler.cli.explore")
+             "tumbler.cli.atlas", "tumbler.cli.explore", "tumbler.cli.periodic")
 
 
 class UserError(Exception):

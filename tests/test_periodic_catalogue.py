@@ -1,0 +1,119 @@
+"""The catalogue of periodic protocols on the plane theta_z = theta_x: the
+half map g = W o M (derivation checked on the float map), the enumeration of
+candidates, the exact verdicts, and an independent float reference."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pwi_geom import Protocol, action_map, forward, periodicity
+from tumbler.cli import main
+from tumbler.periodic import decide_candidate, plane_candidates, rotoreflection_cosines
+
+
+def _bed(n=3000, seed=5):
+    q = np.random.default_rng(seed).normal(size=(n, 3))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    q[:, 1] = -np.abs(q[:, 1])
+    return q
+
+
+@pytest.mark.parametrize("t, G, sense", [("acos(1/3)", 60, "right"), (50, 70, "right"), (50, 70, "paper"),
+                                         (33, 123, "paper"), (81, 20, "right")])
+def test_half_map_squares_to_f_and_its_rotoreflection_angles(t, G, sense):
+    p = Protocol(t, t, G, sense)
+    ca, cb, M = rotoreflection_cosines(p)
+    q = _bed()
+    g = lambda x: action_map(x @ M.T, p, "W")  # noqa: E731
+    assert np.abs(g(g(q)) - forward(q, p)).max() < 1e-12
+    W = p.actions[1]
+    assert np.linalg.det(W.rotation @ M) == pytest.approx(-1) and np.linalg.det(W.flipped @ M) == pytest.approx(-1)
+    c = math.cos(p.actions[0].theta)
+    cg = math.cos(math.radians(float(G)))
+    C = (1 + cg) / 2 if sense == "right" else (1 - cg) / 2
+    assert ca == pytest.approx(C * c + 1 - C, abs=1e-12) and cb == pytest.approx(-C * c + 1 - C, abs=1e-12)
+    # the test can fail: off the plane g o g is not f
+    p2 = Protocol(t, 40, G, sense)
+    assert np.abs(action_map(action_map(q @ M.T, p2, "W") @ M.T, p2, "W") - forward(q, p2)).max() > 0.1
+
+
+def test_candidates_have_the_asked_rotoreflection_angles():
+    cands = plane_candidates((2, 3, 4))
+    assert len(cands) == 12 and {c.sense for c in cands} == {"right", "paper"}
+    for c in cands:
+        ca, cb, _ = rotoreflection_cosines(c.protocol())
+        assert ca == pytest.approx(math.cos(math.pi * c.alpha), abs=1e-12)
+        assert cb == pytest.approx(math.cos(math.pi * c.beta), abs=1e-12)
+        assert 0 < c.theta_deg <= 90 and 0 < c.axis_angle_deg < 180
+    known = [c for c in cands if (str(c.alpha), str(c.beta), c.sense) == ("1/3", "1/2", "right")]
+    assert len(known) == 1 and known[0].protocol() == Protocol("acos(1/3)", "acos(1/3)", 60, "right")
+
+
+def _returns(p, points, n):
+    """Whether each point is back within 1e-9 after n iterations (random points: none lies
+    within 1e-9 of a cut, so none is allowed to fail)."""
+    back = forward(points, p, n)
+    return np.linalg.norm(back - points, axis=1) < 1e-9
+
+
+@pytest.mark.parametrize("dens", [(2, 3, 4), pytest.param((2, 3, 4, 6), marks=pytest.mark.slow)])
+def test_catalogue_verdicts_and_float_reference(dens):
+    """Denominators 2, 3, 4 (and 6, slow; one sense: the other is conjugate, checked
+    below): exactly (90, 90, 90) and (acos(1/3), acos(1/3), 60) are periodic, the
+    others certified non-periodic; float iteration of random points confirms both sides."""
+    q = _bed()
+    periodic, nonperiodic = [], []
+    for c in plane_candidates(dens, ("right",)):
+        r = decide_candidate(c, max_period=12)
+        (periodic if r["verdict"] == "periodic" else nonperiodic).append((c, r))
+        assert r["verdict"] in ("periodic", "non-periodic")
+    assert sorted((str(c.alpha), str(c.beta)) for c, _ in periodic) == [("1/3", "1/2"), ("1/3", "1/3")]
+    for c, r in periodic:
+        p, N = c.protocol(), r["pointwise_period"]
+        assert _returns(p, q, N).all()  # every point back after the pointwise period
+        for d in range(1, N):  # and N is the least: some point is not back earlier
+            if N % d == 0:
+                assert not _returns(p, q, d).all()
+        # the share of points back after each tile period equals the tiles' area share
+        for per in {t["period"] for t in r["tiles"]}:
+            share = sum(t["area_sr"] for t in r["tiles"] if per % t["period"] == 0) / (2 * math.pi)
+            assert np.mean(_returns(p, q, per)) == pytest.approx(share, abs=0.03)
+    for c, r in nonperiodic:
+        p = c.protocol()
+        w = r["witness"]
+        # the witness disc's points (not its centre) do not return within 120 periods
+        centre = np.asarray(w["center"])
+        a = np.cross(centre, [0.0, 1.0, 0.0])
+        a /= np.linalg.norm(a)
+        x = math.cos(math.radians(w["radius_deg"] / 2)) * centre + math.sin(math.radians(w["radius_deg"] / 2)) * a
+        y = x[None, :]
+        for k in range(1, 121):
+            y = forward(y, p, w["period"])
+            assert np.linalg.norm(y[0] - x) > 1e-9
+        # and not every random point is back after 60 iterations
+        assert not _returns(p, q[:500], 60).all()
+
+
+def test_paper_sense_is_the_conjugate_of_right_at_180_minus_G():
+    c = [c for c in plane_candidates((2, 3), ("paper",)) if str(c.beta) == "1/2"][0]
+    assert c.axis_angle_deg == pytest.approx(120)
+    v = periodicity(c.protocol(), 12)
+    assert v.verdict == "periodic" and v.level == 6 and v.pointwise_period == 6 and len(v.tiles) == 7
+
+
+def test_cli_periodic_json_and_errors(capsys):
+    assert main(["periodic", "--denominators", "2,3", "--sense", "right", "--json", "--no-progress"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["counts"] == {"periodic": 2}
+    row = [r for r in d["candidates"] if r["beta"] == "1/2"][0]
+    assert row["theta_z"] == "acos(1/3)" and row["periodic_period"] == 6 and row["pointwise_period"] == 6
+    assert math.fsum(t["area_sr"] for t in row["tiles"]) == pytest.approx(2 * math.pi, abs=1e-12)
+    for args, word in [(["--denominators", "1"], "--denominators must be an integer in [2, 60]"),
+                       (["--denominators", ""], "--denominators must be integers"),
+                       (["--max-period", "0"], "--max-period must be an integer in [1, 200]"),
+                       (["--denominators", "2,3,4,5,6,8,10,12"], "pass --yes")]:
+        assert main(["periodic", *args]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and word in err[0], err

@@ -1,0 +1,98 @@
+"""Subcommand ``tumbler periodic``: certified periodic protocols of the plane theta_z = theta_x."""
+
+from __future__ import annotations
+
+import sys
+
+from .args import add_progress_arg, add_yes_arg, parse_int, progress_from_args
+
+#: seconds per candidate used for the estimate (measured on the 2-core machine: 0.1 to 25 s, mean about 4)
+SECONDS_PER_CANDIDATE = 5.0
+#: runs estimated longer than this need --yes
+LIMIT_SECONDS = 600
+
+
+def register(sub):
+    p = sub.add_parser("periodic", help="certified periodic protocols on the plane theta_z = theta_x",
+                       description="Enumerate the protocols of the plane theta_z = theta_x whose half map "
+                                   "g = W o M has both rotoreflection angles rational multiples of pi "
+                                   "(denominators from --denominators), and decide each exactly: certified "
+                                   "periodic (least level n, tiles, pointwise period), certified non-periodic "
+                                   "(a disc cell of infinite-order rotation) or undecided up to --max-period.")
+    p.add_argument("--denominators", default="2,3,4,6", metavar="Q,...",
+                   help="denominators q of the rotoreflection angles pi*a/q, integers in [2, 60] "
+                        "(default 2,3,4,6; 5, 8, 10, 12 add angles whose cosines need square roots)")
+    p.add_argument("--sense", choices=("right", "paper", "both"), default="both",
+                   help="rotation senses enumerated (default both)")
+    p.add_argument("--max-period", default="24", metavar="P",
+                   help="largest level searched per candidate, 1 <= P <= 200 (default 24)")
+    p.add_argument("--max-atoms", default="4000", metavar="N",
+                   help="a candidate whose partition exceeds N atoms is undecided at that level (default 4000)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_progress_arg(p)
+    add_yes_arg(p)
+    p.set_defaults(func=run_periodic)
+
+
+def _denominators(text: str) -> tuple[int, ...]:
+    parts = [s.strip() for s in str(text).split(",") if s.strip()]
+    if not parts:
+        raise ValueError(f"--denominators must be integers in [2, 60] separated by commas, got {text!r}")
+    return tuple(sorted({parse_int(s, "--denominators", 2, 60) for s in parts}))
+
+
+def run_periodic(args) -> int:
+    from pwi_geom import dumps_json
+
+    from ..periodic import decide_candidate, plane_candidates
+
+    dens = _denominators(args.denominators)
+    P = parse_int(args.max_period, "--max-period", 1, 200)
+    N = parse_int(args.max_atoms, "--max-atoms", 1, 10 ** 6)
+    senses = ("right", "paper") if args.sense == "both" else (args.sense,)
+    cands = plane_candidates(dens, senses)
+    est = SECONDS_PER_CANDIDATE * len(cands)
+    if est > LIMIT_SECONDS and not args.yes:
+        raise ValueError(f"--denominators {','.join(map(str, dens))}: {len(cands)} candidates, estimated "
+                         f"{est / 60:.0f} minutes (over {LIMIT_SECONDS // 60}); pass --yes to run")
+    it = cands
+    if progress_from_args(args):
+        from tqdm.auto import tqdm
+
+        it = tqdm(cands, desc="candidates", unit="protocol", file=sys.stderr)
+    rows = []
+    for c in it:
+        r = decide_candidate(c, P, N)
+        rows.append({"sense": c.sense, "alpha": str(c.alpha), "beta": str(c.beta),
+                     "theta_z": c.theta, "theta_x": c.theta, "axis_angle": c.axis_angle,
+                     "theta_deg": c.theta_deg, "axis_angle_deg": c.axis_angle_deg, **r})
+    counts = {}
+    for r in rows:
+        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    if args.json:
+        out = {"family": "theta_z = theta_x, rotoreflection angles pi*a/q of g = W o M",
+               "denominators": list(dens), "senses": list(senses), "max_period": P, "max_atoms": N,
+               "counts": counts, "candidates": rows}
+        sys.stdout.write(dumps_json(out, indent=1) + "\n")
+        return 0
+    print(f"{len(rows)} candidates (theta_z = theta_x, rotoreflection angles pi*a/q, q in "
+          f"{','.join(map(str, dens))}): " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    for r in rows:
+        head = (f"{r['sense']:>5} alpha=pi*{r['alpha']} beta=pi*{r['beta']}: theta_z = theta_x = {r['theta_z']} "
+                f"({r['theta_deg']:.6f}), G = {r['axis_angle']} ({r['axis_angle_deg']:.6f}): {r['verdict']}")
+        if r["verdict"] == "periodic":
+            print(f"{head} at level {r['periodic_period']}, {r['n_tiles']} tiles, pointwise period "
+                  f"{r['pointwise_period']}")
+            for t in r["tiles"]:
+                area = t["area"] or f"[{t['area_sr_interval'][0]:.12f}, {t['area_sr_interval'][1]:.12f}]"
+                print(f"      tile {t['word']}: {t['shape']}, area {area} sr, f^{r['periodic_period']} of order "
+                      f"{t['rotation_order']}, orbit {t['orbit']} of {t['orbit_length']} tiles, period {t['period']}")
+        elif r["verdict"] == "non-periodic":
+            w = r["witness"]
+            print(f"{head}: disc cell of period {w['period']} (radius {w['radius_deg']:.4f} deg), rotation "
+                  f"{w['rotation_deg']:.6f} deg of infinite order")
+        elif r["verdict"] == "undecided":
+            print(f"{head} up to level {r['searched_period']}" + (f" ({r['stopped_by']})" if r.get("stopped_by") else ""))
+        else:
+            print(f"{head}: {r['reason']}")
+    return 0
