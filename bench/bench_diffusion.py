@@ -31,10 +31,10 @@ def main(quick: bool = False):
 
     p = Protocol(57, 57)
     # 1a. one process, warm (compile outside the timing)
-    run_study(p, 0.0, n_tracers=50, n_iter=20, seed=0, executor=SequentialExecutor(), progress=False)
+    run_study(p, 0.0, tracers=50, iterations=20, seed=0, executor=SequentialExecutor(), progress=False)
     n, N = 20_000, 500
     t = time.perf_counter()
-    run_study(p, 0.0, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
+    run_study(p, 0.0, tracers=n, iterations=N, seed=1, executor=SequentialExecutor(),
                    chunk_size=n, progress=False)
     dt = time.perf_counter() - t
     print(f"RESULT diffusion_serial_throughput {n * N / dt:.4g} tracer-iterations/s")
@@ -44,11 +44,11 @@ def main(quick: bool = False):
         from diffusion import default_regions
 
         regs = default_regions(p, 0.15, max_period=3)
-        run_study(p, 0.15, regs, n_tracers=20, n_iter=2, seed=0, executor=SequentialExecutor(),
+        run_study(p, 0.15, regs, tracers=20, iterations=2, seed=0, executor=SequentialExecutor(),
                   progress=False)
         n, N = 2000, 50
         t = time.perf_counter()
-        run_study(p, 0.15, regs, n_tracers=n, n_iter=N, seed=1, executor=SequentialExecutor(),
+        run_study(p, 0.15, regs, tracers=n, iterations=N, seed=1, executor=SequentialExecutor(),
                   chunk_size=n, progress=False)
         dt = time.perf_counter() - t
         print(f"RESULT diffusion_fl_eps015_serial_throughput {n * N / dt:.4g} tracer-iterations/s")
@@ -60,7 +60,7 @@ def main(quick: bool = False):
     t = time.perf_counter()
     ex = as_executor(None, workers=2)
     try:
-        r2 = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=2, executor=ex, workers=2,
+        r2 = run_study(p, 0.0, tracers=n, iterations=N, seed=2, executor=ex, workers=2,
                        chunk_size=5000, progress=False)
     finally:
         ex.shutdown()
@@ -85,9 +85,9 @@ def main(quick: bool = False):
         with distributed.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
                                       dashboard_address=":0") as cl, distributed.Client(cl) as c:
             c.run(lambda: __import__("diffusion"))  # import + load cached kernels
-            run_study(p, 0.0, n_tracers=200, n_iter=10, seed=0, executor=c, progress=False)
+            run_study(p, 0.0, tracers=200, iterations=10, seed=0, executor=c, progress=False)
             t = time.perf_counter()
-            r = run_study(p, 0.0, n_tracers=n, n_iter=N, seed=3, executor=c, chunk_size=2500,
+            r = run_study(p, 0.0, tracers=n, iterations=N, seed=3, executor=c, chunk_size=2500,
                           progress=False)
             times[w] = time.perf_counter() - t
         if ref is None:
@@ -106,7 +106,7 @@ def science():
 
     cases = [{"protocol": Protocol(a, a)} for a in (45, 54, 57, 60)]
     cases += [{"protocol": Protocol(57, 57), "diameter": d} for d in (0.014, 0.054)]
-    out = scaling_study(cases, n_tracers=2000, n_iter=3000, seed=1, workers=2, progress=False)
+    out = scaling_study(cases, tracers=2000, iterations=3000, seed=1, workers=2, progress=False)
     f = out["fit"]
     print(f"RESULT diffusion_scaling_exponent {f['exponent']:.4f} exponent")
     print(f"RESULT diffusion_scaling_exponent_err {f['exponent_err']:.4f} exponent")
@@ -115,7 +115,7 @@ def science():
         if pt["protocol"] == "Protocol(57, 57)" and abs(pt["diameter"] - 1.89 / 70) < 1e-12 and pt["name"] == "A":
             print(f"RESULT diffusion_5757_A_mean_residence {pt['mean_residence']:.2f} iterations")
             print(f"RESULT diffusion_5757_A_diffusive_estimate {pt['diffusive_estimate']:.2f} iterations")
-    ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=2000, n_iter=500, seed=7, workers=2,
+    ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=2000, iterations=500, seed=7, workers=2,
                             progress=False)
     tin, outside = ve["time_in"], ve["outside"]
     print(f"RESULT diffusion_ve5757_median_in_A {np.median(tin[:, 0]):.1f} iterations")

@@ -213,7 +213,7 @@ def main(argv=None):
     print(f"RESULT fl_island_search_5757_eps015_seconds {ti:.3g} s")
     print(f"   island search (57, 57) eps 0.15, max_period 4, default resolution: {ti:.2f} s; "
           f"{len(isl)} periodic points, {len(ell)} elliptic, areas "
-          f"{sorted(round(i.area, 4) for i in ell)} sr")
+          f"{sorted(round(i.area_sr, 4) for i in ell)} sr")
     t = time.perf_counter()
     br = fl.continue_islands(P, [0.0, 0.05, 0.1, 0.15, 0.2], max_period=3)
     tb = time.perf_counter() - t

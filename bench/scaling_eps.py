@@ -25,7 +25,7 @@ def main():
             p = Protocol(tz, tx)
             regs = default_regions(p, eps, max_period=3 if (tz, tx) == (57, 57) else 2, tubes=tubes)
             cases.append({"protocol": p, "eps": eps, "diameter": d, "regions": regs, "radial": "free"})
-        out = scaling_study(cases, n_tracers=1000, n_iter=2000, seed=0, progress=False)
+        out = scaling_study(cases, tracers=1000, iterations=2000, seed=0, progress=False)
         print("tubes" if tubes else "cones", f"({time.perf_counter() - t0:.0f} s)")
         for pt in out["points"]:
             print(f"  {pt['protocol']} eps {pt['eps']} d {pt['diameter']:.3f} {pt['name']} "

@@ -15,7 +15,7 @@ Examples
 --------
 >>> from pwi_geom import Protocol
 >>> from diffusion import run_study, SequentialExecutor
->>> res = run_study(Protocol(57, 57), eps=0.0, n_tracers=30, n_iter=50, seed=1,
+>>> res = run_study(Protocol(57, 57), eps=0.0, tracers=30, iterations=50, seed=1,
 ...                 executor=SequentialExecutor(), progress=False)
 >>> [d["name"] for d in res.summary()]
 ['A', 'B']
@@ -31,7 +31,7 @@ _EXPORTS = {
                  "default_workers", "die_with_parent", "executor_slots", "process_pool"],
     "langevin": ["DEFAULT_DIAMETER", "StochasticModel", "TracerState", "diffusivity_from_rms",
                  "rms_from_diffusivity"],
-    "membership": ["DiscRegion", "RegionSet", "region_size"],
+    "membership": ["DiscRegion", "RegionSet", "region_diameter_rad", "region_size"],
     "sojourns": ["SojournRecorder", "SojournStats", "mean_residence", "sojourns_from_labels"],
     "study": ["StudyResult", "default_regions",
               "fit_power_law", "run_study", "estimate_resources", "check_resources",

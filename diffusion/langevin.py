@@ -50,6 +50,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from pwi_geom import renamed
 from flowing_layer import INTERFACES, check_eps, check_interface, flow_model
 
 from . import _kernels as K
@@ -265,10 +266,12 @@ class StochasticModel:
         return {"eps": self.eps, "diameter": self.diameter, "radial": self.radial,
                 "interface": self.interface, "substeps": self.substeps}
 
-    def advance(self, state: TracerState, n_iter: int = 1) -> None:
-        """Advance ``state`` (in place) by ``n_iter`` iterations."""
+    @renamed(n_iter="iterations")
+    def advance(self, state: TracerState, iterations: int = 1) -> None:
+        """Advance ``state`` (in place) by ``iterations`` iterations."""
+        n_iter = iterations
         if isinstance(n_iter, bool) or not isinstance(n_iter, (int, np.integer)) or n_iter < 0:
-            raise ValueError(f"n_iter must be a non-negative integer, got {n_iter!r}")
+            raise ValueError(f"iterations must be a non-negative integer, got {n_iter!r}")
         if n_iter == 0:
             return
         if self.eps == 0:
@@ -285,13 +288,15 @@ class StochasticModel:
                         self._fl_action(state, a, float(theta[a]))
         state.iteration += int(n_iter)
 
-    def advance_observed(self, state: TracerState, regions, recorder, n_iter: int, labels=None) -> None:
+    @renamed(n_iter="iterations")
+    def advance_observed(self, state: TracerState, regions, recorder, iterations: int, labels=None) -> None:
         """eps = 0 with disc regions: advance ``state`` by ``n_iter`` iterations
         and observe the member labels after each one with ``recorder`` (a
         :class:`~diffusion.SojournRecorder`), in one compiled pass per tracer;
         ``labels[:, t]`` (t = recorder time) are filled if given.  Identical
         to :meth:`advance` followed by ``regions.classify`` and
         ``recorder.observe`` each iteration (tested)."""
+        n_iter = iterations
         if self.eps != 0 or not regions.all_discs:
             raise ValueError("advance_observed needs eps = 0 and disc regions (regions.all_discs)")
         n_iter = int(n_iter)

@@ -36,16 +36,18 @@ Examples
 
 from __future__ import annotations
 
+import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
 from flowing_layer import check_points
-from pwi_geom import Region, cap_radius_deg
+from pwi_geom import cap_radius_deg, deprecated_alias, Region, renamed
 
 from ._kernels import make_classify_discs
 
-__all__ = ["DiscRegion", "RegionSet", "is_disc", "region_disc", "region_size"]
+__all__ = ["DiscRegion", "RegionSet", "is_disc", "region_disc", "region_diameter_rad", "region_size"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -56,8 +58,9 @@ class DiscRegion:
     ----------
     center : array_like, shape (3,)
         Direction of the centre (normalised here); must have ``y <= 0``.
-    angular_radius : float
-        Angular radius in radians, in ``(0, pi/2]``.
+    radius_rad : float
+        Angular radius in radians, in ``(0, pi/2]`` (``angular_radius``:
+        deprecated name, renamed in tumbler 0.2).
     period : int
         Period of the island (>= 1).
     orbit : hashable
@@ -74,31 +77,40 @@ class DiscRegion:
     """
 
     center: np.ndarray
-    angular_radius: float
+    radius_rad: float = None
     period: int = 1
     orbit: object = 0
+    angular_radius: dataclasses.InitVar[float | None] = None  # deprecated (0.2): radius_rad
 
-    def __post_init__(self):
+    def __post_init__(self, angular_radius=None):
+        if angular_radius is not None:
+            import warnings
+
+            if self.radius_rad is not None:
+                raise TypeError("DiscRegion() got both 'angular_radius' (deprecated) and 'radius_rad'")
+            warnings.warn("DiscRegion(): the parameter 'angular_radius' is deprecated, use 'radius_rad' "
+                          "(renamed in tumbler 0.2)", DeprecationWarning, stacklevel=3)
+            object.__setattr__(self, "radius_rad", angular_radius)
         c = np.asarray(self.center, dtype=float).reshape(-1)
         if c.shape != (3,) or not np.all(np.isfinite(c)) or np.linalg.norm(c) == 0:
             raise ValueError(f"center must be a finite non-zero 3-vector, got {self.center!r}")
         c = c / np.linalg.norm(c)
         if c[1] > 1e-12:
             raise ValueError(f"center must lie in the lower hemisphere (y <= 0), got y = {c[1]!r}")
-        r = self.angular_radius
+        r = self.radius_rad
         if isinstance(r, bool) or not isinstance(r, (int, float, np.floating)) or not (0 < r <= math.pi / 2):
-            raise ValueError(f"angular_radius must be a number in (0, pi/2] radians, got {r!r}")
+            raise ValueError(f"radius_rad must be a number in (0, pi/2] radians, got {r!r}")
         p = self.period
         if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
             raise ValueError(f"period must be an integer >= 1, got {p!r}")
         object.__setattr__(self, "center", c)
-        object.__setattr__(self, "angular_radius", float(r))
+        object.__setattr__(self, "radius_rad", float(r))
         object.__setattr__(self, "period", int(p))
 
     @property
-    def area(self) -> float:
+    def area_sr(self) -> float:
         """Solid angle of the cap (steradians)."""
-        return 2 * math.pi * (1 - math.cos(self.angular_radius))
+        return 2 * math.pi * (1 - math.cos(self.radius_rad))
 
     # the region interface (see pwi_geom.Region)
     member = None
@@ -108,12 +120,8 @@ class DiscRegion:
         return self.center
 
     @property
-    def area_sr(self) -> float:
-        return self.area
-
-    @property
     def radius_deg(self) -> float:
-        return math.degrees(self.angular_radius)
+        return math.degrees(self.radius_rad)
 
     def contains(self, points, *, validate: bool = True) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
@@ -121,12 +129,17 @@ class DiscRegion:
             raise ValueError(f"points must be a finite array of shape (n, 3), got shape {np.shape(points)}")
         pts = pts.reshape(-1, 3)
         r = np.linalg.norm(pts, axis=1)
-        return (pts @ self.center >= math.cos(self.angular_radius) * r) & (r > 0)
+        return (pts @ self.center >= math.cos(self.radius_rad) * r) & (r > 0)
 
     def to_dict(self) -> dict:
         return {"period": self.period, "orbit": _jsonable(self.orbit), "shape": "disc",
                 "center": [float(v) for v in self.center], "area_sr": self.area_sr,
                 "radius_deg": self.radius_deg}
+
+
+# deprecated names (renamed in tumbler 0.2); the __init__ keyword is the InitVar above
+DiscRegion.angular_radius = deprecated_alias("radius_rad", "angular_radius")
+DiscRegion.area = deprecated_alias("area_sr", "area")
 
 
 def is_disc(region) -> bool:
@@ -146,7 +159,7 @@ def region_disc(region):
     return c / np.linalg.norm(c), math.radians(float(region.radius_deg))
 
 
-def region_size(region) -> float:
+def region_diameter_rad(region) -> float:
     """Island size: the angular *diameter* of the region, in radians -- the
     arc length on the unit sphere, i.e. in units of the tumbler radius R on
     the shell ``r = 1`` (multiply by the shell radius for another shell: the
@@ -159,7 +172,7 @@ def region_size(region) -> float:
 
     Examples
     --------
-    >>> round(region_size(DiscRegion([0, -1, 0], 0.1)), 12)
+    >>> round(region_diameter_rad(DiscRegion([0, -1, 0], 0.1)), 12)
     0.2
     """
     r = region.radius_deg
@@ -224,7 +237,7 @@ class RegionSet:
         self.names = names
         self.periods = [int(regions[int(np.argmax(self.set_of == s))].period) for s in range(S)]
         self.members_of = [np.flatnonzero(self.set_of == s) for s in range(S)]
-        self.sizes = [float(np.mean([region_size(regions[m]) for m in self.members_of[s]]))
+        self.sizes = [float(np.mean([region_diameter_rad(regions[m]) for m in self.members_of[s]]))
                       for s in range(S)]
         discs = [region_disc(r) for r in regions]
         self.disc_centers = self.disc_cos = None
@@ -315,14 +328,16 @@ class RegionSet:
         out[ok] = self.set_of[m[ok]]
         return out
 
-    def describe(self, shell: float = 1.0) -> list[dict]:
+    @renamed(shell="radius")
+    def describe(self, radius: float = 1.0) -> list[dict]:
         """One dict per island set: ``name``, ``period``, ``orbit``, ``members``
         and ``size_R``, the mean angular diameter of its members
-        (:func:`region_size`, radians) times ``shell``: an arc length in units
+        (:func:`region_diameter_rad`, radians) times ``shell``: an arc length in units
         of the tumbler radius R on the shell of radius ``shell`` (``null`` in
         JSON when undefined)."""
+        shell = radius
         if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
+            raise ValueError(f"radius (the tracers' shell, units of R) must be in (0, 1], got {shell!r}")
         return [{"name": self.names[s], "period": self.periods[s], "orbit": _jsonable(self.orbits[s]),
                  "members": [int(m) for m in self.members_of[s]], "size_R": self.sizes[s] * float(shell)}
                 for s in range(self.n_sets)]
@@ -344,3 +359,13 @@ def _jsonable(x):
     if isinstance(x, np.integer):
         return int(x)
     return str(x)
+
+
+@functools.wraps(region_diameter_rad)
+def region_size(region) -> float:
+    """Deprecated name of :func:`region_diameter_rad` (renamed in tumbler 0.2)."""
+    import warnings
+
+    warnings.warn("region_size is deprecated, use 'region_diameter_rad' (renamed in tumbler 0.2)",
+                  DeprecationWarning, stacklevel=2)
+    return region_diameter_rad(region)

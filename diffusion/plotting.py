@@ -11,7 +11,7 @@ Examples
 >>> from pwi_geom import Protocol
 >>> from diffusion import run_study, SequentialExecutor
 >>> from diffusion.plotting import plot_residence_distribution
->>> res = run_study(Protocol(57, 57), 0.0, n_tracers=20, n_iter=40, seed=1,
+>>> res = run_study(Protocol(57, 57), 0.0, tracers=20, iterations=40, seed=1,
 ...                 executor=SequentialExecutor(), progress=False)
 >>> ax = plot_residence_distribution(res.stats)
 """
@@ -19,8 +19,9 @@ Examples
 from __future__ import annotations
 
 import numpy as np
+from pwi_geom import renamed
 
-__all__ = ["plot_residence_distribution", "plot_scaling", "plot_itinerary", "itinerary"]
+__all__ = ["region_itinerary", "plot_residence_distribution", "plot_scaling", "plot_itinerary", "itinerary"]
 
 SET_COLORS = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]
 
@@ -90,9 +91,11 @@ def plot_scaling(scaling, ax=None, *, reference=None):
     return ax
 
 
-def itinerary(protocol, eps, start, n_iter: int, seed: int, index: int = 0, regions=None, **model_kw):
+@renamed(n_iter="iterations")
+def region_itinerary(protocol, eps, start, iterations: int, seed: int, index: int = 0, regions=None, **model_kw):
     """Positions (N + 1, 3) and member labels (N + 1,) of one tracer: tracer
     ``index`` of the run ``seed`` (the same stream as in :func:`~diffusion.run_study`)."""
+    n_iter = iterations
     from .langevin import StochasticModel, TracerState
     from .membership import RegionSet
 
@@ -152,3 +155,13 @@ def plot_itinerary(positions, labels, regions, ax=None, lines: bool = True):
     return ax
 
 
+
+
+def itinerary(*args, **kwargs):
+    """Deprecated name of :func:`region_itinerary` (renamed in tumbler 0.2;
+    :func:`pwi_geom.itinerary` is the sequence of pieces of the map)."""
+    import warnings
+
+    warnings.warn("diffusion.plotting.itinerary is deprecated, use 'region_itinerary' (renamed in tumbler 0.2)",
+                  DeprecationWarning, stacklevel=2)
+    return region_itinerary(*args, **kwargs)

@@ -49,6 +49,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pwi_geom import deprecated_alias, renamed
 from scipy import stats as _stats
 
 from . import _kernels as K
@@ -71,14 +72,18 @@ class SojournRecorder:
     ----------
     regions : RegionSet
     n_tracers : int
-    n_iter : int
+    iterations : int
         Planned number of iterations (sizes the length histogram).
     """
 
-    def __init__(self, regions, n_tracers: int, n_iter: int):
+    @renamed(n_tracers="tracers")
+    @renamed(n_iter="iterations")
+    def __init__(self, regions, tracers: int, iterations: int):
+        n_iter = iterations
+        n_tracers = tracers
         S = regions.n_sets
         self.regions = regions
-        self.n_iter = int(n_iter)
+        self.iterations = int(n_iter)
         self.t = -1  # index of the last observation
         self.state = np.zeros((n_tracers, K.NSTATE), dtype=np.int64)
         self.state[:, [0, 5, 6]] = -1
@@ -108,7 +113,7 @@ class SojournRecorder:
         hops = self.hops.copy()
         K.finalize(self.state, hist_c, sums_c, hops)
         return SojournStats(names=list(self.regions.names), periods=list(self.regions.periods),
-                            sizes=list(self.regions.sizes), n_iter=max(self.t, 0),
+                            sizes=list(self.regions.sizes), iterations=max(self.t, 0),
                             time_in=self.time_in.copy(), visits=self.visits.copy(),
                             hist=self.hist.copy(), sums=self.sums.copy(), hist_censored=hist_c,
                             sums_censored=sums_c, hops=hops, transitions=self.transitions.copy())
@@ -193,7 +198,7 @@ class SojournStats:
     names: list
     periods: list
     sizes: list
-    n_iter: int
+    iterations: int
     time_in: np.ndarray
     visits: np.ndarray
     hist: np.ndarray
@@ -205,8 +210,12 @@ class SojournStats:
     extra: dict = field(default_factory=dict)
 
     @property
-    def n_tracers(self) -> int:
+    def tracers(self) -> int:
+        """Number of tracers."""
         return int(self.time_in.shape[0])
+
+    n_tracers = deprecated_alias("tracers", "n_tracers")
+    n_iter = deprecated_alias("iterations", "n_iter")
 
     @staticmethod
     def merge(parts) -> "SojournStats":
@@ -216,11 +225,11 @@ class SojournStats:
             raise ValueError("merge needs at least one SojournStats")
         p0 = parts[0]
         for p in parts[1:]:
-            if p.names != p0.names or p.n_iter != p0.n_iter or p.hist.shape != p0.hist.shape:
+            if p.names != p0.names or p.iterations != p0.iterations or p.hist.shape != p0.hist.shape:
                 raise ValueError("cannot merge sojourn statistics of different studies")
         cat = lambda name: np.concatenate([getattr(p, name) for p in parts], axis=0)
         add = lambda name: np.sum([getattr(p, name) for p in parts], axis=0)
-        return SojournStats(p0.names, p0.periods, p0.sizes, p0.n_iter, cat("time_in"), cat("visits"),
+        return SojournStats(p0.names, p0.periods, p0.sizes, p0.iterations, cat("time_in"), cat("visits"),
                             add("hist"), add("sums"), add("hist_censored"), add("sums_censored"),
                             add("hops"), add("transitions"))
 
@@ -246,22 +255,24 @@ class SojournStats:
         L = np.arange(h.shape[0])
         return L, h, hc
 
-    def summary(self, kind: str = "all", level: float = 0.95, shell: float = 1.0) -> list[dict]:
+    @renamed(shell="radius")
+    def summary(self, kind: str = "all", level: float = 0.95, radius: float = 1.0) -> list[dict]:
         """One dict per island set: ``name``, ``period``, ``size_R``,
         ``mean_residence``, ``ci95``, ``method``, ``n_sojourns``,
         ``n_censored``, ``escape_rate``, ``time_in`` (total), ``visits``,
         ``mean_per_visit``, ``hops``.
 
         ``size_R`` is the island set's angular diameter (radians,
-        :func:`~diffusion.region_size`) times ``shell``: its size in units of
+        :func:`~diffusion.region_diameter_rad`) times ``shell``: its size in units of
         the tumbler radius R on the shell of radius ``shell``.  Undefined
         values are non-finite floats here and ``null`` in the JSON written by
         the package (``pwi_geom.dumps_json``): ``mean_residence`` and the
         upper ``ci95`` bound are infinite (unbounded) when no exit was
         observed, ``escape_rate`` and ``mean_per_visit`` NaN without
         sojourns or visits."""
+        shell = radius
         if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
+            raise ValueError(f"radius (the tracers' shell, units of R) must be in (0, 1], got {shell!r}")
         out = []
         S = len(self.names)
         for s in range(S):
@@ -279,7 +290,7 @@ class SojournStats:
 
     def outside_time(self) -> np.ndarray:
         """Per-tracer iterations (of ``1..N``) outside every island set."""
-        return self.n_iter - self.time_in.sum(axis=1)
+        return self.iterations - self.time_in.sum(axis=1)
 
 
 def sojourns_from_labels(labels, regions) -> SojournStats:

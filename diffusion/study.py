@@ -13,7 +13,7 @@ Examples
 >>> from pwi_geom import Protocol
 >>> from diffusion import DiscRegion, run_study, SequentialExecutor
 >>> isl = [DiscRegion([0, -1, 0], 0.3, 1, "A")]
->>> res = run_study(Protocol(57, 57), 0.0, isl, n_tracers=20, n_iter=30, seed=3,
+>>> res = run_study(Protocol(57, 57), 0.0, isl, tracers=20, iterations=30, seed=3,
 ...                 executor=SequentialExecutor(), progress=False)
 >>> res.stats.time_in.shape
 (20, 1)
@@ -26,6 +26,7 @@ import os
 from dataclasses import dataclass, field
 
 import numpy as np
+from pwi_geom import renamed
 
 from flowing_layer import check_eps
 
@@ -98,7 +99,9 @@ def _uniform_hemisphere(rng, n):
     return v
 
 
-def seed_positions(regions, n: int, seed: int, *, where="islands", shell: float = 0.9):
+@renamed(n="tracers")
+@renamed(shell="radius")
+def seed_positions(regions, tracers: int, seed: int, *, where="islands", radius: float = 0.9):
     """Initial positions (n, 3) on the shell of radius ``shell``.
 
     ``where="islands"``: tracer ``i`` uniform in member ``i mod M`` of the
@@ -106,9 +109,11 @@ def seed_positions(regions, n: int, seed: int, *, where="islands", shell: float 
     ``"everywhere"``: uniform on the lower hemisphere of the shell; an
     array (3,) or (n, 3): those positions.  Deterministic in ``seed``.
     """
-    n = _posint(n, "n_tracers")
+    shell = radius
+    n = tracers
+    n = _posint(n, "tracers")
     if not (isinstance(shell, (int, float)) and 0 < shell <= 1):
-        raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
+        raise ValueError(f"radius (the tracers' shell, units of R) must be in (0, 1], got {shell!r}")
     rng = _seed_rng(seed)
     if isinstance(where, str):
         if where == "everywhere":
@@ -178,7 +183,7 @@ class StudyResult:
         "initial" when tracers were seeded in the islands, else "all"."""
         if kind is None:
             kind = "initial" if self.params.get("where") == "islands" else "all"
-        out = self.stats.summary(kind, shell=self.params.get("shell", 1.0))
+        out = self.stats.summary(kind, radius=self.params.get("shell", 1.0))
         dia = self.params["diameter"]
         for d, desc in zip(out, self.regions.describe()):
             d["orbit"] = desc["orbit"]
@@ -276,7 +281,9 @@ that are surely absurd are refused.  Used to refuse runs estimated at over
 _WORKER_BYTES = 150e6  # one local worker process (interpreter, numpy, numba, kernels)
 
 
-def estimate_resources(n_tracers: int, n_iter: int, n_sets: int, *, record: bool, n_chunks: int,
+@renamed(n_tracers="tracers")
+@renamed(n_iter="iterations")
+def estimate_resources(tracers: int, iterations: int, n_sets: int, *, record: bool, n_chunks: int,
                        workers: int, processes: int, kind: str) -> dict:
     """Peak memory (bytes) and run time (seconds) of a study, estimated before
     anything is allocated.
@@ -288,6 +295,8 @@ def estimate_resources(n_tracers: int, n_iter: int, n_sets: int, *, record: bool
     ``processes`` new local worker processes.  Time: ``n_tracers * n_iter``
     tracer-iterations at :data:`SECONDS_PER_TRACER_ITERATION` ``[kind]``,
     shared by ``workers`` tasks running at once."""
+    n_iter = iterations
+    n_tracers = tracers
     from .sojourns import HIST_CAP
 
     per_tracer = 200.0 + 48.0 * n_sets + (2.0 * (n_iter + 1) if record else 0.0)
@@ -347,8 +356,8 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
     _check_protocol(protocol)
     eps = check_eps(eps)
     diameter = check_diameter(diameter)
-    n_tracers = _posint(n_tracers, "n_tracers")
-    n_iter = _posint(n_iter, "n_iter", 1)
+    n_tracers = _posint(n_tracers, "tracers")
+    n_iter = _posint(n_iter, "iterations", 1)
     seed = check_seed(seed)
     workers = check_workers(workers, local=executor is None)
     if checkpoint is not None and not isinstance(checkpoint, (str, os.PathLike)):
@@ -387,7 +396,7 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
                              workers=at_once, processes=at_once if executor is None and at_once > 1 else 0,
                              kind=kind)
     check_resources(est, confirm=confirm)
-    positions = seed_positions(regions, n_tracers, seed, where=where, shell=shell)
+    positions = seed_positions(regions, n_tracers, seed, where=where, radius=shell)
     check_positions(positions)
     params = {"protocol": repr(protocol), "protocol_dict": protocol.to_dict(), "eps": eps,
               "diameter": diameter, "seed": seed, "n_tracers": n_tracers, "n_iter": n_iter,
@@ -442,9 +451,12 @@ def _merge(plan, state) -> "StudyResult":
     return StudyResult(stats, cat("positions"), cat("passes"), labels, plan.params, plan.regions)
 
 
+@renamed(shell="radius")
+@renamed(n_tracers="tracers")
+@renamed(n_iter="iterations")
 def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEFAULT_DIAMETER,
-              n_tracers: int = 1000, n_iter: int = 500, seed: int = 0, where="islands",
-              shell: float = 0.9, radial: str | None = None, executor=None, workers: int | None = None,
+              tracers: int = 1000, iterations: int = 500, seed: int = 0, where="islands",
+              radius: float = 0.9, radial: str | None = None, executor=None, workers: int | None = None,
               chunk_size: int | None = None, checkpoint=None, record: bool = False,
               progress: bool = True, max_period: int = 4, min_area: float = 0.01,
               substeps: int = 4, interface: str = "paper", iter_block: int | None = None,
@@ -506,6 +518,9 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     --------
     See the module docstring.
     """
+    n_iter = iterations
+    n_tracers = tracers
+    shell = radius
     from .executor import Runner
 
     plan = _plan(protocol, eps, regions, diameter=diameter, n_tracers=n_tracers, n_iter=n_iter, seed=seed,
@@ -573,7 +588,9 @@ def fit_power_law(x, y, yerr=None) -> dict:
             "prefactor": C, "prefactor_err": float(C * math.sqrt(cov[0, 0])), "n": int(len(x))}
 
 
-def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int = 0,
+@renamed(n_tracers="tracers")
+@renamed(n_iter="iterations")
+def scaling_study(cases, *, tracers: int = 400, iterations: int = 2000, seed: int = 0,
                   executor=None, workers=None, progress: bool = True, **kw) -> dict:
     """Residence time against island size over a sweep.
 
@@ -599,10 +616,12 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     >>> from pwi_geom import Protocol
     >>> from diffusion import SequentialExecutor
     >>> out = scaling_study([{"protocol": Protocol(57, 57), "diameter": d} for d in (0.05, 0.1)],
-    ...                     n_tracers=40, n_iter=300, executor=SequentialExecutor(), progress=False)
+    ...                     tracers=40, iterations=300, executor=SequentialExecutor(), progress=False)
     >>> len(out["points"]), out["fit"]["n"]
     (4, 4)
     """
+    n_iter = iterations
+    n_tracers = tracers
     from .executor import SequentialExecutor, as_executor, check_workers, executor_slots
 
     workers = check_workers(workers, local=executor is None)
@@ -616,7 +635,7 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
             prot = case.pop("protocol")
             eps = case.pop("eps", 0.0)
             opts = {**kw, **case}
-            res = run_study(prot, eps, opts.pop("regions", None), n_tracers=n_tracers, n_iter=n_iter,
+            res = run_study(prot, eps, opts.pop("regions", None), tracers=n_tracers, iterations=n_iter,
                             seed=seed + k, executor=ex, progress=progress, **opts)
             for d in res.summary():
                 points.append({"protocol": repr(prot), "eps": eps, "diameter": res.params["diameter"],
@@ -638,8 +657,10 @@ def scaling_study(cases, *, n_tracers: int = 400, n_iter: int = 2000, seed: int 
     return {"points": points, "fit": fit, "diffusive_exponent": 2.0}
 
 
+@renamed(shell="radius")
+@renamed(n_iter="iterations")
 def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: int = 200,
-                       n_iter: int = 500, start=None, shell: float = 0.9, seed: int = 0,
+                       iterations: int = 500, start=None, radius: float = 0.9, seed: int = 0,
                        diameter: float = DEFAULT_DIAMETER, **kw) -> dict:
     """Repeat the paper's single-tracer experiment many times.
 
@@ -662,7 +683,7 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     --------
     >>> from pwi_geom import Protocol
     >>> from diffusion import SequentialExecutor
-    >>> ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=5, n_iter=50, seed=1,
+    >>> ve = virtual_experiment(Protocol(57, 57), 0.0, n_repeats=5, iterations=50, seed=1,
     ...                         executor=SequentialExecutor(), progress=False)
     >>> ve["names"], ve["time_in"].shape
     (['A', 'B'], (5, 2))
@@ -674,9 +695,11 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
     whose recorded labels (``2 n_repeats (n_iter + 1)`` bytes) and state do
     not fit in the available memory.
     """
+    n_iter = iterations
+    shell = radius
     _check_protocol(protocol)
     n_repeats = _posint(n_repeats, "n_repeats")
-    n_iter = _posint(n_iter, "n_iter")
+    n_iter = _posint(n_iter, "iterations")
     from .executor import check_workers
 
     check_workers(kw.get("workers"), local=kw.get("executor") is None)
@@ -690,8 +713,8 @@ def virtual_experiment(protocol, eps: float = 0.0, regions=None, *, n_repeats: i
             raise ValueError("start is required when there are no regions")
         c = np.asarray(rs.regions[0].center_float, dtype=float)
         start = shell * c / np.linalg.norm(c)
-    res = run_study(protocol, eps, rs, n_tracers=n_repeats, n_iter=n_iter, seed=seed, where=start,
-                    shell=shell, radial="fixed", diameter=diameter, record=True, **kw)
+    res = run_study(protocol, eps, rs, tracers=n_repeats, iterations=n_iter, seed=seed, where=start,
+                    radius=shell, radial="fixed", diameter=diameter, record=True, **kw)
     st = res.stats
     tin = st.time_in
     with np.errstate(invalid="ignore", divide="ignore"):

@@ -40,6 +40,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from pwi_geom import renamed
 
 __all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
 
@@ -87,7 +88,8 @@ def _decode(data, where: str) -> str:
                          "save it as UTF-8 CSV") from None
 
 
-def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: float = 0.9,
+@renamed(shell="radius")
+def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: float = 0.9,
                beyond_shell: str = "error") -> Track:
     """Read and validate a track CSV (file name, path or text stream).
 
@@ -114,6 +116,7 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
         tumbler (or the shell, for the bottom view), iterations not
         consecutive increasing integers, fewer than one row.
     """
+    shell = radius
     if beyond_shell not in ("error", "rim"):
         raise ValueError(f"beyond_shell must be 'error' or 'rim', got {beyond_shell!r}")
     if units not in ("mm", "R"):
@@ -121,9 +124,9 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
     radius_mm = _num(radius_mm, "radius_mm")
     if radius_mm <= 0:
         raise ValueError(f"radius_mm must be > 0, got {radius_mm!r}")
-    shell = _num(shell, "shell")
+    shell = _num(shell, "radius")
     if not 0 < shell <= 1:
-        raise ValueError(f"shell must be in (0, 1] (units of R), got {shell!r}")
+        raise ValueError(f"radius must be in (0, 1] (units of R), got {shell!r}")
     if isinstance(source, (str, os.PathLike)):
         name = os.fspath(source)
         if not name:

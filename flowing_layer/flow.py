@@ -43,6 +43,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from pwi_geom import renamed
 
 from . import _kernels as K
 from .model import _coefficients, flow_model
@@ -170,8 +171,9 @@ def layer_transit_time(a, z, eps, *, interface="paper"):
     return e * math.pi / kap
 
 
-def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
-    """``n`` full iterations ``f = W o U`` of the FL model.
+@renamed(n="iterations")
+def fl_map(points, protocol, eps, iterations=1, *, interface="paper", parallel=None):
+    """``iterations`` full iterations (``n``) ``f = W o U`` of the FL model.
 
     Examples
     --------
@@ -182,6 +184,7 @@ def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     >>> bool(np.allclose(fl_map(x, p, 0.0, 3), forward(x, p, 3)))
     True
     """
+    n = iterations
     check_protocol(protocol)
     eps = check_eps(eps)
     n = check_n(n)
@@ -198,7 +201,8 @@ def fl_half_map(points, protocol, eps, *, interface="paper", parallel=None):
                 parallel=parallel)
 
 
-def fl_inverse(points, protocol, eps, n=1, *, interface="paper", parallel=None):
+@renamed(n="iterations")
+def fl_inverse(points, protocol, eps, iterations=1, *, interface="paper", parallel=None):
     """``f^-n``: the flow run backwards (``U^-1 o W^-1`` per iteration).
 
     Examples
@@ -210,6 +214,7 @@ def fl_inverse(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     >>> bool(np.allclose(fl_inverse(fl_map(x, p, 0.15, 5), p, 0.15, 5), x))
     True
     """
+    n = iterations
     check_protocol(protocol)
     eps = check_eps(eps)
     n = check_n(n)
@@ -255,8 +260,10 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
     return _ret(out, was_1d)
 
 
-def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper", parallel=None):
-    """``n`` full iterations with the reference integrator."""
+@renamed(n="iterations")
+def reference_map(points, protocol, eps, iterations=1, *, dt=PAPER_DT, interface="paper", parallel=None):
+    """``iterations`` full iterations (``n``) with the reference integrator."""
+    n = iterations
     dt = check_duration(dt, "dt")
     if dt <= 0:
         raise ValueError(f"dt must be > 0, got {dt!r}")
@@ -274,7 +281,8 @@ def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper",
     return _ret(out, was_1d)
 
 
-def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interface="paper", h=1e-6):
+@renamed(n="iterations")
+def jacobian(points, protocol, eps, iterations=1, *, action=None, duration=None, interface="paper", h=1e-6):
     """Central-difference Jacobian (n, 3, 3) of ``f^n`` (or of one action's flow).
 
     With ``action`` given, differentiates ``flow(., action, eps, duration)``
@@ -282,6 +290,7 @@ def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interfac
     Meaningless where the stencil straddles the layer-bulk interface of a
     start or end point.
     """
+    n = iterations
     check_protocol(protocol)
     eps = check_eps(eps)
     iface = check_interface(interface)
@@ -303,6 +312,8 @@ def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interfac
     return J[0] if was_1d else J
 
 
-def jacobian_det(points, protocol, eps, n=1, **kw):
+@renamed(n="iterations")
+def jacobian_det(points, protocol, eps, iterations=1, **kw):
     """Determinant of :func:`jacobian` (area/volume scaling of the map)."""
+    n = iterations
     return np.linalg.det(jacobian(points, protocol, eps, n, **kw))

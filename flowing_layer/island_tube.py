@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from pwi_geom import deprecated_alias
 
 from .validation import check_eps, check_interface, check_points, check_protocol
 from .boundaries import _check_boundary_params
@@ -76,9 +77,7 @@ class IslandTube:
     def center(self) -> np.ndarray:
         return self.island.center
 
-    @property
-    def area(self) -> float:
-        return self.island.area
+    area = deprecated_alias("area_sr", "area")
 
     @property
     def kind(self) -> str:
@@ -216,7 +215,7 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
             if kind != "elliptic" or not b["area"] > 0:
                 break
             found[k] = Island(period=p, orbit=island.orbit, member=island.member, center=xk, kind=kind, eps=eps,
-                              area=b["area"], area_error=b["area_error"], radius=b["radius"],
+                              area_sr=b["area"], area_error=b["area_error"], radius_rad=b["radius"],
                               surface=b["surface"], boundary=b["boundary"], eigenvalues=lam, rotation_deg=rot,
                               resolution=b["resolution"], method=b["method"], capped=b["capped"],
                               interface=interface)

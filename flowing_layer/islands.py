@@ -21,6 +21,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pwi_geom import deprecated_alias
 
 from ._geometry import gnomonic, planar_polygon, points_in_polygon, tangent_basis
 from .boundaries import _check_boundary_params, island_boundary
@@ -45,14 +46,14 @@ class Island:
     center : ndarray (3,)
         The periodic point.
     kind : {"elliptic", "hyperbolic"}
-    area : float
+    area_sr : float
         Solid angle (steradians) of the island's cross-section on
         ``surface``; 0 for hyperbolic orbits or when no boundary was computed.
     area_error : float
-        Uncertainty of ``area``: sampling error and resolution band (see :func:`island_boundary`).
+        Uncertainty of ``area_sr``: sampling error and resolution band (see :func:`island_boundary`).
     below_resolution : bool
-        Elliptic, but no confined seed at the boundary resolution (``area`` 0).
-    radius : float
+        Elliptic, but no confined seed at the boundary resolution (``area_sr`` 0).
+    radius_rad : float
         Angular radius (radians) of the cap of the same solid angle.
     surface : str
         The surface the size is measured on.
@@ -76,10 +77,10 @@ class Island:
     center: np.ndarray
     kind: str
     eps: float
-    area: float = 0.0
+    area_sr: float = 0.0
     area_error: float = 0.0
     below_resolution: bool = False
-    radius: float = 0.0
+    radius_rad: float = 0.0
     surface: str = ""
     boundary: np.ndarray | None = None
     eigenvalues: np.ndarray = field(default_factory=lambda: np.zeros(3, complex))
@@ -125,15 +126,13 @@ class Island:
         """Unit vector of the periodic point."""
         return self.center / np.linalg.norm(self.center)
 
-    @property
-    def area_sr(self) -> float:
-        """:attr:`area` (steradians)."""
-        return float(self.area)
+    area = deprecated_alias("area_sr", "area")
+    radius = deprecated_alias("radius_rad", "radius")
 
     @property
     def radius_deg(self) -> float | None:
-        """:attr:`radius` in degrees; ``None`` for a hyperbolic orbit (no island)."""
-        return None if self.kind != "elliptic" else math.degrees(self.radius)
+        """:attr:`radius_rad` in degrees; ``None`` for a hyperbolic orbit (no island)."""
+        return None if self.kind != "elliptic" else math.degrees(self.radius_rad)
 
     def _contains(self, pts):
         if self._poly is None:
@@ -155,7 +154,7 @@ class Island:
         return {
             "period": int(self.period), "orbit": int(self.orbit), "member": int(self.member),
             "center": [float(v) for v in self.center], "kind": self.kind,
-            "area_sr": float(self.area), "area_error_sr": float(self.area_error),
+            "area_sr": float(self.area_sr), "area_error_sr": float(self.area_error),
             "below_resolution": bool(self.below_resolution), "radius_deg": self.radius_deg,
             "surface": self.surface,
             "rotation_deg": None if self.rotation_deg is None else float(self.rotation_deg),
@@ -169,7 +168,7 @@ class Island:
     def __repr__(self):
         c = ", ".join(f"{v:+.4f}" for v in self.center)
         return (f"Island(period={self.period}, orbit={self.orbit}, member={self.member}, {self.kind}, "
-                f"center=({c}), area={self.area:.4g} sr, radius={self.radius:.4g} rad)")
+                f"center=({c}), area_sr={self.area_sr:.4g}, radius_deg={math.degrees(self.radius_rad):.4g})")
 
 
 def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", grid=6000, seeds=None,
@@ -285,8 +284,8 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                 dm = _member_cap(pts[k], np.delete(pts, k, axis=0), d_max)
                 b = island_boundary(protocol, eps, pts[k], p, interface=interface, n_rays=n_rays,
                                     n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
-                isl.update(area=b["area"], area_error=b["area_error"], below_resolution=b["below_resolution"],
-                           radius=b["radius"], surface=b["surface"], boundary=b["boundary"],
+                isl.update(area_sr=b["area"], area_error=b["area_error"], below_resolution=b["below_resolution"],
+                           radius_rad=b["radius"], surface=b["surface"], boundary=b["boundary"],
                            resolution=b["resolution"], method=b["method"], capped=b["capped"])
             out.append(Island(**isl))
         label += 1

@@ -55,6 +55,7 @@ from functools import lru_cache
 from typing import NamedTuple
 
 import numpy as np
+from pwi_geom import renamed
 
 from . import _kernels as K
 from .validation import INTERFACES, check_action, check_eps, check_interface, check_n, check_points, check_protocol
@@ -181,14 +182,16 @@ class FlowModel:
         return points, False
 
     # -- the maps -----------------------------------------------------------------
-    def run(self, points, n, *, start_with_W=False, backward=False, every=None, parallel=None,
+    @renamed(n="iterations")
+    def run(self, points, iterations, *, start_with_W=False, backward=False, every=None, parallel=None,
             validate=True):
-        """``n`` iterations (``backward``: of ``f^-1``), optionally starting with a lone W action.
+        """``iterations`` iterations (``n``; ``backward``: of ``f^-1``), optionally starting with a lone W action.
 
         With ``every`` given, returns the positions after every ``every``
         iterations, shape ``(n // every + 1, m, 3)`` (index 0: the input, or
         the point after the lone W); otherwise the end points (m, 3).
         """
+        n = iterations
         pts, was_1d = self._points(points, validate)
         n = check_n(n)
         if backward:
@@ -207,16 +210,22 @@ class FlowModel:
             out = self._run(pts, table, seq, parallel=parallel)[-1]
         return out[0] if was_1d else out
 
-    def map(self, points, n=1, *, parallel=None, validate=True):
+    @renamed(n="iterations")
+    def map(self, points, iterations=1, *, parallel=None, validate=True):
         """``f^n`` (``f = W o U``): same as :func:`flowing_layer.fl_map`."""
+        n = iterations
         return self.run(points, n, parallel=parallel, validate=validate)
 
-    def inverse(self, points, n=1, *, parallel=None, validate=True):
+    @renamed(n="iterations")
+    def inverse(self, points, iterations=1, *, parallel=None, validate=True):
         """``f^-n``: same as :func:`flowing_layer.fl_inverse`."""
+        n = iterations
         return self.run(points, n, backward=True, parallel=parallel, validate=validate)
 
-    def orbit(self, points, n, *, every=1, parallel=None, validate=True):
+    @renamed(n="iterations")
+    def orbit(self, points, iterations, *, every=1, parallel=None, validate=True):
         """Positions after every ``every`` iterations, ``n`` times: (n + 1, m, 3), index 0 the input."""
+        n = iterations
         return self.run(points, n * every, every=every, parallel=parallel, validate=validate)
 
     def flow(self, points, action, duration, *, parallel=None, validate=True):

@@ -64,11 +64,11 @@ def check_duration(duration, name: str = "duration") -> float:
     return d
 
 
-def check_n(n, name: str = "n") -> int:
+def check_n(n, name: str = "iterations") -> int:
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
+        raise TypeError(f"{name} (a number of iterations) must be a non-negative integer, got {n!r}")
     if n < 0:
-        raise ValueError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
+        raise ValueError(f"{name} (a number of iterations) must be a non-negative integer, got {n!r}")
     return int(n)
 
 

@@ -18,6 +18,7 @@ from .plotting import figure_cells, figure_exceptional, plot_cells, plot_excepti
 from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
+from .vocabulary import RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import certified_periodic
 from .converged import converged_coverage
@@ -49,6 +50,8 @@ __all__ = [
     "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
     # compiled kernels
     "njit_variant",
+    # the vocabulary (one name per quantity) and the deprecated aliases of renamed names
+    "VOCABULARY", "RENAMES", "rejected_names", "renamed", "deprecated_alias",
     # sampled coverage of the backward pixel method
     "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
     # the sampled coverage outside the certified cells, and both sides pinned together

@@ -28,7 +28,7 @@ open disc are counted.
 Examples
 --------
 >>> from pwi_geom import Protocol
->>> phi = backward_coverage(Protocol(90, 90), eps=0.05, iterations=10, pixels=100)
+>>> phi = backward_coverage(Protocol(90, 90), surface_distance=0.05, iterations=10, pixels=100)
 >>> 0.1 < phi < 0.2
 True
 """
@@ -38,6 +38,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from .vocabulary import renamed
 
 __all__ = ["backward_coverage", "lambert_pixels", "backward_hits", "check_settings", "BackwardSampler",
            "sampled_coverage", "inside_cells"]
@@ -49,7 +51,7 @@ def check_settings(eps, iterations, pixels):
     """Validate ``(eps, iterations, pixels)``; returns them as (float, int, int)."""
     if isinstance(eps, bool) or not isinstance(eps, (int, float, np.floating, np.integer)) \
             or not math.isfinite(eps) or not 0 < eps < math.pi / 2:
-        raise ValueError(f"eps must be an angle in radians in (0, pi/2), got {eps!r}")
+        raise ValueError(f"surface_distance must be an angle in radians in (0, pi/2), got {eps!r}")
     for name, v, lo, hi in (("iterations", iterations, 1, 10 ** 7), ("pixels", pixels, 2, 20000)):
         if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
             raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
@@ -128,8 +130,10 @@ class BackwardSampler:
         The compiled kernel on numba threads (same result).
     """
 
-    def __init__(self, protocol, eps: float = 1e-3, pixels: int = 400, *, method: str = "numba",
+    @renamed(eps="surface_distance")
+    def __init__(self, protocol, surface_distance: float = 1e-3, pixels: int = 400, *, method: str = "numba",
                  parallel: bool = False):
+        eps = surface_distance
         from .pwi_map import _check_protocol
 
         _check_protocol(protocol)
@@ -201,10 +205,12 @@ class BackwardSampler:
         return float(np.count_nonzero(self.hits(iterations) & ~self.skipped) / self.n_pixels)
 
 
-def backward_hits(protocol, eps: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
+@renamed(eps="surface_distance")
+def backward_hits(protocol, surface_distance: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
                   method: str = "numba", parallel: bool = False) -> np.ndarray:
     """The covered pixels as a boolean image ``(pixels, pixels)`` (row ``Z``,
     column ``X``; pixels outside the disc are False).  See :func:`backward_coverage`."""
+    eps = surface_distance
     from .pwi_map import _check_protocol
 
     _check_protocol(protocol)
@@ -213,7 +219,8 @@ def backward_hits(protocol, eps: float = 1e-3, iterations: int = 1000, pixels: i
     return s.image(s.hits())
 
 
-def backward_coverage(protocol, eps: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
+@renamed(eps="surface_distance")
+def backward_coverage(protocol, surface_distance: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
                       method: str = "numba", parallel: bool = False) -> float:
     """Sampled coverage ``Phi(eps, N)`` of the backward pixel method.
 
@@ -238,6 +245,7 @@ def backward_coverage(protocol, eps: float = 1e-3, iterations: int = 1000, pixel
         Share of the disc's pixels whose backward orbit came within ``eps``
         of the free surface.
     """
+    eps = surface_distance
     img = backward_hits(protocol, eps, iterations, pixels, method=method, parallel=parallel)
     n_in = lambert_pixels(pixels)[1].size
     return float(np.count_nonzero(img) / n_in)
@@ -294,7 +302,8 @@ def inside_cells(cells, points) -> np.ndarray:
     return out
 
 
-def sampled_coverage(protocol, cells, eps: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
+@renamed(eps="surface_distance")
+def sampled_coverage(protocol, cells, surface_distance: float = 1e-3, iterations: int = 1000, pixels: int = 400, *,
                      method: str = "numba", parallel: bool = False) -> float:
     """The sampled coverage outside the certified cells.
 
@@ -318,6 +327,7 @@ def sampled_coverage(protocol, cells, eps: float = 1e-3, iterations: int = 1000,
     from .pwi_map import _check_protocol
 
     _check_protocol(protocol)
+    eps = surface_distance
     eps, iterations, pixels = check_settings(eps, iterations, pixels)
     s = BackwardSampler(protocol, eps, pixels, method=method, parallel=parallel)
     s.skip(inside_cells(cells, s.points))

@@ -30,7 +30,7 @@ Examples
 >>> cs = find_cells(Protocol(90, 90), max_period=3)
 >>> [(c.period, c.shape, c.rotation_order) for c in cs]
 [(2, 'polygon', 3), (2, 'polygon', 3), (2, 'polygon', 3), (2, 'polygon', 3)]
->>> import math; all(abs(c.area_float - math.pi / 2) < 1e-12 for c in cs)
+>>> import math; all(abs(c.area_sr - math.pi / 2) < 1e-12 for c in cs)
 True
 """
 
@@ -49,11 +49,12 @@ from .exact_linalg import is_identity, matmul, matpow
 from .partition import Partition
 from .polygon import SphericalPolygon
 from .predicates import LazyVec, exact_dot, exact_sign
+from .vocabulary import deprecated_alias, renamed
 
 __all__ = ["Cell", "CellSearch", "find_cells", "coverage_upper"]
 
 
-@dataclass(eq=False)
+@dataclass(eq=False, repr=False)
 class Cell:
     """A periodic cell.
 
@@ -86,11 +87,11 @@ class Cell:
         from ``radius_sin2_ratio``).
     radius_sin2_ratio : (FieldElement, FieldElement) or None
         Discs: numerator and denominator of ``sin^2 r``.
-    radius_float : float or None
+    radius_rad : float or None
         Discs: angular radius in radians.
     polygon : SphericalPolygon or None
         Polygons: the cell (exact normals).
-    area_interval : (float, float)
+    area_interval_sr : (float, float)
         Certified enclosure of the area (steradians).
     """
 
@@ -105,11 +106,19 @@ class Cell:
     rotation_order: int | None
     shape: str
     radius_sin2_ratio: object = None
-    radius_float: float | None = None
+    radius_rad: float | None = None
     polygon: SphericalPolygon | None = None
-    area_interval: tuple = (0.0, 0.0)
+    area_interval_sr: tuple = (0.0, 0.0)
     radius_interval: tuple | None = None
     _sin_sign: int = field(default=1, repr=False)
+
+    def __repr__(self):
+        """Period, shape, size and centre as floats; the exact forms are one
+        call away (:meth:`to_sympy`, ``center``)."""
+        r = "" if self.radius_deg is None else f", radius_deg={self.radius_deg:.6g}"
+        c = ", ".join(f"{v:+.5f}" for v in self.center_float)
+        return (f"Cell(period={self.period}, orbit={self.orbit}, {self.shape}{r}, area_sr={self.area_sr:.6g}, "
+                f"rotation_deg={self.rotation_deg:.6g}, center=({c}))")
 
     @property
     def radius_sin2(self):
@@ -118,20 +127,20 @@ class Cell:
         num, den = self.radius_sin2_ratio
         return num / den
 
-    @property
-    def area_float(self) -> float:
-        lo, hi = self.area_interval
-        return 0.5 * (lo + hi)
+    area_float = deprecated_alias("area_sr", "area_float")
+    area_interval = deprecated_alias("area_interval_sr", "area_interval")
+    radius_float = deprecated_alias("radius_rad", "radius_float")
 
     @property
     def radius_deg(self) -> float | None:
         """Angular radius of a disc cell (degrees); ``None`` for a polygon."""
-        return None if self.radius_float is None else math.degrees(self.radius_float)
+        return None if self.radius_rad is None else math.degrees(self.radius_rad)
 
     @property
     def area_sr(self) -> float:
-        """Area (steradians): the midpoint of the certified :attr:`area_interval`."""
-        return self.area_float
+        """Area (steradians): the midpoint of the certified :attr:`area_interval_sr`."""
+        lo, hi = self.area_interval_sr
+        return 0.5 * (lo + hi)
 
     @property
     def member(self) -> None:
@@ -157,21 +166,22 @@ class Cell:
         nrm = np.linalg.norm(pts, axis=1)
         u = pts / np.where(nrm > 0, nrm, 1)[:, None]
         if self.shape == "disc":
-            return u @ self.center_float > math.cos(self.radius_float)
+            return u @ self.center_float > math.cos(self.radius_rad)
         N = np.array([e.approx for e in self.polygon.edges])
         return np.all(u @ N.T > 0, axis=1)
 
-    def boundary_float(self, n: int = 256) -> np.ndarray:
+    @renamed(n="points")
+    def boundary_float(self, points: int = 256) -> np.ndarray:
         """Points on the boundary (unit vectors), for plotting."""
         if self.shape == "disc":
             c = self.center_float
             a = np.cross(c, [0.0, 1.0, 0.0] if abs(c[1]) < 0.9 else [1.0, 0.0, 0.0])
             a /= np.linalg.norm(a)
             b = np.cross(c, a)
-            t = np.linspace(0, 2 * np.pi, n)
-            r = self.radius_float
+            t = np.linspace(0, 2 * np.pi, points)
+            r = self.radius_rad
             return (np.cos(r) * c[None, :] + np.sin(r) * (np.cos(t)[:, None] * a + np.sin(t)[:, None] * b))
-        return self.polygon.boundary_float(n)
+        return self.polygon.boundary_float(points)
 
     # -- symbolic ------------------------------------------------------------------
     def sympy_center(self):
@@ -221,11 +231,11 @@ class Cell:
         """Closed forms (sympy) of the periodic point, rotation angle, radius
         (discs) and area; see :meth:`FieldElement.to_sympy` for the form."""
         return {"center": self.sympy_center(), "rotation_angle": self.sympy_rotation_angle(),
-                "radius": self.sympy_radius(), "area": self.sympy_area()}
+                "radius_rad": self.sympy_radius(), "area_sr": self.sympy_area()}
 
     def to_dict(self) -> dict:
         """JSON-friendly description."""
-        lo, hi = self.area_interval
+        lo, hi = self.area_interval_sr
         return {
             "period": self.period,
             "orbit": self.orbit,
@@ -233,8 +243,8 @@ class Cell:
             "center": [float(x) for x in self.center_float],
             "shape": self.shape,
             "radius_deg": self.radius_deg,
-            "area_sr": self.area_float,
-            "area_sr_interval": [lo, hi],
+            "area_sr": self.area_sr,
+            "area_interval_sr": [lo, hi],
             "rotation_deg": self.rotation_deg,
             "rotation_order": self.rotation_order,
             "rotation_turns": (None if self.rotation_fraction is None else
@@ -443,8 +453,8 @@ class CellSearch:
         return Cell(period=p, orbit=orbit, word=at.word, center=c,
                     center_float=np.array(cv.approx), rotation_cos=cosphi,
                     rotation_deg=math.degrees(phi), rotation_fraction=frac, rotation_order=order,
-                    shape=shape, radius_sin2_ratio=X_, radius_float=r_, polygon=polygon,
-                    area_interval=area, radius_interval=rad_iv, _sin_sign=sin_sign)
+                    shape=shape, radius_sin2_ratio=X_, radius_rad=r_, polygon=polygon,
+                    area_interval_sr=area, radius_interval=rad_iv, _sin_sign=sin_sign)
 
     def _finite_order(self, R, I, cosphi, sin_sign, w):
         """Exact decision: the least m with R^m = I among the orders possible
@@ -481,5 +491,5 @@ def coverage_upper(cells, total: float = 2 * math.pi) -> float:
     """Certified upper bound on the coverage ``1 - (area of all cells)/2 pi``
     from a subset of the cells (their certified lower area bounds), in
     ``[0, 1]`` (the coverage is a share: with no cell the bound is exactly 1)."""
-    lo = sum(c.area_interval[0] for c in cells)
+    lo = sum(c.area_interval_sr[0] for c in cells)
     return min(1.0, max(0.0, math.nextafter(1 - lo * (1 - 1e-15) / total, math.inf)))

@@ -39,6 +39,8 @@ import time
 
 import numpy as np
 
+from .vocabulary import renamed
+
 __all__ = ["converged_coverage", "CAPS"]
 
 #: Names of the caps that can stop :func:`converged_coverage`.
@@ -55,8 +57,9 @@ def _check(name, v, lo, hi, integer=False, lo_open=False):
     return int(v) if integer else float(v)
 
 
+@renamed(eps="surface_distance")
 def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int = 40, *,
-                       min_area: float = 1e-4, min_area_limit: float | None = None, eps: float = 1e-3,
+                       min_area: float = 1e-4, min_area_limit: float | None = None, surface_distance: float = 1e-3,
                        pixels: int = 400, max_iterations: int = 100000, start_period: int = 10,
                        period_step: int = 5, start_iterations: int = 1000, time_budget: float | None = None,
                        method: str = "numba", parallel: bool = False, progress=None) -> dict:
@@ -75,7 +78,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
         Cap on lowering ``A``: when ``P`` has reached its cap, ``A`` is divided
         by 10 (not below this) and the search rerun at the capped ``P``.
         Default: ``min_area`` (``A`` is not lowered).
-    eps, pixels : as :func:`pwi_geom.backward_coverage` (not raised).
+    surface_distance, pixels : as :func:`pwi_geom.backward_coverage` (not raised).
     max_iterations : int
         Cap on the iterations ``N`` of the sampled estimate.
     start_period, period_step : int
@@ -115,7 +118,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     Amin = A if min_area_limit is None else _check("min_area_limit", min_area_limit, 0.0, 2 * math.pi)
     if Amin > A:
         raise ValueError(f"min_area_limit must be at most min_area ({A}), got {min_area_limit!r}")
-    eps, _, pixels = check_settings(eps, 1, pixels)
+    eps, _, pixels = check_settings(surface_distance, 1, pixels)
     Nmax = _check("max_iterations", max_iterations, 1, 10 ** 7, integer=True)
     N = min(_check("start_iterations", start_iterations, 1, 10 ** 7, integer=True), Nmax)
     budget = None if time_budget is None else _check("time_budget", time_budget, 0.0, 1e9, lo_open=True)
@@ -140,7 +143,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     out = {"protocol": protocol.to_dict(), "tolerance": tolerance,
            "caps": {"max_period_limit": Pmax, "min_area_limit": Amin, "max_iterations": Nmax, "pixels": pixels,
                     "time_budget": budget},
-           "eps": eps, "pixels": pixels}
+           "surface_distance": eps, "pixels": pixels}
     if period_n:
         out.update(coverage_upper=0.0, sampled_coverage=0.0, gap=0.0, converged=True, stopped_by=[],
                    periodic=True, periodic_period=period_n, max_period=period_n, min_area=A, iterations=0,

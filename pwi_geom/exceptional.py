@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from .predicates import LazyVec, exact_cross, orient, side
+from .vocabulary import renamed
 
 __all__ = ["Arc", "exceptional_set", "push_arcs", "cut_arcs", "exceptional_points"]
 
@@ -72,13 +73,14 @@ class Arc:
     def __init__(self, P: LazyVec, Q: LazyVec, g: LazyVec):
         self.P, self.Q, self.g = P, Q, g
 
-    def sample(self, n: int = 16) -> np.ndarray:
-        """Float points along the arc, shape (n, 3)."""
+    @renamed(n="points")
+    def sample(self, points: int = 16) -> np.ndarray:
+        """``points`` float points along the arc, shape (points, 3)."""
         P, Q = np.array(self.P.approx), np.array(self.Q.approx)
         om = math.acos(max(-1.0, min(1.0, float(P @ Q))))
         if om < 1e-12:
             return np.array([P, Q])
-        t = np.linspace(0, 1, n)[:, None]
+        t = np.linspace(0, 1, points)[:, None]
         return (np.sin((1 - t) * om) * P + np.sin(t * om) * Q) / math.sin(om)
 
     def length(self) -> float:
@@ -136,26 +138,27 @@ def push_arcs(protocol, arcs: list[Arc], which: str) -> list[Arc]:
     return out
 
 
-def exceptional_set(protocol, n_iter: int, progress: bool = False) -> dict:
-    """Blue arcs ``f^k(U cut)``, ``k = 0..n_iter``, and red arcs
-    ``f^k(W(W cut))``, ``k = 0..n_iter - 1`` (red seeded at time 1/2).
+@renamed(n_iter="iterations")
+def exceptional_set(protocol, iterations: int, progress: bool = False) -> dict:
+    """Blue arcs ``f^k(U cut)``, ``k = 0..iterations``, and red arcs
+    ``f^k(W(W cut))``, ``k = 0..iterations - 1`` (red seeded at time 1/2).
 
-    Returns ``{"blue": [Arc, ...], "red": [Arc, ...], "n_iter": n_iter}``.
+    Returns ``{"blue": [Arc, ...], "red": [Arc, ...], "iterations": iterations}``.
     """
-    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or not 0 <= n_iter <= 100000:
-        raise ValueError(f"n_iter must be an integer in [0, 100000], got {n_iter!r}")
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or not 0 <= iterations <= 100000:
+        raise ValueError(f"iterations must be an integer in [0, 100000], got {iterations!r}")
     res = {}
     it = None
     if progress:
         from tqdm.auto import tqdm
-        it = tqdm(total=2 * n_iter, desc="exceptional set", unit="iter")
+        it = tqdm(total=2 * iterations, desc="exceptional set", unit="iter")
     for color, which in (("blue", "U"), ("red", "W")):
         cur = cut_arcs(protocol, which)
-        steps = n_iter
+        steps = iterations
         if which == "W":  # seeded at time 1/2: first record at time 1
-            cur = push_arcs(protocol, cur, "W") if n_iter > 0 else []
-            steps = n_iter - 1
-            if it is not None and n_iter > 0:
+            cur = push_arcs(protocol, cur, "W") if iterations > 0 else []
+            steps = iterations - 1
+            if it is not None and iterations > 0:
                 it.update(1)
         allarcs = list(cur)
         for _ in range(max(steps, 0)):
@@ -166,16 +169,17 @@ def exceptional_set(protocol, n_iter: int, progress: bool = False) -> dict:
         res[color] = allarcs
     if it is not None:
         it.close()
-    res["n_iter"] = n_iter
+    res["iterations"] = iterations
     return res
 
 
-def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0, progress: bool = False) -> dict:
+@renamed(n_iter="iterations")
+def exceptional_points(protocol, iterations: int, n_seeds: int = 2000, seed: int = 0, progress: bool = False) -> dict:
     """The paper's float picture: ``n_seeds`` tracers spread uniformly (random,
     from ``seed``) along the U cut ("blue", time 0) and the W cut ("red",
-    time 1/2), iterated ``n_iter`` times with the float map.
+    time 1/2), iterated ``iterations`` times with the float map.
 
-    Returns ``{"blue": (n_iter + 1, n_seeds, 3), "red": (n_iter, n_seeds, 3), "n_iter": n_iter}``
+    Returns ``{"blue": (iterations + 1, n_seeds, 3), "red": (iterations, n_seeds, 3), "iterations": iterations}``
     float32 arrays of positions at integer times.  This is sampling (for
     pictures at the paper's 10,000 iterations), not the exact arcs of
     :func:`exceptional_set`.  ``progress=True`` shows a bar over the
@@ -184,8 +188,8 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     from .pwi_map import _apply_action_float
     from ._kernels import forward_arrays, make_forward_kernel
 
-    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or not 1 <= n_iter <= 10 ** 6:
-        raise ValueError(f"n_iter must be an integer in [1, 1000000], got {n_iter!r}")
+    if isinstance(iterations, bool) or not isinstance(iterations, int) or not 1 <= iterations <= 10 ** 6:
+        raise ValueError(f"iterations must be an integer in [1, 1000000], got {iterations!r}")
     if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or not 1 <= n_seeds <= 10 ** 7:
         raise ValueError(f"n_seeds must be an integer in [1, 10000000], got {n_seeds!r}")
     rng = np.random.default_rng(seed)
@@ -196,7 +200,7 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     if progress:
         from tqdm.auto import tqdm
 
-        bar = tqdm(total=2 * n_iter, desc="tracers on the cuts", unit="iteration")
+        bar = tqdm(total=2 * iterations, desc="tracers on the cuts", unit="iteration")
     for color, which in (("blue", 0), ("red", 1)):
         act = protocol.actions[which]
         if act.identity:
@@ -208,7 +212,7 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
         x = np.cos(t) * act.axis + np.sin(t) * q
         if which == 1:
             x = _apply_action_float(act, x)
-        steps = n_iter + 1 if which == 0 else n_iter
+        steps = iterations + 1 if which == 0 else iterations
         traj = np.empty((steps, n_seeds, 3), np.float32)
         traj[0] = x
         for k in range(1, steps):
@@ -219,5 +223,5 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
         out[color] = traj
     if bar is not None:
         bar.close()
-    out["n_iter"] = n_iter
+    out["iterations"] = iterations
     return out

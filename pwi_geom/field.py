@@ -667,12 +667,24 @@ class FieldElement:
         return expr
 
     def __repr__(self):
-        if self.K.is_cyclotomic:
-            return f"FieldElement(N={self.K.N}, {self.p.str(var='c')})"
-        return f"FieldElement({self.K!r}, {self.p.str(var='g')})"
+        """What a user needs at a glance: the value, the field and its degree
+        (the exact polynomial is :meth:`polynomial`, a closed form :meth:`to_sympy`)."""
+        field = f"Q(cos 2pi/{self.K.N})" if self.K.is_cyclotomic else "NumberField"
+        return f"FieldElement({float(self)!r} in {field}, degree {self.K.degree})"
+
+    def polynomial(self) -> str:
+        """The exact representation: a polynomial with rational coefficients in
+        the field's generator (``c = 2 cos(2 pi / N)`` for a cyclotomic field, else ``g``).
+
+        >>> from pwi_geom import RealCyclotomicField
+        >>> K = RealCyclotomicField(12)
+        >>> K.cos_deg(30).polynomial(), K.cos_deg(30)
+        ('1/2*c', FieldElement(0.8660254037844386 in Q(cos 2pi/12), degree 2))
+        """
+        return self.p.str(var="c" if self.K.is_cyclotomic else "g")
 
     def __str__(self):
-        return self.p.str(var="c")
+        return self.polynomial()
 
 
 def _rebuild_in(K, coeffs):

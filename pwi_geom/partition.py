@@ -16,7 +16,7 @@ Examples
 >>> from pwi_geom import Protocol
 >>> P = Partition(Protocol(90, 90))
 >>> P.iterate(3)
->>> len(P.atoms), sorted(a.poly.area_float() for a in P.atoms) == [P.atoms[0].poly.area_float()] * 4
+>>> len(P.atoms), sorted(a.poly.area_sr for a in P.atoms) == [P.atoms[0].poly.area_sr] * 4
 (4, True)
 """
 
@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import math
 
+from .vocabulary import deprecated_alias, renamed
 from .exact_linalg import matmul
 from .polygon import lower_hemisphere
 from .predicates import LazyVec, side
@@ -90,8 +91,11 @@ class Atom:
         self.eR = eR
 
     @property
-    def n_iterations(self) -> int:
+    def iterations(self) -> int:
+        """Full iterations of the map in the atom's word."""
         return len(self.word) // 2
+
+    n_iterations = deprecated_alias("iterations", "n_iterations")
 
     def __repr__(self):
         return f"Atom(word={''.join(map(str, self.word))}, {self.poly.n_edges} edges)"
@@ -173,11 +177,12 @@ class Partition:
         if self.min_area > 0:
             self.prune()
 
-    def iterate(self, n: int, progress: bool = False) -> None:
-        """``n`` full iterations."""
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ValueError(f"n must be a non-negative integer, got {n!r}")
-        it = range(n)
+    @renamed(n="iterations")
+    def iterate(self, iterations: int, progress: bool = False) -> None:
+        """``iterations`` full iterations."""
+        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
+            raise ValueError(f"iterations must be a non-negative integer, got {iterations!r}")
+        it = range(iterations)
         if progress:
             from tqdm.auto import tqdm
             it = tqdm(it, desc="atoms", unit="iter")
@@ -189,7 +194,7 @@ class Partition:
         A = self.min_area
         keep = []
         for at in self.atoms:
-            af = at.poly.area_float()
+            af = at.poly.area_sr
             if af < 2 * A:
                 lo, hi = at.poly.area_interval()
                 if hi < A:

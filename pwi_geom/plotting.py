@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .vocabulary import renamed
+
 from .io import save_figure
 
 __all__ = ["project", "plot_cells", "plot_exceptional", "plot_rim",
@@ -62,16 +64,17 @@ def plot_cells(ax, cells, projection: str = "bottom", label: bool = True, cmap: 
     for c in cells:
         xy = project(c.boundary_float(256), projection)
         ax.fill(xy[:, 0], xy[:, 1], color=color[c.period], alpha=alpha, lw=0.3, ec="k")
-        if label and c.area_float > 2e-3:
+        if label and c.area_sr > 2e-3:
             q = project(c.center_float[None], projection)[0]
             ax.text(q[0], q[1], str(c.period), ha="center", va="center", fontsize=7)
 
 
-def plot_exceptional(ax, arcs, color: str, projection: str = "bottom", lw: float = 0.3, n: int = 12):
-    """Draw exact arcs (sampled) as line segments."""
+@renamed(n="points")
+def plot_exceptional(ax, arcs, color: str, projection: str = "bottom", lw: float = 0.3, points: int = 12):
+    """Draw exact arcs (sampled at ``points`` points each) as line segments."""
     from matplotlib.collections import LineCollection
 
-    segs = [project(a.sample(n), projection) for a in arcs]
+    segs = [project(a.sample(points), projection) for a in arcs]
     ax.add_collection(LineCollection(segs, colors=color, linewidths=lw))
     plot_rim(ax, projection)
 
@@ -113,7 +116,7 @@ def figure_exceptional(protocol, exceptional, path, cells=None):
         ax.set_xlim(-r, r)
         ax.set_ylim(-r, r)
         ax.set_title(f"{'bottom view' if proj == 'bottom' else 'Lambert equal-area view'}, "
-                     f"N = {exceptional['n_iter']}")
+                     f"N = {exceptional['iterations']}")
     fig.suptitle(f"PWI exceptional set of {protocol!r}: U cut (blue), W cut (red)")
     save_figure(fig, path, dpi=fig.dpi or 150, bbox_inches="tight")
     plt.close(fig)
@@ -127,7 +130,7 @@ def figure_exceptional_points(protocol, ex, path, cells=None):
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(1, 2, figsize=(11, 5.5), dpi=150)
-    n_iter = ex.get("n_iter", ex["blue"].shape[0] - 1)
+    n_iter = ex.get("iterations", ex["blue"].shape[0] - 1)
     for ax, proj in zip(axes, PROJECTIONS):
         for color, c in (("blue", "tab:blue"), ("red", "tab:red")):
             pts = ex[color].reshape(-1, 3).astype(float)

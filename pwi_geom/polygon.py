@@ -21,7 +21,7 @@ Examples
 >>> H = SphericalPolygon([V(0, -1, 0)], [True])      # lower hemisphere
 >>> east, west = H.split(V(1, 0, 0))                  # x > 0 | x <= 0
 >>> q, _ = east.split(V(0, 0, 1))                     # quarter x>0, z>0
->>> q.n_edges, round(q.area_float(), 12) == round(3.141592653589793 / 2, 12)
+>>> q.n_edges, round(q.area_sr, 12) == round(3.141592653589793 / 2, 12)
 (3, True)
 >>> q.area_interval()[0] < 3.141592653589793 / 2 < q.area_interval()[1]
 True
@@ -39,6 +39,7 @@ from flint import arb
 
 from .field import _Precision
 from .predicates import LazyVec, exact_cross, exact_dot, exact_is_zero, exact_sign, orient, side
+from .vocabulary import renamed
 
 __all__ = ["SphericalPolygon", "lower_hemisphere"]
 
@@ -67,17 +68,19 @@ class SphericalPolygon:
         return len(self.edges)
 
     def __repr__(self):
-        return f"SphericalPolygon({self.n_edges} edges, area~{self.area_float():.6g})"
+        return f"SphericalPolygon({self.n_edges} edges, area~{self.area_sr:.6g} sr)"
 
     # -- clipping -------------------------------------------------------------
-    def split(self, n: LazyVec, pos_closed: bool = False):
-        """Split by the great circle ``n``: return ``(pos, neg)``.
+    @renamed(n="normal")
+    def split(self, normal: LazyVec, pos_closed: bool = False):
+        """Split by the great circle of normal ``n = normal``: return ``(pos, neg)``.
 
         ``pos`` is the part with ``n.p > 0`` (its new edge is closed if
         ``pos_closed``), ``neg`` the part with ``n.p < 0`` (new edge normal
         ``-n``, closed unless ``pos_closed``).  A part with empty interior is
         ``None``.
         """
+        n = normal
         k = len(self.edges)
         E = self.edges
         if k == 1:
@@ -144,9 +147,10 @@ class SphericalPolygon:
         return (SphericalPolygon([m1, n], [c1, pos_closed]),
                 SphericalPolygon([m0, -n], [c0, not pos_closed]))
 
-    def intersect(self, n: LazyVec, closed: bool = True):
-        """The part with ``n.p >= 0`` (``> 0`` if not ``closed``), or None."""
-        return self.split(n, pos_closed=closed)[0]
+    @renamed(n="normal")
+    def intersect(self, normal: LazyVec, closed: bool = True):
+        """The part with ``normal.p >= 0`` (``> 0`` if not ``closed``), or None."""
+        return self.split(normal, pos_closed=closed)[0]
 
     # -- membership -----------------------------------------------------------
     def contains(self, p: LazyVec) -> bool:
@@ -179,8 +183,9 @@ class SphericalPolygon:
             out.append((v[0] / r, v[1] / r, v[2] / r))
         return out
 
-    def boundary_float(self, n: int = 256) -> np.ndarray:
-        """Points along the boundary (unit vectors, closed loop), for plotting.
+    @renamed(n="points")
+    def boundary_float(self, points: int = 256) -> np.ndarray:
+        """About ``points`` points along the boundary (unit vectors, closed loop), for plotting.
 
         Each edge is walked along its great circle from its first to its
         second vertex, on the side where the polygon lies (this also handles
@@ -193,10 +198,10 @@ class SphericalPolygon:
             u = np.cross(m, [1.0, 0.0, 0.0] if abs(m[0]) < 0.9 else [0.0, 0.0, 1.0])
             u /= np.linalg.norm(u)
             w = np.cross(m, u)
-            t = np.linspace(0, 2 * np.pi, n)[:, None]
+            t = np.linspace(0, 2 * np.pi, points)[:, None]
             return np.cos(t) * u + np.sin(t) * w
         V = [np.array(v) for v in self.vertices_float()]
-        per = max(4, n // k)
+        per = max(4, points // k)
         out = []
         for i in range(k):
             m = E[i] / np.linalg.norm(E[i])
@@ -225,6 +230,15 @@ class SphericalPolygon:
 
     # -- area -------------------------------------------------------------------
     def area_float(self) -> float:
+        """Deprecated: the property :attr:`area_sr` (renamed in tumbler 0.2)."""
+        import warnings
+
+        warnings.warn("SphericalPolygon.area_sr is deprecated, use the property 'area_sr' "
+                      "(renamed in tumbler 0.2)", DeprecationWarning, stacklevel=2)
+        return self.area_sr
+
+    @property
+    def area_sr(self) -> float:
         """Area in steradians (float, for plotting): ``2 pi - sum of exterior angles``."""
         k = len(self.edges)
         if k == 1:

@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from .exact_linalg import matTvec, matvec
+from .vocabulary import renamed
 from .predicates import sign_dot
 
 __all__ = [
@@ -120,7 +121,7 @@ def _which(which):
 
 def _check_n(n):
     if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n (number of iterations) must be a non-negative integer, got {n!r}")
+        raise ValueError(f"iterations must be a non-negative integer, got {n!r}")
     return int(n)
 
 
@@ -129,10 +130,11 @@ def half_map(points, protocol) -> np.ndarray:
     return action_map(points, protocol, "U")
 
 
-def forward(points, protocol, n: int = 1) -> np.ndarray:
-    """``f^n`` on float points of shape ``(3,)`` or ``(n, 3)``."""
+@renamed(n="iterations")
+def forward(points, protocol, iterations: int = 1) -> np.ndarray:
+    """``f^n`` (``n = iterations``) on float points of shape ``(3,)`` or ``(n, 3)``."""
     _check_protocol(protocol)
-    n = _check_n(n)
+    n = _check_n(iterations)
     pts = validate_points(points)
     U, W = protocol.actions
     for _ in range(n):
@@ -140,21 +142,23 @@ def forward(points, protocol, n: int = 1) -> np.ndarray:
     return pts
 
 
-def forward_fast(points, protocol, n: int = 1, parallel: bool = True) -> np.ndarray:
+@renamed(n="iterations")
+def forward_fast(points, protocol, iterations: int = 1, parallel: bool = True) -> np.ndarray:
     """``f^n`` on float points with a compiled (numba) kernel, parallel over
     points; same results as :func:`forward` (identical arithmetic)."""
     from ._kernels import forward_arrays, make_forward_kernel
 
     _check_protocol(protocol)
-    n = _check_n(n)
+    n = _check_n(iterations)
     pts = validate_points(points)
     return make_forward_kernel(bool(parallel))(np.ascontiguousarray(pts), n, *forward_arrays(protocol))
 
 
-def inverse(points, protocol, n: int = 1) -> np.ndarray:
+@renamed(n="iterations")
+def inverse(points, protocol, iterations: int = 1) -> np.ndarray:
     """``f^-n`` on float points."""
     _check_protocol(protocol)
-    n = _check_n(n)
+    n = _check_n(iterations)
     pts = validate_points(points)
     U, W = protocol.actions
     for _ in range(n):
@@ -209,28 +213,31 @@ def exact_half_map(p, protocol):
     return exact_action(_exact_point(protocol, p), protocol, "U")
 
 
-def exact_forward(p, protocol, n: int = 1):
+@renamed(n="iterations")
+def exact_forward(p, protocol, iterations: int = 1):
     """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
-    n = _check_n(n)
+    n = _check_n(iterations)
     v = _exact_point(protocol, p)
     for _ in range(n):
         v = exact_action(exact_action(v, protocol, "U"), protocol, "W")
     return v
 
 
-def exact_inverse(p, protocol, n: int = 1):
+@renamed(n="iterations")
+def exact_inverse(p, protocol, iterations: int = 1):
     """``f^-n`` exactly on one ray."""
-    n = _check_n(n)
+    n = _check_n(iterations)
     v = _exact_point(protocol, p)
     for _ in range(n):
         v = exact_action_inverse(exact_action_inverse(v, protocol, "W"), protocol, "U")
     return v
 
 
-def itinerary(p, protocol, n: int) -> tuple[int, ...]:
-    """Exact itinerary of a ray over ``n`` iterations: the piece (0/1) of
-    each half step, length ``2 n``."""
-    n = _check_n(n)
+@renamed(n="iterations")
+def itinerary(p, protocol, iterations: int) -> tuple[int, ...]:
+    """Exact itinerary of a ray over ``iterations`` iterations: the piece
+    (0/1) of each half step, length ``2 * iterations``."""
+    n = _check_n(iterations)
     v = _exact_point(protocol, p)
     word: list[int] = []
     for _ in range(n):

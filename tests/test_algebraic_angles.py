@@ -130,8 +130,8 @@ def test_general_field_pickles_and_embeds():
 def test_spec_example_tiles_the_hemisphere():
     p = Protocol(*RIGHT60)
     cells = find_cells(p, max_period=6, min_area=0.0)
-    lo = sum(c.area_interval[0] for c in cells)
-    hi = sum(c.area_interval[1] for c in cells)
+    lo = sum(c.area_interval_sr[0] for c in cells)
+    hi = sum(c.area_interval_sr[1] for c in cells)
     assert lo <= 2 * math.pi <= hi and hi - lo < 1e-9
     assert all(c.shape == "polygon" for c in cells)
     # every cell returns under f^period (independent float iteration of its centre and nearby points)
@@ -151,8 +151,8 @@ def test_cli_cells_json_algebraic(capsys):
                  "--max-period", "6", "--min-area", "0"]) == 0
     d = json.loads(capsys.readouterr().out)
     assert d["protocol"]["theta_z"] == "acos(1/3)"
-    lo = sum(c["area_sr_interval"][0] for c in d["cells"])
-    hi = sum(c["area_sr_interval"][1] for c in d["cells"])
+    lo = sum(c["area_interval_sr"][0] for c in d["cells"])
+    hi = sum(c["area_interval_sr"][1] for c in d["cells"])
     assert lo <= 2 * math.pi <= hi
 
 

@@ -40,8 +40,8 @@ def test_atlas_json_equals_tumbler_cells_protocol_by_protocol(capsys):
         assert p["n_cells"] == len(cells)
         assert p["n_orbits"] == len({x["orbit"] for x in cells})
         lo, hi = p["cells_area_sr"]
-        assert lo <= math.fsum(x["area_sr_interval"][0] for x in cells) + 1e-15
-        assert hi >= math.fsum(x["area_sr_interval"][1] for x in cells) - 1e-15
+        assert lo <= math.fsum(x["area_interval_sr"][0] for x in cells) + 1e-15
+        assert hi >= math.fsum(x["area_interval_sr"][1] for x in cells) - 1e-15
         assert hi - lo < 1e-12
         if cells:
             big = max(cells, key=lambda x: x["area_sr"])
@@ -192,12 +192,12 @@ def test_fl_total_island_area_is_the_union_not_the_sum():
     big = DiscRegion([0, -1, 0], 0.5)
     inner = DiscRegion([0.2, -1, 0], 0.1)            # nested in big: adds nothing
     apart = DiscRegion([1, -0.3, 0], 0.2)            # disjoint: adds its area
-    assert union_area_sr([inner, big]) == big.area                     # nested: counted once
-    assert union_area_sr([big, inner, apart]) == big.area + apart.area  # disjoint: exactly the sum
+    assert union_area_sr([inner, big]) == big.area_sr                     # nested: counted once
+    assert union_area_sr([big, inner, apart]) == big.area_sr + apart.area_sr  # disjoint: exactly the sum
     half = DiscRegion([0.5, -1, 0], 0.3)                                # half over the edge of big
-    assert big.area < union_area_sr([big, half]) < big.area + half.area
+    assert big.area_sr < union_area_sr([big, half]) < big.area_sr + half.area_sr
     tiny_in, tiny_out = DiscRegion([0, -1, 0], 1e-4), DiscRegion([1, -0.3, 0.5], 1e-4)  # below the spacing
-    assert union_area_sr([big, tiny_in, tiny_out]) == big.area + tiny_out.area
+    assert union_area_sr([big, tiny_in, tiny_out]) == big.area_sr + tiny_out.area_sr
     assert union_area_sr([]) == 0.0
     # on a protocol whose islands are disjoint the union is their total (within the area errors)
     from flowing_layer import find_islands
@@ -206,7 +206,7 @@ def test_fl_total_island_area_is_the_union_not_the_sum():
     isl = [i for i in find_islands(Protocol(57, 57), 0.15, max_period=3, radius=0.9, **opts)
            if i.kind == "elliptic"]
     assert len(isl) >= 3
-    tot = math.fsum(i.area for i in isl)
+    tot = math.fsum(i.area_sr for i in isl)
     err = math.fsum(i.area_error for i in isl) + 0.01
     assert union_area_sr(isl) == pytest.approx(tot, abs=err)
 

@@ -27,10 +27,10 @@ def test_cells_json(capsys):
     cells = d["cells"]
     assert len(cells) == 6
     for c in cells:
-        for key in ("period", "orbit", "center", "shape", "radius_deg", "area_sr", "area_sr_interval",
+        for key in ("period", "orbit", "center", "shape", "radius_deg", "area_sr", "area_interval_sr",
                     "rotation_deg"):
             assert key in c
-        lo, hi = c["area_sr_interval"]
+        lo, hi = c["area_interval_sr"]
         assert lo <= c["area_sr"] <= hi
         assert abs(sum(x * x for x in c["center"]) - 1) < 1e-12
         # disc area from the radius

@@ -165,7 +165,7 @@ def test_bad_input_raises():
         TracerState.at([[np.nan, -0.5, 0.0]], seed=1)
     with pytest.raises(ValueError, match="seed"):
         TracerState.at([[0.0, -0.5, 0.0]], seed=-1)
-    with pytest.raises(ValueError, match="n_iter"):
+    with pytest.raises(ValueError, match="iterations"):
         StochasticModel(p).advance(TracerState.at([[0.0, -0.5, 0.0]], seed=1), -1)
     assert DEFAULT_DIAMETER == pytest.approx(0.027)
 

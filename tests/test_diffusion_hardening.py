@@ -41,12 +41,12 @@ def test_workers_above_the_usable_cpus_are_refused_before_any_process_starts():
             as_executor(None, workers=bad)
         t = time.perf_counter()
         with pytest.raises(ValueError, match="workers"):
-            run_study(P, 0.0, n_tracers=20, n_iter=5, workers=bad, progress=False)
+            run_study(P, 0.0, tracers=20, iterations=5, workers=bad, progress=False)
         assert time.perf_counter() - t < 30
     with pytest.raises(ValueError, match="workers"):
-        virtual_experiment(P, 0.0, n_repeats=4, n_iter=5, workers=100000, progress=False)
+        virtual_experiment(P, 0.0, n_repeats=4, iterations=5, workers=100000, progress=False)
     # with an executor of the caller's (a cluster), workers only shapes the chunking: not capped
-    r = run_study(P, 0.0, n_tracers=20, n_iter=3, workers=64, executor=SequentialExecutor(), progress=False)
+    r = run_study(P, 0.0, tracers=20, iterations=3, workers=64, executor=SequentialExecutor(), progress=False)
     assert r.positions.shape == (20, 3)
 
 
@@ -107,7 +107,7 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
     script = ("import sys\n"
               "from pwi_geom import Protocol\n"
               "from diffusion import run_study\n"
-              "run_study(Protocol(57, 57), 0.0, n_tracers=4000, n_iter=200000, workers=2, chunk_size=1000,\n"
+              "run_study(Protocol(57, 57), 0.0, tracers=4000, iterations=200000, workers=2, chunk_size=1000,\n"
               "          checkpoint=sys.argv[1], progress=False)\n")
     env = {**os.environ, "PYTHONPATH": ROOT}
     p = subprocess.Popen([sys.executable, "-c", script, str(tmp_path / "ck")], env=env,
@@ -150,17 +150,17 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
 # -- memory and time -------------------------------------------------------------------------------
 def test_a_study_that_cannot_fit_in_memory_is_refused_before_allocating():
     with pytest.raises(ValueError, match=r"not enough memory: run_study needs about \S+ [kMGT]B, \S+ [kMGT]B available"):
-        run_study(P, 0.0, n_tracers=2000, n_iter=10**9, record=True, executor=_NoWork(), progress=False)
+        run_study(P, 0.0, tracers=2000, iterations=10**9, record=True, executor=_NoWork(), progress=False)
     with pytest.raises(ValueError, match=r"not enough memory: run_study needs about \S+ [kMGT]B, \S+ [kMGT]B available"):
-        virtual_experiment(P, 0.0, n_repeats=10**4, n_iter=10**9, executor=_NoWork(), progress=False)
+        virtual_experiment(P, 0.0, n_repeats=10**4, iterations=10**9, executor=_NoWork(), progress=False)
 
 
 def test_an_absurdly_long_study_needs_confirm():
     with pytest.raises(ValueError, match=r"would take at least .* days .*confirm=True"):
-        run_study(P, 0.0, n_tracers=10, n_iter=10**12, executor=_NoWork(), progress=False)
+        run_study(P, 0.0, tracers=10, iterations=10**12, executor=_NoWork(), progress=False)
     # with confirm the run starts (and reaches the executor)
     with pytest.raises(AssertionError, match="before any work"):
-        run_study(P, 0.0, n_tracers=10, n_iter=10**12, executor=_NoWork(), progress=False, confirm=True)
+        run_study(P, 0.0, tracers=10, iterations=10**12, executor=_NoWork(), progress=False, confirm=True)
 
 
 # -- Python API checks -----------------------------------------------------------------------------
@@ -169,11 +169,11 @@ def test_api_input_checks_name_the_parameter(tmp_path):
         read_track(None)
     with pytest.raises(ValueError, match=r"positions must have shape \(n, 3\)"):
         TracerState.at(np.zeros(2), seed=0)
-    with pytest.raises(ValueError, match="n_iter must be an integer >= 1"):
-        run_study(P, 0.0, n_tracers=5, n_iter=0, executor=SequentialExecutor(), progress=False)
+    with pytest.raises(ValueError, match="iterations must be an integer >= 1"):
+        run_study(P, 0.0, tracers=5, iterations=0, executor=SequentialExecutor(), progress=False)
     assert not hasattr(diffusion, "importlib") and "importlib" not in dir(diffusion)
     with pytest.raises(ValueError, match="no island of period <= 4 has an area of at least min_area = 0.5"):
-        run_study(P, 0.0, n_tracers=5, n_iter=5, min_area=0.5, executor=SequentialExecutor(), progress=False)
+        run_study(P, 0.0, tracers=5, iterations=5, min_area=0.5, executor=SequentialExecutor(), progress=False)
 
 
 def test_binary_and_utf16_tracks_name_the_file(tmp_path):
@@ -206,7 +206,7 @@ class _Empty:
 
 def test_json_written_is_strict(tmp_path):
     regs = [DiscRegion([0, -1, 0], 0.3, 1, "A"), _Empty()]
-    r = run_study(P, 0.0, regs, n_tracers=10, n_iter=5, diameter=0.0, where="everywhere", seed=1,
+    r = run_study(P, 0.0, regs, tracers=10, iterations=5, diameter=0.0, where="everywhere", seed=1,
                   executor=SequentialExecutor(), progress=False, checkpoint=tmp_path / "ck")
     man = _strict((tmp_path / "ck" / "manifest.json").read_text())
     assert man["regions"][1]["size_R"] is None  # undefined size: null

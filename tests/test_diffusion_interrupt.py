@@ -71,7 +71,7 @@ class _KillOneWorker(cf.Executor):
 
 
 def test_killed_worker_then_resume(tmp_path):
-    kw = dict(n_tracers=80, n_iter=60, seed=8, chunk_size=10, progress=False)
+    kw = dict(tracers=80, iterations=60, seed=8, chunk_size=10, progress=False)
     ex = _KillOneWorker(5)
     try:
         with pytest.raises(cf.BrokenExecutor):

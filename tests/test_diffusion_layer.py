@@ -77,9 +77,9 @@ def test_finite_eps_study_with_regions():
     from pwi_geom.cells import find_cells
 
     # the period-3 cells shrunk: stand-ins for the FL islands
-    isl = [DiscRegion(c.center_float, 0.6 * c.radius_float, c.period, c.orbit)
+    isl = [DiscRegion(c.center_float, 0.6 * c.radius_rad, c.period, c.orbit)
            for c in find_cells(P, max_period=3)]
-    kw = dict(n_tracers=24, n_iter=15, seed=4, progress=False, record=True)
+    kw = dict(tracers=24, iterations=15, seed=4, progress=False, record=True)
     r1 = run_study(P, EPS, isl, executor=SequentialExecutor(), chunk_size=24, **kw)
     r2 = run_study(P, EPS, isl, executor=SequentialExecutor(), chunk_size=5, **kw)
     assert np.array_equal(r1.positions, r2.positions) and np.array_equal(r1.labels, r2.labels)
@@ -111,13 +111,13 @@ def test_study_with_flowing_layer_islands():
     p = Protocol(90, 90)
     regs = default_regions(p, EPS, max_period=2)
     assert len(regs) == 4 and all(r.period == 2 for r in regs)
-    ve = virtual_experiment(p, EPS, regs, n_repeats=16, n_iter=60, seed=1,
+    ve = virtual_experiment(p, EPS, regs, n_repeats=16, iterations=60, seed=1,
                             executor=SequentialExecutor(), progress=False)
     rs = ve["result"].regions
     assert sorted(rs.successor.tolist()) == [0, 1, 2, 3] and np.all(rs.successor != np.arange(4))
     assert np.all(ve["result"].labels[:, 0] == 0)
     # the deterministic model keeps a tracer started at the centre in its island set
-    r0 = run_study(p, EPS, rs, diameter=0.0, n_tracers=4, n_iter=20, seed=0, where=rs.regions[0].center,
+    r0 = run_study(p, EPS, rs, diameter=0.0, tracers=4, iterations=20, seed=0, where=rs.regions[0].center,
                    executor=SequentialExecutor(), progress=False)
     assert r0.stats.time_in[:, 0].tolist() == [20] * 4
 
@@ -146,7 +146,7 @@ def test_own_layer_test_equals_flowing_layer(interface, prot):
 
 def test_finite_eps_process_pool_is_identical():
     isl = [DiscRegion([0.6, -0.2, 0.64], 0.2, 3, 0), DiscRegion([0.17, -0.87, -0.17], 0.2, 3, 0)]
-    kw = dict(n_tracers=16, n_iter=6, seed=3, chunk_size=4, progress=False, where="everywhere")
+    kw = dict(tracers=16, iterations=6, seed=3, chunk_size=4, progress=False, where="everywhere")
     a = run_study(P, EPS, isl, executor=SequentialExecutor(), **kw)
     b = run_study(P, EPS, isl, workers=2, **kw)
     assert np.array_equal(a.positions, b.positions) and np.array_equal(a.passes, b.passes)

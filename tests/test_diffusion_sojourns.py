@@ -182,7 +182,7 @@ def test_region_set_tables_and_classify():
         rs2.classify(np.array([[np.nan, -0.5, 0.0]]))
     with pytest.raises(TypeError, match="contains"):
         RegionSet([object()])
-    with pytest.raises(ValueError, match="angular_radius"):
+    with pytest.raises(ValueError, match="radius_rad"):
         DiscRegion([0, -1, 0], 2.0)
     with pytest.raises(ValueError, match="lower hemisphere"):
         DiscRegion([0, 1, 0], 0.1)

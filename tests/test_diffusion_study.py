@@ -25,7 +25,7 @@ def _same(r1, r2):
 
 @pytest.fixture(scope="module")
 def reference():
-    return run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=SequentialExecutor(),
+    return run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=SequentialExecutor(),
                      chunk_size=60, progress=False, record=True)
 
 
@@ -37,19 +37,19 @@ def test_default_regions_are_the_cells(reference):
     assert np.all(lab >= 0)
     assert np.array_equal(np.bincount(lab, minlength=6), [10] * 6)
     # successors follow the orbit: a deterministic (d = 0) run never leaves
-    r0 = run_study(P, 0.0, diameter=0.0, n_tracers=30, n_iter=30, seed=1,
+    r0 = run_study(P, 0.0, diameter=0.0, tracers=30, iterations=30, seed=1,
                    executor=SequentialExecutor(), progress=False)
     assert r0.stats.time_in.sum() == 30 * 30
     assert all(d["n_sojourns"] == 0 and d["n_censored"] > 0 for d in r0.summary())
 
 
 def test_chunks_and_executors_give_identical_results(reference):
-    r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=SequentialExecutor(),
+    r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=SequentialExecutor(),
                   chunk_size=7, progress=False, record=True)
     _same(reference, r)
     assert np.array_equal(reference.labels, r.labels)
     with cf.ThreadPoolExecutor(2) as ex:
-        _same(reference, run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=ex,
+        _same(reference, run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=ex,
                                    chunk_size=13, progress=False))
 
 
@@ -59,7 +59,7 @@ def test_dask_local_cluster(reference):
                                   dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
         ex = as_executor(client)
         assert isinstance(ex, cf.Executor)
-        r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, executor=client, chunk_size=16,
+        r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=client, chunk_size=16,
                       progress=False)
     _same(reference, r)
 
@@ -67,7 +67,7 @@ def test_dask_local_cluster(reference):
 def test_local_process_pool(reference):
     from diffusion.executor import _worker_threads
 
-    r = run_study(P, 0.0, n_tracers=60, n_iter=80, seed=5, workers=2, chunk_size=20, progress=False)
+    r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, workers=2, chunk_size=20, progress=False)
     _same(reference, r)
     ex = as_executor(None, workers=2)
     try:
@@ -97,7 +97,7 @@ class _Failing(cf.Executor):
 
 @pytest.mark.parametrize("exc", [KeyboardInterrupt(), BrokenProcessPool("worker killed")])
 def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
-    kw = dict(n_tracers=60, n_iter=80, seed=5, chunk_size=10, progress=False, record=True)
+    kw = dict(tracers=60, iterations=80, seed=5, chunk_size=10, progress=False, record=True)
     with pytest.raises(type(exc)):
         run_study(P, 0.0, executor=_Failing(4, exc), checkpoint=tmp_path, **kw)
     done = Checkpoint(tmp_path, json.load(open(tmp_path / "manifest.json"))).done()
@@ -124,7 +124,7 @@ def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
 def test_resume_inside_long_chunks(tmp_path, reference):
     """Chunks run as chains of iteration blocks; an interruption in the middle
     of a chunk resumes from its last block, identically."""
-    kw = dict(n_tracers=60, n_iter=80, seed=5, chunk_size=30, iter_block=15, progress=False,
+    kw = dict(tracers=60, iterations=80, seed=5, chunk_size=30, iter_block=15, progress=False,
               record=True)
     _same(reference, run_study(P, 0.0, executor=SequentialExecutor(), **kw))
     with pytest.raises(KeyboardInterrupt):
@@ -151,10 +151,10 @@ def test_resume_inside_long_chunks(tmp_path, reference):
 
 def test_study_validation():
     isl = [DiscRegion([0, -1, 0], 0.3, 1, "A")]
-    with pytest.raises(ValueError, match="n_tracers"):
-        run_study(P, 0.0, isl, n_tracers=0, progress=False)
-    with pytest.raises(ValueError, match="shell"):
-        run_study(P, 0.0, isl, n_tracers=2, shell=1.5, progress=False)
+    with pytest.raises(ValueError, match="tracers"):
+        run_study(P, 0.0, isl, tracers=0, progress=False)
+    with pytest.raises(ValueError, match="radius"):
+        run_study(P, 0.0, isl, tracers=2, radius=1.5, progress=False)
     with pytest.raises(ValueError, match="where"):
         seed_positions(isl, 3, 0, where="nowhere")
     with pytest.raises(TypeError, match="executor"):
@@ -162,15 +162,15 @@ def test_study_validation():
     with pytest.raises(ValueError, match="workers"):
         as_executor(None, workers=0)
     with pytest.raises(ValueError, match="min_area"):
-        run_study(P, 0.0, n_tracers=2, min_area=-1.0, progress=False)
+        run_study(P, 0.0, tracers=2, min_area=-1.0, progress=False)
     with pytest.raises(ValueError, match="max_period"):
-        run_study(P, 0.0, n_tracers=2, max_period=0, progress=False)
+        run_study(P, 0.0, tracers=2, max_period=0, progress=False)
     with pytest.raises(ValueError, match="iter_block"):
-        run_study(P, 0.0, isl, n_tracers=2, iter_block=0, progress=False)
-    with pytest.raises(ValueError, match="n_iter"):
-        run_study(P, 0.0, isl, n_tracers=2, n_iter=-3, progress=False)
+        run_study(P, 0.0, isl, tracers=2, iter_block=0, progress=False)
+    with pytest.raises(ValueError, match="iterations"):
+        run_study(P, 0.0, isl, tracers=2, iterations=-3, progress=False)
     with pytest.raises(ValueError, match="interface"):
-        run_study(P, 0.0, isl, n_tracers=2, interface="thin", progress=False)
+        run_study(P, 0.0, isl, tracers=2, interface="thin", progress=False)
     # seeding is inside the regions and deterministic
     pos = seed_positions(isl, 500, 3)
     assert np.all(isl[0].contains(pos)) and np.allclose(np.linalg.norm(pos, axis=1), 0.9)
@@ -190,7 +190,7 @@ def test_power_law_fit_recovers_exponent():
 def test_residence_grows_with_island_size_over_diameter():
     """Scaling over d (one protocol): residence time grows like (size/d)^b, b near 2."""
     cases = [{"protocol": P, "diameter": d} for d in (0.04, 0.08, 0.16)]
-    out = scaling_study(cases, n_tracers=150, n_iter=600, seed=2, executor=SequentialExecutor(),
+    out = scaling_study(cases, tracers=150, iterations=600, seed=2, executor=SequentialExecutor(),
                         progress=False)
     means = [p["mean_residence"] for p in out["points"] if p["name"] == "A"]
     assert means[0] > means[1] > means[2]
@@ -198,7 +198,7 @@ def test_residence_grows_with_island_size_over_diameter():
 
 
 def test_virtual_experiment_bookkeeping():
-    ve = virtual_experiment(P, 0.0, n_repeats=40, n_iter=100, seed=1, executor=SequentialExecutor(),
+    ve = virtual_experiment(P, 0.0, n_repeats=40, iterations=100, seed=1, executor=SequentialExecutor(),
                             progress=False)
     tin, out = ve["time_in"], ve["outside"]
     assert tin.shape == (40, 2)
@@ -255,15 +255,15 @@ def test_cli_scheduler_option(capsys):
 
 
 def test_edge_cases_few_tracers_one_iteration_no_regions():
-    r = run_study(P, 0.0, n_tracers=5, n_iter=1, seed=1, diameter=0.0, executor=SequentialExecutor(),
+    r = run_study(P, 0.0, tracers=5, iterations=1, seed=1, diameter=0.0, executor=SequentialExecutor(),
                   progress=False, record=True)
     assert r.labels[:, 0].tolist() == [0, 1, 2, 3, 4]  # one tracer per member, 5 < 6 members
     assert r.stats.time_in.sum() == 5 and sum(d["n_censored"] for d in r.summary()) == 5
-    r = run_study(P, 0.0, [], n_tracers=5, n_iter=3, seed=1, where="everywhere",
+    r = run_study(P, 0.0, [], tracers=5, iterations=3, seed=1, where="everywhere",
                   executor=SequentialExecutor(), progress=False)
     assert r.summary() == [] and r.stats.transitions.tolist() == [[15]]
     with pytest.raises(ValueError, match="at least one region"):
-        run_study(P, 0.0, [], n_tracers=5, n_iter=3, progress=False)
+        run_study(P, 0.0, [], tracers=5, iterations=3, progress=False)
 
 
 def test_plots(tmp_path):
@@ -282,13 +282,13 @@ def test_plots(tmp_path):
     assert len(ax.get_lines()) >= 3
     save_figure(ax.figure, tmp_path / "s.png", close=True)
     assert (tmp_path / "s.png").stat().st_size > 1000 and not list(tmp_path.glob(".tmp-*"))
-    r = run_study(P, 0.0, n_tracers=12, n_iter=30, seed=1, executor=SequentialExecutor(),
+    r = run_study(P, 0.0, tracers=12, iterations=30, seed=1, executor=SequentialExecutor(),
                   progress=False, record=True)
     save_figure(plot_residence_distribution(r.stats).figure, tmp_path / "d.pdf", close=True)
-    from diffusion.plotting import itinerary
+    from diffusion.plotting import region_itinerary
 
     start = seed_positions(r.regions, 12, 1)[0]  # tracer 0's initial position in the run
-    pos, lab = itinerary(P, 0.0, start, 30, seed=1, index=0, regions=r.regions)
+    pos, lab = region_itinerary(P, 0.0, start, 30, seed=1, index=0, regions=r.regions)
     assert np.array_equal(lab, r.labels[0])  # the same stream as tracer 0 of the run
     save_figure(plot_itinerary(pos, lab, r.regions).figure, tmp_path / "i.png", close=True)
 
@@ -299,7 +299,7 @@ def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
     truncated chunk file is a clear error, not a traceback."""
     import concurrent.futures as cf
 
-    kw = dict(n_tracers=60, n_iter=80, seed=5, progress=False, record=True)
+    kw = dict(tracers=60, iterations=80, seed=5, progress=False, record=True)
     r1 = run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path, **kw)
     _same(reference, r1)
     with cf.ThreadPoolExecutor(2) as ex:
@@ -307,7 +307,7 @@ def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
     _same(reference, r2)
     with pytest.raises(ValueError, match="n_tracers"):  # the parameter that changed is named
         run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path,
-                  **{**kw, "n_tracers": 61})
+                  **{**kw, "tracers": 61})
     chunk = sorted(tmp_path.glob("chunk-*.npz"))[0]
     chunk.write_bytes(chunk.read_bytes()[:100])
     with pytest.raises(ValueError, match="unreadable"):

@@ -23,7 +23,7 @@ def _write(tmp_path, text, name="t.csv"):
     return f
 
 
-def _cell_track(n=30, shell=0.9):
+def _cell_track(n=30, radius=0.9):
     """A deterministic track through the A cells (mm, bottom view) then outside."""
     import pwi_geom
     from pwi_geom.cells import find_cells
@@ -100,7 +100,7 @@ def test_comparison_table():
     tr = read_track(io.StringIO("iteration,x,y,z\n" + "\n".join(
         f"{i},{p[0]},{p[1]},{p[2]}" for i, p in enumerate(pos))), units="R")
     stats, labels, rs = track_statistics(tr, P, 0.0)
-    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, n_iter=tr.n_iter, start=pos[0], seed=0,
+    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, iterations=tr.n_iter, start=pos[0], seed=0,
                             executor=SequentialExecutor(), progress=False)
     rows = comparison_table(stats, ve)
     q = {r["quantity"]: r for r in rows}

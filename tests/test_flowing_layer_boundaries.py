@@ -31,8 +31,8 @@ def test_cap_limited_boundaries_are_flagged():
     assert len(small) == len(big) == len(bigger) >= 4
     assert all(i.capped for i in small) and not any(i.capped for i in big)
     for a, b, c in zip(small, big, bigger):
-        assert b.area > 1.3 * a.area
-        assert abs(c.area - b.area) < 0.05 * b.area
+        assert b.area_sr > 1.3 * a.area_sr
+        assert abs(c.area_sr - b.area_sr) < 0.05 * b.area_sr
 
 
 def _mc_confined_area(protocol, eps, isl, others, n=4000, seed=1):
@@ -81,12 +81,12 @@ def test_area_error_covers_the_exact_eps0_cells():
     """At eps = 0 the islands are the PWI cells, whose areas are known exactly: the reported
     area_error (sampling and resolution band) covers the difference."""
     cells = [c for c in find_cells(P, max_period=3, min_area=1e-3) if c.period == 3]
-    exact = cells[0].area_float
+    exact = cells[0].area_sr
     for i in [j for j in fl.find_islands(P, 0.0, max_period=3, grid=4000) if j.kind == "elliptic"]:
-        assert 0 < i.area_error < 0.01 * i.area and not i.below_resolution
-        assert abs(i.area - exact) <= 3 * i.area_error
+        assert 0 < i.area_error < 0.01 * i.area_sr and not i.below_resolution
+        assert abs(i.area_sr - exact) <= 3 * i.area_error
     for i in [j for j in fl.find_islands(Protocol(90, 90), 0.0, max_period=2, grid=3000) if j.kind == "elliptic"]:
-        assert abs(i.area - math.pi / 2) <= 3 * i.area_error
+        assert abs(i.area_sr - math.pi / 2) <= 3 * i.area_error
 
 
 def test_below_resolution_is_flagged():

@@ -372,7 +372,7 @@ def test_bad_other_arguments():
         fl.flow(x, P5757, "U", 0.1, -1.0)
     with pytest.raises(ValueError, match="interface"):
         fl.fl_map(x, P5757, 0.1, interface="exact")
-    with pytest.raises(ValueError, match="n "):
+    with pytest.raises(ValueError, match="iterations "):
         fl.fl_map(x, P5757, 0.1, -1)
     with pytest.raises(TypeError, match="Protocol"):
         fl.fl_map(x, (57, 57), 0.1)

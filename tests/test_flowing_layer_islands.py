@@ -37,8 +37,8 @@ def test_eps0_islands_are_the_pwi_cells():
         assert np.linalg.norm(_unit(i.center) - c.center_float) < 1e-8
         assert i.period == c.period == 3
         # inner polygon of 48 rays: slightly smaller than the disc, within its resolution
-        assert 0.99 * c.radius_float < i.radius <= c.radius_float + i.resolution
-        assert 0.99 * c.area_float < i.area <= c.area_float * 1.001
+        assert 0.99 * c.radius_rad < i.radius_rad <= c.radius_rad + i.resolution
+        assert 0.99 * c.area_sr < i.area_sr <= c.area_sr * 1.001
         assert abs(i.rotation_deg - abs(c.rotation_deg)) < 1e-5
 
 
@@ -49,7 +49,7 @@ def test_eps0_9090_quarters():
         u = _unit(i.center)
         assert np.allclose(np.abs(u), 1 / math.sqrt(3), atol=1e-8)
         assert abs(i.rotation_deg - 120) < 1e-5
-        assert abs(i.area - math.pi / 2) < 0.01  # a quarter of the hemisphere
+        assert abs(i.area_sr - math.pi / 2) < 0.01  # a quarter of the hemisphere
 
 
 def test_found_orbits_are_periodic_and_correctly_classified(islands_5757_015):
@@ -95,7 +95,7 @@ def test_members_map_onto_each_other(islands_5757_015):
 
 def test_islands_are_invariant_and_avoided_by_the_section(islands_5757_015):
     ell = [i for i in islands_5757_015 if i.kind == "elliptic"]
-    assert len(ell) == 6 and all(0.1 < i.area < 0.2 for i in ell) and not any(i.capped for i in ell)
+    assert len(ell) == 6 and all(0.1 < i.area_sr < 0.2 for i in ell) and not any(i.capped for i in ell)
     for i in ell:
         assert i.contains(i.center)[0]
         assert "0.9" in i.surface
@@ -181,7 +181,7 @@ def test_contains_is_vectorised(islands_5757_015):
 
     assert np.array_equal(pickle.loads(pickle.dumps(i)).contains(near), inside)
     hyp = [j for j in islands_5757_015 if j.kind == "hyperbolic"][0]
-    assert not hyp.contains(x[:100]).any() and hyp.area == 0
+    assert not hyp.contains(x[:100]).any() and hyp.area_sr == 0
     with pytest.raises(ValueError, match="shape"):
         i.contains(np.zeros((3, 2)))
 
@@ -258,5 +258,5 @@ def test_coarse_rays_do_not_zero_the_area(islands_5757_015):
     i = [j for j in islands_5757_015 if j.kind == "elliptic"][0]
     coarse = fl.island_boundary(P, 0.15, i.center, i.period, n_rays=24, n_dist=1, refine=2, d_max=1.0)
     assert np.any(coarse["ray_distances"] == 0) and coarse["ray_area"] == 0.0
-    assert abs(coarse["area"] - i.area) < 0.25 * i.area
+    assert abs(coarse["area"] - i.area_sr) < 0.25 * i.area_sr
 

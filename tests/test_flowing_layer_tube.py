@@ -35,7 +35,7 @@ def test_sections_shrink_with_depth_and_the_family_ends(island_and_tube):
     a, t = island_and_tube
     assert len(t.sections) >= 8 and t.to_wall and not t.to_centre
     assert np.allclose(np.diff(t.radii), 0.05)
-    areas = np.array([s.area for s in t.sections])
+    areas = np.array([s.area_sr for s in t.sections])
     assert np.all(np.diff(areas) > 0)  # deeper sections are smaller
     assert t.radii[0] > 0.3 and areas[0] < 0.1 * areas[-1]
     for r, s in zip(t.radii, t.sections):
@@ -44,7 +44,7 @@ def test_sections_shrink_with_depth_and_the_family_ends(island_and_tube):
         assert s.kind == "elliptic"
     # the section on the island's own sphere is the island (up to resolution)
     k = int(np.argmin(np.abs(t.radii - 0.9)))
-    assert abs(t.sections[k].area - a.area) < 0.05 * a.area
+    assert abs(t.sections[k].area_sr - a.area_sr) < 0.05 * a.area_sr
 
 
 def test_tube_is_invariant_and_the_cone_is_not(island_and_tube):

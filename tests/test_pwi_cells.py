@@ -22,7 +22,7 @@ def _disc_points(cell, n, frac, rng):
     a /= np.linalg.norm(a)
     b = np.cross(c, a)
     t = rng.uniform(0, 2 * np.pi, n)
-    r = cell.radius_float * frac
+    r = cell.radius_rad * frac
     return np.cos(r) * c + np.sin(r) * (np.cos(t)[:, None] * a + np.sin(t)[:, None] * b)
 
 
@@ -32,7 +32,7 @@ def test_9090_quarters_exact():
     for c in cs:
         assert c.period == 2 and c.shape == "polygon" and c.rotation_order == 3
         assert abs(abs(c.rotation_deg) - 120) < 1e-9
-        lo, hi = c.area_interval
+        lo, hi = c.area_interval_sr
         assert lo <= math.pi / 2 <= hi and hi - lo < 1e-12
         assert sympy.simplify(c.sympy_area() - sympy.pi / 2) == 0
         assert sympy.simplify(sympy.Abs(c.sympy_rotation_angle()) - 2 * sympy.pi / 3) == 0
@@ -51,7 +51,7 @@ def test_5757_two_orbits_of_three_period3_discs(cells5757):
         orbits.setdefault(c.orbit, []).append(c)
     assert sorted(len(v) for v in orbits.values()) == [3, 3]
     # same radius on an orbit, both orbits mirror images (S o U symmetry)
-    radii = {round(c.radius_float, 12) for c in small}
+    radii = {round(c.radius_rad, 12) for c in small}
     assert len(radii) == 1
     assert 13 < small[0].radius_deg < 15
 
@@ -111,7 +111,7 @@ def test_orbit_radius_matches_distance_along_orbit(cells5757):
             for act in (U, W):
                 d += [abs(float(q[0] @ act.cut_normal)), abs(float(q[0, 1]))]
                 q = q @ (act.rotation.T if q[0] @ act.cut_normal > 0 else act.flipped.T)
-        assert math.isclose(math.asin(min(d)), c.radius_float, rel_tol=1e-9)
+        assert math.isclose(math.asin(min(d)), c.radius_rad, rel_tol=1e-9)
 
 
 def test_symmetry_S_o_U_maps_A_to_B(cells5757):
@@ -133,7 +133,7 @@ def test_completeness_statement_and_pruning():
     cs = s.run()
     s0 = CellSearch(Protocol(57, 57), max_period=20, min_area=0.0)
     cs0 = s0.run()
-    big0 = {c.word for c in cs0 if c.area_interval[0] >= 1e-3}
+    big0 = {c.word for c in cs0 if c.area_interval_sr[0] >= 1e-3}
     assert big0 <= {c.word for c in cs}
     assert s.partition.n_pruned > 0
 
@@ -151,10 +151,10 @@ def test_symbolic_disc_radius_and_area(cells5757):
     c = cells5757[0]
     r = c.sympy_radius()
     a = c.sympy_area()
-    assert abs(float(sympy.N(r, 30)) - c.radius_float) < 1e-12
+    assert abs(float(sympy.N(r, 30)) - c.radius_rad) < 1e-12
     lo, hi = c.radius_interval
-    assert lo <= c.radius_float <= hi and hi - lo < 1e-14
-    assert abs(float(sympy.N(a, 30)) - c.area_float) < 1e-12
+    assert lo <= c.radius_rad <= hi and hi - lo < 1e-14
+    assert abs(float(sympy.N(a, 30)) - c.area_sr) < 1e-12
     # radius closed form: sin^2 r is an element of the field, positive and < 1
     assert 0 < c.radius_sin2.sign() and (c.radius_sin2 - 1).sign() < 0
 
@@ -193,7 +193,7 @@ def test_random_protocol_cells_are_invariant(tz, tx, G, sense):
                                            ((60, 0), [(3, 2 * math.pi / 3)] * 3), ((0, 90), [(2, math.pi)] * 2)])
 def test_identity_actions_give_polygon_cells(angles, expect):
     cs = find_cells(Protocol(*angles), max_period=4)
-    got = sorted((c.period, round(c.area_float, 12)) for c in cs)
+    got = sorted((c.period, round(c.area_sr, 12)) for c in cs)
     assert got == sorted((p, round(a, 12)) for p, a in expect)
     assert all(c.rotation_order == 1 and c.shape == "polygon" for c in cs)
     assert coverage_upper(cs) < 1e-12

@@ -36,7 +36,7 @@ def test_exact_endpoints_lie_on_their_circle():
 
 
 def test_bad_iterations():
-    with pytest.raises(ValueError, match="n_iter"):
+    with pytest.raises(ValueError, match="iterations"):
         exceptional_set(Protocol(57, 57), -1)
 
 
@@ -52,6 +52,6 @@ def test_float_tracers_avoid_cells():
         for c in cells:
             # float32 storage: allow points within 1e-6 of the boundary
             d = pts @ c.center_float
-            assert not np.any(d > np.cos(c.radius_float) + 1e-6)
+            assert not np.any(d > np.cos(c.radius_rad) + 1e-6)
     with pytest.raises(ValueError, match="n_seeds"):
         exceptional_points(p, 10, 0)

@@ -56,7 +56,7 @@ def test_partition_invariants(angles, G, sense):
     R = np.array([np.array(a.R).reshape(3, 3) for a in P.atoms])
     assert np.allclose(np.einsum("nij,nj->ni", R[idx], pts), img, atol=1e-10)
     # Monte Carlo areas agree with the certified areas
-    areas = np.array([a.poly.area_float() for a in P.atoms])
+    areas = np.array([a.poly.area_sr for a in P.atoms])
     mc = np.bincount(idx, minlength=len(P.atoms)) / len(pts) * 2 * math.pi
     assert abs(mc.sum() - areas.sum()) < 1e-9
     assert np.max(np.abs(mc - areas)) < 0.15
@@ -89,7 +89,7 @@ def test_exact_rotation_matches_float():
 def test_bad_min_area():
     with pytest.raises(ValueError, match="min_area"):
         Partition(Protocol(57, 57), min_area=-1.0)
-    with pytest.raises(ValueError, match="n must"):
+    with pytest.raises(ValueError, match="iterations must"):
         Partition(Protocol(57, 57)).iterate(-2)
 
 

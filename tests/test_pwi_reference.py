@@ -202,16 +202,16 @@ def test_monte_carlo_cells_match(args, kw):
             # an unreported periodic region must be below the completeness limit
             assert k * unit < MIN_AREA + 5 * math.sqrt(MIN_AREA / unit) * unit, (w, k * unit)
             continue
-        lam = c.area_float / unit
-        assert abs(k - lam) <= 5 * math.sqrt(lam) + 1, (w, k * unit, c.area_float)
+        lam = c.area_sr / unit
+        assert abs(k - lam) <= 5 * math.sqrt(lam) + 1, (w, k * unit, c.area_sr)
     # every reported cell large enough to be seen is seen, with the right area
     for w, c in rep.items():
-        lam = c.area_float / unit
+        lam = c.area_sr / unit
         if lam >= 10:
-            assert abs(cnt.get(w, 0) - lam) <= 5 * math.sqrt(lam) + 1, (w, cnt.get(w, 0) * unit, c.area_float)
+            assert abs(cnt.get(w, 0) - lam) <= 5 * math.sqrt(lam) + 1, (w, cnt.get(w, 0) * unit, c.area_sr)
     # total area of the periodic points vs the reported cells
     k_tot = int((per > 0).sum())
-    lam_tot = sum(c.area_float for c in cells) / unit
+    lam_tot = sum(c.area_sr for c in cells) / unit
     assert abs(k_tot - lam_tot) <= 5 * math.sqrt(lam_tot) + 1, (k_tot * unit, lam_tot * unit)
     # the periods of the clusters are the reported periods
     for i, w in words.items():
@@ -230,14 +230,14 @@ def test_disc_cells_locally(args, kw):
         if c.orbit in seen:
             continue
         seen.add(c.orbit)
-        assert c.shape == "disc" and c.radius_float > 0
-        lo, hi = c.area_interval
-        a = 4 * math.pi * math.sin(c.radius_float / 2) ** 2
+        assert c.shape == "disc" and c.radius_rad > 0
+        lo, hi = c.area_interval_sr
+        a = 4 * math.pi * math.sin(c.radius_rad / 2) ** 2
         assert lo * (1 - 1e-12) <= a <= hi * (1 + 1e-12)
         assert abs(np.linalg.norm(c.center_float) - 1) < 1e-12 and c.center_float[1] < 0
-        X = sample_cap(rng, c.center_float, 1.25 * c.radius_float, 1000)
+        X = sample_cap(rng, c.center_float, 1.25 * c.radius_rad, 1000)
         X = X[X[:, 1] < 0]
-        d = np.arccos(np.clip(X @ c.center_float, -1, 1)) / c.radius_float
+        d = np.arccos(np.clip(X @ c.center_float, -1, 1)) / c.radius_rad
         w = np.array(c.word, np.uint8)
         ok = follow(P, X, np.tile(w, (len(X), 1)), np.full(len(X), c.period), 0, 1000)
         assert ok[d < 0.998].all(), (c.period, word_str(c), d[~ok].min())
@@ -261,7 +261,7 @@ def test_9090_reference():
     P = Protocol(90, 90)
     cells = reported((90, 90), {})
     assert sorted(c.period for c in cells) == [2] * 4
-    assert all(c.shape == "polygon" and abs(c.area_float - math.pi / 2) < 1e-12 for c in cells)
+    assert all(c.shape == "polygon" and abs(c.area_sr - math.pi / 2) < 1e-12 for c in cells)
     X = sample_hemisphere(np.random.default_rng(3), 4000)
     Y3, _ = ref_orbit(P, X, 3)
     assert np.abs(Y3 - X * np.array([-1, 1, -1])).max() < 1e-12

@@ -85,7 +85,7 @@ def test_summary_numbers_are_the_models(run):
     nums = res["cells"]["57, 57"]
     assert nums["n_cells"] == len(cs)
     assert sum(o["n_cells"] for o in nums["orbits"]) == len(cs)
-    total = sum(c.area_float for c in cs) / (2 * math.pi)
+    total = sum(c.area_sr for c in cs) / (2 * math.pi)
     lo, hi = nums["cells_area_fraction_interval"]
     assert lo - 1e-12 <= total <= hi + 1e-12
     # orbits in map order: f(A1) lies in A2
@@ -125,6 +125,6 @@ def test_sampled_exceptional_set_hits_cuts_not_cells():
     inside = np.zeros(n * n, bool)
     for cell in cs:
         # pixels well inside the cell (a pixel is 0.02 wide; projection compresses near the rim)
-        inside |= pts @ cell.center_float > math.cos(cell.radius_float * 0.5)
+        inside |= pts @ cell.center_float > math.cos(cell.radius_rad * 0.5)
     hits = (blue | red).ravel()
     assert not np.any(hits & inside)  # cut images never enter a periodic cell

@@ -16,7 +16,7 @@ PROTOCOLS = [Protocol(57, 57), Protocol(45, 90), Protocol(60, 70, axis_angle=60)
 def _depth(cell, pts):
     """Angular distance of points inside ``cell`` to its boundary (negative outside)."""
     if cell.shape == "disc":
-        return cell.radius_float - np.arccos(np.clip(pts @ cell.center_float, -1, 1))
+        return cell.radius_rad - np.arccos(np.clip(pts @ cell.center_float, -1, 1))
     N = np.array([e.approx for e in cell.polygon.edges])
     return np.min(np.arcsin(np.clip(pts @ N.T, -1, 1)), axis=1)
 
@@ -151,7 +151,7 @@ def test_converged_coverage_small_case_matches_direct_computation():
     assert r["converged"] and r["gap"] <= 0.07 and r["stopped_by"] == []
     cells = find_cells(p, r["max_period"], r["min_area"])
     assert r["coverage_upper"] == coverage_upper(cells) < 0.3
-    assert r["sampled_coverage"] == sampled_coverage(p, cells, r["eps"], r["iterations"], r["pixels"])
+    assert r["sampled_coverage"] == sampled_coverage(p, cells, r["surface_distance"], r["iterations"], r["pixels"])
     assert r["n_cells"] == len(cells)
     assert abs(r["outside_share"] - r["coverage_upper"]) < 0.01      # pixel discretisation
     h = r["history"]
@@ -173,7 +173,7 @@ def test_converged_coverage_reports_the_caps_that_stopped_it():
                                       ({"min_area_limit": 1.0}, "min_area_limit"),
                                       ({"max_iterations": 0}, "max_iterations"),
                                       ({"time_budget": -1}, "time_budget"), ({"pixels": 1}, "pixels"),
-                                      ({"start_period": 50}, "start_period"), ({"eps": 0}, "eps")])
+                                      ({"start_period": 50}, "start_period"), ({"surface_distance": 0}, "surface_distance")])
 def test_converged_coverage_bad_arguments(kw, word):
     with pytest.raises(ValueError, match=word):
         converged_coverage(Protocol(57, 57), **kw)

@@ -9,6 +9,7 @@ import os
 from fractions import Fraction
 
 import numpy as np
+from pwi_geom import renamed
 
 from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
 from .store import FLAGS, STORE_FORMAT, STORE_SUFFIX, StoreLock, open_store, write_blocks
@@ -275,8 +276,9 @@ def _grid_bytes(n_points: int, variables, n_eps: int) -> float:
     return float(n_points) * (2 * per + 2 * 8 + 8 + 3 + 16)
 
 
+@renamed(phi_eps="phi_surface_distance")
 def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_period: int = 20,
-          min_area: float = 1e-4, phi: bool = False, phi_eps: float = 1e-3, phi_iterations: int = 1000,
+          min_area: float = 1e-4, phi: bool = False, phi_surface_distance: float = 1e-3, phi_iterations: int = 1000,
           phi_pixels: int = 400, eps=(), fl_max_period: int = 4, fl_options: dict | None = None,
           symmetry: bool = True, store=None,
           executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False,
@@ -292,7 +294,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         Completeness of the cells (as :func:`pwi_geom.find_cells`).
     phi : bool
         Also the sampled coverage Phi (:func:`pwi_geom.backward_coverage`)
-        with ``phi_eps`` (radians), ``phi_iterations``, ``phi_pixels``.
+        with ``phi_surface_distance`` (radians), ``phi_iterations``, ``phi_pixels``.
     eps : sequence of float
         Flowing-layer thicknesses for the islands (:func:`flowing_layer.find_islands`,
         periods up to ``fl_max_period``, section r = 0.9; ``fl_options``: further
@@ -342,7 +344,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     if phi:
         from pwi_geom.backward_coverage import check_settings
 
-        e, n, m = check_settings(phi_eps, phi_iterations, phi_pixels)
+        e, n, m = check_settings(phi_surface_distance, phi_iterations, phi_pixels)
         phi_par = {"eps": e, "iterations": n, "pixels": m}
     eps = _check_eps(eps)
     fl_options = _check_fl_options(fl_options)

@@ -230,15 +230,15 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
             period_n = p
     search.max_period = max_period
     cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= min_area]
-    lo = math.fsum(c.area_interval[0] for c in shown)
-    hi = math.fsum(c.area_interval[1] for c in shown)
+    shown = [c for c in cells if c.area_interval_sr[1] >= min_area]
+    lo = math.fsum(c.area_interval_sr[0] for c in shown)
+    hi = math.fsum(c.area_interval_sr[1] for c in shown)
     if shown:
         lo = max(0.0, math.nextafter(lo, -math.inf))
         hi = math.nextafter(hi, math.inf)
     largest = None
     if shown:
-        big = max(shown, key=lambda c: c.area_float)  # first of the largest in (period, orbit) order
+        big = max(shown, key=lambda c: c.area_sr)  # first of the largest in (period, orbit) order
         d = big.to_dict()
         largest = {"period": d["period"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
                    "shape": d["shape"]}
@@ -277,10 +277,10 @@ def fl_summary(protocol, eps: float, max_period: int = 4, **options) -> dict:
 
     isl = [i for i in find_islands(protocol, eps, max_period=max_period, radius=0.9, **options)
            if i.kind == "elliptic"]
-    big = max(isl, key=lambda i: i.area, default=None)
+    big = max(isl, key=lambda i: i.area_sr, default=None)
     return {"eps": float(eps), "island_area_sr": union_area_sr(isl),
             "n_orbits": len({i.orbit for i in isl}),
-            "largest": None if big is None else {"period": int(big.period), "area_sr": float(big.area)}}
+            "largest": None if big is None else {"period": int(big.period), "area_sr": float(big.area_sr)}}
 
 
 #: golden-angle points of the section for :func:`union_area_sr`
@@ -306,7 +306,7 @@ def union_area_sr(regions, n: int = UNION_POINTS) -> float:
     >>> from diffusion import DiscRegion
     >>> big, small = DiscRegion([0, -1, 0], 0.5), DiscRegion([0.1, -1, 0], 0.1)   # small inside big
     >>> far = DiscRegion([1, -0.2, 0], 0.2)
-    >>> union_area_sr([small, big]) == big.area, union_area_sr([big, far]) == big.area + far.area
+    >>> union_area_sr([small, big]) == big.area_sr, union_area_sr([big, far]) == big.area_sr + far.area_sr
     (True, True)
     """
     regions = sorted(regions, key=lambda g: -float(g.area_sr))

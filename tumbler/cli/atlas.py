@@ -161,7 +161,7 @@ def run_atlas(args) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("always", AtlasStoreWarning)
             warnings.showwarning = note
-            ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
+            ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_surface_distance=phi_eps,
                        phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
                        executor=client, workers=workers, block_size=block_size, progress=progress,
                        confirm=args.yes)

@@ -132,8 +132,8 @@ def run_residence(args) -> int:
 
     client = connect(args.scheduler, name="--scheduler") if args.scheduler else None
     try:
-        res = run_study(prot, eps, diameter=d, n_tracers=n_tracers, n_iter=n_iter,
-                        seed=seed, where=args.where, shell=shell, radial=args.radial,
+        res = run_study(prot, eps, diameter=d, tracers=n_tracers, iterations=n_iter,
+                        seed=seed, where=args.where, radius=shell, radial=args.radial,
                         executor=client, workers=workers, checkpoint=args.checkpoint,
                         progress=progress_from_args(args), max_period=P, min_area=A,
                         interface=args.interface, confirm=args.yes)
@@ -192,7 +192,7 @@ def run_track(args) -> int:
     from diffusion import DEFAULT_DIAMETER, comparison_table, read_track, track_statistics, virtual_experiment
     from pwi_geom import dumps_json
 
-    tr = read_track(args.file, units=args.units, radius_mm=radius_mm, shell=shell,
+    tr = read_track(args.file, units=args.units, radius_mm=radius_mm, radius=shell,
                     beyond_shell=args.beyond_shell)
     if n_compare:
         _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", eps, n_compare,
@@ -203,12 +203,12 @@ def run_track(args) -> int:
            "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
            "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size_R": d["size_R"]}
-                       for s, d in zip(summ, rs.describe(shell=shell))],
+                       for s, d in zip(summ, rs.describe(radius=shell))],
            "labels": [int(x) for x in labels]}
     if n_compare:
         d = DEFAULT_DIAMETER if d is None else d
-        ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, n_iter=tr.n_iter,
-                                start=tr.positions[0], shell=float(np.linalg.norm(tr.positions[0])),
+        ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, iterations=tr.n_iter,
+                                start=tr.positions[0], radius=float(np.linalg.norm(tr.positions[0])),
                                 seed=seed, diameter=d, workers=workers, progress=progress_from_args(args),
                                 interface=args.interface, confirm=args.yes)
         out["comparison"] = comparison_table(stats, ve)

@@ -84,7 +84,7 @@ def run_section(args) -> int:
         from flowing_layer.plotting import plot_section_figure
 
         plot_section_figure(sec, args.plot, cells=True if args.cells else None)
-    print(f"{args.protocol_label} eps={eps:g} interface={args.interface} shell={r:g} seed={seed}: "
+    print(f"{args.protocol_label} eps={eps:g} interface={args.interface} radius={r:g} seed={seed}: "
           f"{n} blue + {n} red tracers, {it} iterations" + (f"; saved {args.npz}" if args.npz else "")
           + (f"; figure {args.plot}" if args.plot else ""))
     return 0
@@ -157,6 +157,6 @@ def run_islands(args) -> int:
               f"[{i.surface}]" + ("  (below resolution)" if i.below_resolution else ""))
         if id(i) in tubes:
             t = tubes[id(i)]
-            print("         tube: " + ", ".join(f"{r:.2f}: {s.area:.4f}" for r, s in zip(t.radii, t.sections))
+            print("         tube: " + ", ".join(f"{r:.2f}: {s.area_sr:.4f}" for r, s in zip(t.radii, t.sections))
                   + " (|p|: area_sr)")
     return 0

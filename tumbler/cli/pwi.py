@@ -97,7 +97,7 @@ def run_cells(args) -> int:
     search = CellSearch(proto, max_period=P, min_area=A)
     progress = progress_from_args(args)
     cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= A]
+    shown = [c for c in cells if c.area_interval_sr[1] >= A]
     cov = coverage_upper(cells)
     if args.plot:
         from pwi_geom import exceptional_set
@@ -116,7 +116,7 @@ def run_cells(args) -> int:
               f"{'rotation_deg':>12}  center")
         for c in shown:
             r = "" if c.radius_deg is None else f"{c.radius_deg:.6f}"
-            print(f"{c.period:>6} {c.orbit:>5} {c.shape:>7} {r:>10} {c.area_float:>12.6g} "
+            print(f"{c.period:>6} {c.orbit:>5} {c.shape:>7} {r:>10} {c.area_sr:>12.6g} "
                   f"{c.rotation_deg:>12.6f}  ({c.center_float[0]:+.5f}, {c.center_float[1]:+.5f}, "
                   f"{c.center_float[2]:+.5f})")
         if args.plot:
@@ -199,7 +199,7 @@ def run_coverage(args) -> int:
                   f"N = {rec['iterations']}: sampled_coverage {rec['sampled_coverage']:.4f}; gap {rec['gap']:+.4f}",
                   file=sys.stderr)
 
-    r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, eps=eps, pixels=px, max_iterations=N,
+    r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, surface_distance=eps, pixels=px, max_iterations=N,
                            time_budget=budget, progress=progress)
     if args.json:
         sys.stdout.write(dumps_json(r, indent=1) + "\n")

@@ -321,7 +321,7 @@ def make_document(doc, *, stores, runner, defaults=None):
                           "shape": [r["shape"] for r in rows],
                           "center": ["(" + ", ".join(f"{v:+.5f}" for v in r["center"]) + ")" for r in rows],
                           "radius_deg": [_fmt(r["radius_deg"], 9) for r in rows],
-                          "area_interval": [f"[{r['area_sr_interval'][0]:.9g}, {r['area_sr_interval'][1]:.9g}]"
+                          "area_interval": [f"[{r['area_interval_sr'][0]:.9g}, {r['area_interval_sr'][1]:.9g}]"
                                             for r in rows],
                           "rotation_deg": [_fmt(r["rotation_deg"], 9) for r in rows],
                           "closed_form": [r["closed_form"] or "" for r in rows]}

@@ -62,7 +62,7 @@ def _cell_rows(cells, project):
         xy = project(c.boundary_float(128), "bottom")
         rows.append({"period": d["period"], "orbit": d["orbit"], "shape": d["shape"], "center": d["center"],
                      "radius_deg": d["radius_deg"], "area_sr": d["area_sr"],
-                     "area_sr_interval": d["area_sr_interval"], "rotation_deg": d["rotation_deg"],
+                     "area_interval_sr": d["area_interval_sr"], "rotation_deg": d["rotation_deg"],
                      "rotation_order": d["rotation_order"], "closed_form": None,
                      "x": xy[:, 0].tolist(), "z": xy[:, 1].tolist()})
     return rows
@@ -107,7 +107,7 @@ def cells_task(params: dict, report) -> dict:
         search.max_period = p
         search.run()
     cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= A]
+    shown = [c for c in cells if c.area_interval_sr[1] >= A]
     out = {"label": params["label"], "notes": params["notes"], "params": _public(params),
            "cells": _cell_rows(shown, project), "coverage_upper": coverage_upper(cells),
            "seconds_cells": time.monotonic() - t0}

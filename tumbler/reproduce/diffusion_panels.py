@@ -24,7 +24,7 @@ def largest_islands(islands):
     """The members of the two largest elliptic island orbits, orbit by orbit."""
     io, _ = island_orbits(islands)
     rank = {o["orbit"]: k for k, o in enumerate(io[:2])}
-    chosen = sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area > 0],
+    chosen = sorted([i for i in islands if i.orbit in rank and i.kind == "elliptic" and i.area_sr > 0],
                     key=lambda i: (rank[i.orbit], i.member))
     return chosen, rank
 
@@ -155,8 +155,8 @@ def residence_panel(name, caption):
                                                f"{s.island_max_period} found")
                     continue
                 ctx.progress(f"residence study ({tz}, {tx}), eps = {eps:g}: {n_tr} tracers x {n_it} it.")
-                res = D.run_study(p, eps=eps, regions=regions, n_tracers=n_tr,
-                                  n_iter=n_it, seed=s.seed, executor=D.SequentialExecutor(),
+                res = D.run_study(p, eps=eps, regions=regions, tracers=n_tr,
+                                  iterations=n_it, seed=s.seed, executor=D.SequentialExecutor(),
                                   progress=False)
                 summ = res.summary()
                 numbers["studies"][key] = [
@@ -197,7 +197,7 @@ def residence_panel(name, caption):
                     continue
                 ctx.progress(f"virtual experiment '{key}', eps = {eps:g}: {s.virtual_repeats} repeats")
                 sim = D.virtual_experiment(p, eps, regions,
-                                           n_repeats=s.virtual_repeats, n_iter=exp["n_iter"],
+                                           n_repeats=s.virtual_repeats, iterations=exp["n_iter"],
                                            seed=s.seed + 1, executor=D.SequentialExecutor(),
                                            progress=False)
                 names = list(sim["names"])

@@ -34,7 +34,7 @@ def order_orbits(protocol, cells):
             seq.append(hit[0])
             rest.remove(hit[0])
         ordered.append(seq)
-    ordered.sort(key=lambda s: (-s[0].area_float, s[0].period, s[0].orbit))
+    ordered.sort(key=lambda s: (-s[0].area_sr, s[0].period, s[0].orbit))
     letters = string.ascii_uppercase
     return [(letters[i] if i < 26 else f"O{i}", s) for i, s in enumerate(ordered)]
 
@@ -44,14 +44,14 @@ def island_orbits(islands):
     dicts; and the number of other (hyperbolic) orbits."""
     orbs: dict = {}
     for i in islands:
-        if i.kind == "elliptic" and i.area > 0:
+        if i.kind == "elliptic" and i.area_sr > 0:
             orbs.setdefault(i.orbit, []).append(i)
     out = []
     for k, members in orbs.items():
         members.sort(key=lambda i: i.member)
         out.append({"orbit": int(k), "period": int(members[0].period), "n_members": len(members),
-                    "area_sr_each": float(np.mean([m.area for m in members])),
-                    "radius_deg_each": float(np.degrees(np.mean([m.radius for m in members]))),
+                    "area_sr_each": float(np.mean([m.area_sr for m in members])),
+                    "radius_deg_each": float(np.degrees(np.mean([m.radius_rad for m in members]))),
                     "rotation_deg": members[0].rotation_deg,
                     # bottom view (x, z) of the radial projection of each centre
                     "centers_bottom_view": [[round(float(v), 5) for v in (m.center /

@@ -134,7 +134,7 @@ def island_numbers(protocol, cells, pts_or_img):
     out = []
     for letter, seq in order_orbits(protocol, cells)[:4]:
         fr = [empty_fraction(img, c) for c in seq]
-        out.append({"orbit": letter, "period": seq[0].period, "pwi_area_sr_each": seq[0].area_float,
+        out.append({"orbit": letter, "period": seq[0].period, "pwi_area_sr_each": seq[0].area_sr,
                     "empty_fraction_per_cell": [round(x, 4) for x in fr],
                     "empty_fraction_mean": float(np.nanmean(fr)) if fr else float("nan")})
     return out
