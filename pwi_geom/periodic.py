@@ -198,7 +198,7 @@ class Tile:
     polygon : SphericalPolygon
         The tile (exact edge normals); ``n_vertices`` its vertices (1 edge:
         the whole hemisphere, 2: a lune).
-    area_interval : (float, float)
+    area_interval_sr : (float, float)
         Certified enclosure of the area (steradians).
     area_turns : Fraction or None
         The area as a multiple of pi when every interior angle is a rational
@@ -217,7 +217,7 @@ class Tile:
 
     word: tuple
     polygon: object
-    area_interval: tuple
+    area_interval_sr: tuple
     area_turns: Fraction | None
     rotation_order: int
     orbit: int
@@ -228,8 +228,8 @@ class Tile:
 
     @property
     def area_sr(self) -> float:
-        """Area (steradians): the midpoint of :attr:`area_interval`."""
-        return 0.5 * (self.area_interval[0] + self.area_interval[1])
+        """Area (steradians): the midpoint of :attr:`area_interval_sr`."""
+        return 0.5 * (self.area_interval_sr[0] + self.area_interval_sr[1])
 
     @property
     def n_vertices(self) -> int:
@@ -258,9 +258,9 @@ class Tile:
         return 2 * sympy.pi - tot
 
     def to_dict(self) -> dict:
-        lo, hi = self.area_interval
+        lo, hi = self.area_interval_sr
         return {"word": "".join(map(str, self.word)), "orbit": self.orbit, "shape": self.shape,
-                "n_vertices": self.n_vertices, "area_sr": 0.5 * (lo + hi), "area_sr_interval": [lo, hi],
+                "n_vertices": self.n_vertices, "area_sr": 0.5 * (lo + hi), "area_interval_sr": [lo, hi],
                 "area": None if self.area_turns is None else _pi_text(self.area_turns),
                 "rotation_order": self.rotation_order, "orbit_length": self.orbit_length,
                 "return_order": self.return_order, "period": self.period,
@@ -321,7 +321,7 @@ class Periodicity:
             w = self.witness.to_dict()
             out["witness"] = {"period": w["period"], "word": w["word"], "shape": w["shape"],
                               "center": w["center"], "radius_deg": w["radius_deg"],
-                              "rotation_deg": w["rotation_deg"], "area_sr_interval": w["area_sr_interval"],
+                              "rotation_deg": w["rotation_deg"], "area_interval_sr": w["area_interval_sr"],
                               **(self.witness_proof or {})}
         return out
 

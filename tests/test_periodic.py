@@ -29,8 +29,8 @@ def test_spec_example_is_periodic_with_its_tiles():
     v = periodicity(Protocol(*RIGHT60), 12)
     assert v.verdict == "periodic" and v.level == 6 and v.searched == 6 and v.pointwise_period == 6
     assert len(v.tiles) == 7
-    lo = sum(t.area_interval[0] for t in v.tiles)
-    hi = sum(t.area_interval[1] for t in v.tiles)
+    lo = sum(t.area_interval_sr[0] for t in v.tiles)
+    hi = sum(t.area_interval_sr[1] for t in v.tiles)
     assert lo <= 2 * math.pi <= hi and hi - lo < 1e-9
     # f^6 is the identity; three quadrilaterals of period 3 (64% of the area), four triangles of period 6
     assert sorted((t.n_vertices, t.period, t.rotation_order, t.orbit_length) for t in v.tiles) == \

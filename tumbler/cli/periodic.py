@@ -84,7 +84,7 @@ def run_periodic(args) -> int:
             print(f"{head} at level {r['periodic_period']}, {r['n_tiles']} tiles, pointwise period "
                   f"{r['pointwise_period']}")
             for t in r["tiles"]:
-                area = t["area"] or f"[{t['area_sr_interval'][0]:.12f}, {t['area_sr_interval'][1]:.12f}]"
+                area = t["area"] or f"[{t['area_interval_sr'][0]:.12f}, {t['area_interval_sr'][1]:.12f}]"
                 print(f"      tile {t['word']}: {t['shape']}, area {area} sr, f^{r['periodic_period']} of order "
                       f"{t['rotation_order']}, orbit {t['orbit']} of {t['orbit_length']} tiles, period {t['period']}")
         elif r["verdict"] == "non-periodic":
