@@ -107,7 +107,7 @@ def test_coverage_json_small_case(capsys):
             "--max-iterations", "300", "--json", "--no-progress"]
     assert main(argv) == 0
     d = json.loads(capsys.readouterr().out)
-    for k in ("coverage_upper", "sampled_coverage", "gap", "converged", "max_period", "min_area", "eps",
+    for k in ("coverage_upper", "sampled_coverage", "gap", "converged", "max_period", "min_area", "surface_distance",
               "iterations", "pixels", "stopped_by", "caps"):
         assert k in d
     assert d["gap"] == d["coverage_upper"] - d["sampled_coverage"]

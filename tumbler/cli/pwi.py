@@ -223,6 +223,6 @@ def run_coverage(args) -> int:
           f"gap {r['gap']:+.4f}, {state}")
     print(f"  coverage_upper {r['coverage_upper']:.6f}: certified, {r['n_cells']} cells of period <= "
           f"{r['max_period']} (complete for area >= {r['min_area']:g} sr)")
-    print(f"  sampled_coverage {r['sampled_coverage']:.6f}: eps {r['eps']:g}, N = {r['iterations']}, "
+    print(f"  sampled_coverage {r['sampled_coverage']:.6f}: surface distance {r['surface_distance']:g} rad, N = {r['iterations']}, "
           f"{r['pixels']} x {r['pixels']} pixels ({r['outside_share']:.4f} of them outside the cells)")
     return 0
