@@ -20,7 +20,7 @@ from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write
 from .numba_cache import njit_variant
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import certified_periodic
-from .converged import converged_coverage
+from .converged import converged_cost, converged_coverage
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
@@ -52,5 +52,5 @@ __all__ = [
     # sampled coverage of the backward pixel method
     "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
     # the sampled coverage outside the certified cells, and both sides pinned together
-    "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage",
+    "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage", "converged_cost",
 ]

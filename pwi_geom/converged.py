@@ -39,10 +39,35 @@ import time
 
 import numpy as np
 
-__all__ = ["converged_coverage", "CAPS"]
+__all__ = ["converged_coverage", "converged_cost", "CAPS"]
 
 #: Names of the caps that can stop :func:`converged_coverage`.
 CAPS = ("max_period_limit", "min_area_limit", "max_iterations", "time_budget")
+
+
+# lower bounds of the cost (measured on the 2-core machine, rounded up in speed): the cell search of
+# (57, 57) took 1.4 s to P = 20 and 23 s to P = 40 at A = 1e-4 (about P^4); the sampler ran 3e7 to 6e7
+# pixel-iterations per second and thread.
+CELL_SECONDS_P20 = 0.1
+PIXEL_ITERATIONS_PER_S = 2e8
+BYTES_PER_PIXEL = 120
+
+
+def converged_cost(max_period_limit: int, min_area: float, min_area_limit: float, pixels: int,
+                   max_iterations: int) -> tuple[float, float]:
+    """``(seconds, bytes)``: the estimate at the caps that ``tumbler coverage``
+    and the atlas refuse by (one protocol, one core): the cell search to the
+    period cap (about ``P^4``, once more per tenfold lower area limit) and 1%
+    of the pixels run to the iteration cap; the memory of the pixels.
+
+    >>> s, b = converged_cost(40, 1e-4, 1e-4, 400, 100000)
+    >>> round(s, 2), b
+    (2.23, 19200000.0)
+    """
+    seconds = CELL_SECONDS_P20 * (max_period_limit / 20) ** 4 * \
+        (1 + math.log10(min_area / min_area_limit) if min_area_limit > 0 else 10)
+    seconds += 0.785 * pixels * pixels * max_iterations / PIXEL_ITERATIONS_PER_S * 0.01
+    return seconds, float(BYTES_PER_PIXEL * pixels * pixels)
 
 
 def _check(name, v, lo, hi, integer=False, lo_open=False):

@@ -6,55 +6,177 @@ import itertools
 import json
 import math
 import os
+from collections.abc import Callable
+from dataclasses import dataclass
 from fractions import Fraction
 
 import numpy as np
 
-from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
+from .core import SHAPES, SYMMETRY_GROUPS, group_representatives, protocol_summary
 from .store import FLAGS, STORE_FORMAT, STORE_SUFFIX, StoreLock, open_store, write_blocks
 
 __all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "estimate_resources"]
 
 DIMS = ("theta_z", "theta_x", "axis_angle")
 
-#: name -> (dtype, missing value, extra dims, attributes)
+_UNSET = object()
+
+
+@dataclass(frozen=True)
+class AtlasVariable:
+    """One variable of the atlas: how it is stored, which symmetries may fill
+    it, how it is read from a protocol's summary (:func:`protocol_summary`)
+    and how it is written to JSON (:func:`atlas_json`).
+
+    ``group`` is a key of :data:`SYMMETRY_GROUPS` (the symmetries that may
+    fill it, and the quantities computed together).  ``key`` is its path in
+    the summary and in the JSON object of a protocol (a string per dict
+    level, an int per list position; each extra dimension, e.g. ``eps``, is
+    one list level after the first key, whose entries start with the
+    coordinate).  ``put`` turns the summary's value into the stored one
+    (default: as is); ``absent`` is stored when an object on the path is None
+    (default: the missing value stays).  ``get`` turns a stored value into
+    JSON (default: by dtype); when ``null_if`` holds for the stored value the
+    enclosing JSON object is null.  ``skip_entry``: a summary entry where
+    this value is None is left missing as a whole.  ``flag``: the group's
+    "computed directly" flag (set by the atlas, not read from a summary;
+    ``fallback``: the variable a dataset without it shows instead).
+    ``witness``: present at every point the group computed (the store's
+    completeness check).
+    """
+
+    dtype: str
+    missing: object
+    dims: tuple
+    attrs: dict
+    group: str
+    key: tuple
+    put: Callable | None = None
+    get: Callable | None = None
+    absent: object = _UNSET
+    null_if: Callable | None = None
+    skip_entry: bool = False
+    flag: bool = False
+    fallback: str | None = None
+    witness: bool = False
+
+    def to_json(self, v):
+        if self.get is not None:
+            return self.get(v)
+        return bool(v) if self.dtype == "bool" else int(v) if self.dtype[0] == "i" else float(v)
+
+
+def _none_if_nan(v):
+    v = float(v)
+    return None if math.isnan(v) else v
+
+
+def _caps_mask(caps) -> int:
+    from pwi_geom.converged import CAPS
+
+    return sum(1 << CAPS.index(c) for c in caps)
+
+
+def _caps_list(v) -> list | None:
+    from pwi_geom.converged import CAPS
+
+    if int(v) < 0:  # missing
+        return None
+    return [c for b, c in enumerate(CAPS) if int(v) >> b & 1]
+
+
+V = AtlasVariable
+_EPS = ("eps",)
+#: the table of atlas variables, in the order of the dataset and the JSON
 ATLAS_VARIABLES = {
-    "coverage_upper": ("f8", np.nan, (), {"units": "1", "long_name": "certified upper bound on the mixing share "
-                                          "(1 - area of the cells found / 2 pi)"}),
-    "cells_area_lo_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified lower bound"}),
-    "cells_area_hi_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified upper bound"}),
-    "n_cells": ("i4", -1, (), {"units": "1", "long_name": "number of cells (period <= max_period, "
-                               "area upper bound >= min_area)"}),
-    "n_orbits": ("i4", -1, (), {"units": "1", "long_name": "number of cell orbits"}),
-    "periodic": ("bool", False, (), {"long_name": "certified periodic: every atom of f^n maps onto itself "
-                                     "(a polygonal tiling, coverage exactly 0)"}),
-    "periodic_period": ("i4", -1, (), {"units": "iterations", "long_name": "least n <= max_period at which "
-                                       "the protocol is certified periodic (0: not found)"}),
-    "largest_period": ("i4", -1, (), {"units": "iterations", "long_name": "period of the largest cell "
-                                      "(0: no cell)"}),
-    "largest_area_sr": ("f8", np.nan, (), {"units": "sr", "long_name": "area of the largest cell"}),
-    "largest_radius_deg": ("f8", np.nan, (), {"units": "degree", "long_name": "angular radius of the largest "
-                                              "cell (discs; NaN for polygons)"}),
-    "largest_shape": ("i1", -1, (), {"long_name": "shape of the largest cell", "flag_values": [0, 1, 2],
-                                     "flag_meanings": " ".join(SHAPES)}),
-    "computed": ("bool", False, (), {"long_name": "cells computed directly (false: filled from a conjugate "
-                                     "protocol by a mirror or the exchange theta_z <-> theta_x)"}),
+    # the exact cells (fixed limits max_period, min_area): mirrors and exchange
+    "coverage_upper": V("f8", np.nan, (), {"units": "1", "long_name": "certified upper bound on the mixing share "
+                                          "(1 - area of the cells found / 2 pi)"}, "cells", ("coverage_upper",)),
+    "cells_area_lo_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified lower bound"},
+                          "cells", ("cells_area_sr", 0)),
+    "cells_area_hi_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified upper bound"},
+                          "cells", ("cells_area_sr", 1)),
+    "n_cells": V("i4", -1, (), {"units": "1", "long_name": "number of cells (period <= max_period, "
+                                "area upper bound >= min_area)"}, "cells", ("n_cells",), witness=True),
+    "n_orbits": V("i4", -1, (), {"units": "1", "long_name": "number of cell orbits"}, "cells", ("n_orbits",)),
+    "periodic": V("bool", False, (), {"long_name": "certified periodic: every atom of f^n maps onto itself "
+                                      "(a polygonal tiling, coverage exactly 0)"}, "cells", ("periodic",)),
+    "periodic_period": V("i4", -1, (), {"units": "iterations", "long_name": "least n <= max_period at which "
+                                        "the protocol is certified periodic (0: not found)"}, "cells",
+                         ("periodic_period",)),
+    "largest_period": V("i4", -1, (), {"units": "iterations", "long_name": "period of the largest cell "
+                                       "(0: no cell)"}, "cells", ("largest", "period"), absent=0,
+                        null_if=lambda v: v <= 0),
+    "largest_area_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "area of the largest cell"}, "cells",
+                         ("largest", "area_sr"), absent=np.nan),
+    "largest_radius_deg": V("f8", np.nan, (), {"units": "degree", "long_name": "angular radius of the largest "
+                                               "cell (discs; NaN for polygons)"}, "cells", ("largest", "radius_deg"),
+                            put=lambda r: np.nan if r is None else r, get=_none_if_nan, absent=np.nan),
+    "largest_shape": V("i1", -1, (), {"long_name": "shape of the largest cell", "flag_values": [0, 1, 2],
+                                      "flag_meanings": " ".join(SHAPES)}, "cells", ("largest", "shape"),
+                       put=SHAPES.index, get=lambda v: SHAPES[int(v)], absent=0),
+    "computed": V("bool", False, (), {"long_name": "cells computed directly (false: filled from a conjugate "
+                                      "protocol by a mirror or the exchange theta_z <-> theta_x)"}, "cells",
+                  ("computed",), flag=True),
+    # the sampled coverage Phi: mirrors only
+    "phi": V("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage Phi of the backward pixel method"},
+             "phi", ("phi",), witness=True),
+    "phi_computed": V("bool", False, (), {"long_name": "Phi computed directly (false: filled from a mirror "
+                                          "image; the exchange is not used for Phi)"}, "phi", ("phi_computed",),
+                      flag=True, fallback="computed"),
+    # the flowing-layer islands: computed at every point
+    "fl_island_area_sr": V("f8", np.nan, _EPS, {"units": "sr", "long_name": "total elliptic island area "
+                                                "on the r = 0.9 section (flowing layer), overlapping "
+                                                "(nested) islands counted once"}, "fl", ("fl", "island_area_sr")),
+    "fl_n_orbits": V("i4", -1, _EPS, {"units": "1", "long_name": "number of elliptic island orbits (-1: "
+                                      "single-axis protocol, integrable, no islands to bound)"}, "fl",
+                     ("fl", "n_orbits"), get=lambda v: None if v < 0 else int(v), skip_entry=True),
+    "fl_largest_period": V("i4", -1, _EPS, {"units": "iterations", "long_name": "period of the largest "
+                                            "island (0: none)"}, "fl", ("fl", "largest", "period"), absent=0,
+                           null_if=lambda v: v <= 0),
+    "fl_largest_area_sr": V("f8", np.nan, _EPS, {"units": "sr", "long_name": "area of the largest island"}, "fl",
+                            ("fl", "largest", "area_sr"), absent=np.nan),
+    # the converged coverage (tolerance): mirrors only, the bound included (see tumbler.atlas.core)
+    "converged_coverage_upper": V("f8", np.nan, (), {"units": "1", "long_name": "converged coverage: certified "
+                                                     "upper bound at the period and area limits reached"},
+                                  "converged", ("converged", "coverage_upper")),
+    "converged_max_period": V("i4", -1, (), {"units": "iterations", "long_name": "converged coverage: period "
+                                             "limit reached by the cell search"}, "converged",
+                              ("converged", "max_period"), witness=True),
+    "converged_min_area_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "converged coverage: area limit "
+                                                  "reached by the cell search"}, "converged",
+                               ("converged", "min_area")),
+    "sampled_coverage": V("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage outside the certified "
+                                             "cells (the converged run's lower side)"}, "converged",
+                          ("converged", "sampled_coverage")),
+    "sampled_iterations": V("i4", -1, (), {"units": "iterations", "long_name": "backward iterations N of "
+                                           "sampled_coverage (0: certified periodic, not sampled)"}, "converged",
+                            ("converged", "iterations")),
+    "coverage_gap": V("f8", np.nan, (), {"units": "1", "long_name": "converged_coverage_upper - "
+                                         "sampled_coverage (slightly negative from the pixels)"}, "converged",
+                      ("converged", "gap")),
+    "converged": V("bool", False, (), {"long_name": "gap at most the tolerance"}, "converged",
+                   ("converged", "converged")),
+    "converged_stopped_by": V("i1", -1, (), {"long_name": "caps that stopped an unconverged run (0: none)",
+                                             "flag_masks": [1, 2, 4, 8], "flag_meanings":
+                                             "max_period_limit min_area_limit max_iterations time_budget"},
+                              "converged", ("converged", "stopped_by"), put=_caps_mask, get=_caps_list),
+    "outside_share": V("f8", np.nan, (), {"units": "1", "long_name": "pixel share outside the certified cells "
+                                          "(converged run)"}, "converged", ("converged", "outside_share")),
+    "converged_computed": V("bool", False, (), {"long_name": "converged coverage computed directly (false: "
+                                                "filled from a mirror image)"}, "converged",
+                            ("converged", "computed"), flag=True),
 }
-PHI_VARIABLES = {
-    "phi": ("f8", np.nan, (), {"units": "1", "long_name": "sampled coverage Phi of the backward pixel method"}),
-    "phi_computed": ("bool", False, (), {"long_name": "Phi computed directly (false: filled from a mirror "
-                                         "image; the exchange is not used for Phi)"}),
-}
-FL_VARIABLES = {
-    "fl_island_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "total elliptic island area "
-                                                    "on the r = 0.9 section (flowing layer), overlapping "
-                                                    "(nested) islands counted once"}),
-    "fl_n_orbits": ("i4", -1, ("eps",), {"units": "1", "long_name": "number of elliptic island orbits (-1: "
-                                         "single-axis protocol, integrable, no islands to bound)"}),
-    "fl_largest_period": ("i4", -1, ("eps",), {"units": "iterations", "long_name": "period of the largest "
-                                                "island (0: none)"}),
-    "fl_largest_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "area of the largest island"}),
-}
+del V
+
+#: the groups of variables in the order of their first variable (a key of SYMMETRY_GROUPS each)
+GROUPS = tuple(dict.fromkeys(v.group for v in ATLAS_VARIABLES.values()))
+
+
+def _flag(group: str) -> str:
+    """The name of a group's "computed directly" flag."""
+    return next(n for n, v in ATLAS_VARIABLES.items() if v.group == group and v.flag)
+
 
 MAX_POINTS = 10 ** 6
 
@@ -85,17 +207,23 @@ def grid_values(values, name: str) -> list[Fraction]:
     return out
 
 
-def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, symmetry, block_size):
+def _params(tz, tx, G, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, symmetry, block_size,
+            converged=None):
     from pwi_geom import format_degrees
 
     out = {"theta_z": [format_degrees(v) for v in tz], "theta_x": [format_degrees(v) for v in tx],
            "axis_angle": [format_degrees(v) for v in G], "sense": sense, "max_period": max_period,
            "min_area_sr": repr(float(min_area)), "phi": phi, "eps": [repr(float(e)) for e in eps],
            "fl_max_period": fl_max_period if eps else None,
-           "symmetry": dict(SYMMETRY_GROUPS) if symmetry else "none",
+           # the groups of every run, and the converged one when it is computed (a store made before
+           # it existed keeps its parameters)
+           "symmetry": {g: SYMMETRY_GROUPS[g] for g in GROUPS if g != "converged" or converged is not None}
+           if symmetry else "none",
            "block_size": block_size}  # with the grid it fixes the rows per block (the store's chunks)
     if eps:
         out["fl_options"] = {k: fl_options[k] for k in sorted(fl_options or {})}
+    if converged is not None:
+        out["converged"] = {k: repr(v) if isinstance(v, float) else v for k, v in converged.items()}
     return out
 
 
@@ -106,27 +234,30 @@ def _fl_settings(params) -> dict:
             "total": "overlapping islands counted once (tumbler.atlas.core.union_area_sr)"}
 
 
-def _variables(phi, eps):
-    v = dict(ATLAS_VARIABLES)
-    if phi is not None:
-        v.update(PHI_VARIABLES)
-    if eps:
-        v.update(FL_VARIABLES)
-    return v
+def _variables(groups) -> dict:
+    """The table's variables of ``groups`` (table order)."""
+    return {n: v for n, v in ATLAS_VARIABLES.items() if v.group in groups}
 
 
-def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
+def _groups(phi, eps, converged=None) -> tuple:
+    """The groups of variables a run computes: the cells always, the others when asked for."""
+    on = {"cells": True, "phi": phi is not None, "fl": bool(eps), "converged": converged is not None}
+    return tuple(g for g in GROUPS if on[g])
+
+
+def _template(tz, tx, G, eps, variables, computed, params, rows):
+    """The dataset of missing values (``computed``: each group's mask of the
+    points it computes directly, the group's flag)."""
     import xarray as xr
 
     shape = (len(tz), len(tx), len(G))
     data = {}
-    for name, (dt, miss, extra, attrs) in variables.items():
-        shp = shape + tuple(len(eps) for _ in extra)
-        arr = np.full(shp, miss, dtype=dt)
-        data[name] = (DIMS + tuple(extra), arr, dict(attrs))
-    data["computed"] = (DIMS, computed.copy(), dict(ATLAS_VARIABLES["computed"][3]))
-    if "phi_computed" in variables:
-        data["phi_computed"] = (DIMS, phi_computed.copy(), dict(PHI_VARIABLES["phi_computed"][3]))
+    for name, v in variables.items():
+        if v.flag:
+            data[name] = (DIMS, computed[v.group].copy(), dict(v.attrs))
+            continue
+        arr = np.full(shape + tuple(len(eps) for _ in v.dims), v.missing, dtype=v.dtype)
+        data[name] = (DIMS + tuple(v.dims), arr, dict(v.attrs))
     coords = {"theta_z": ("theta_z", np.array([float(v) for v in tz]), {"units": "degree"}),
               "theta_x": ("theta_x", np.array([float(v) for v in tx]), {"units": "degree"}),
               "axis_angle": ("axis_angle", np.array([float(v) for v in G]), {"units": "degree"})}
@@ -138,63 +269,91 @@ def _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows):
     for flag, text in FLAGS.items():
         ds[flag] = (("block",), np.zeros(n_blocks, dtype="i1"), {"long_name": text})
     P, A = params["max_period"], float(params["min_area_sr"])
+    symmetry = ("none: every grid point computed" if params["symmetry"] == "none" else
+                "cells: filled points (computed == false) are conjugate to a computed protocol by the "
+                "mirrors (tz, tx, G) ~ (tz, 180 - tx, 180 - G) ~ (180 - tz, tx, 180 - G) ~ "
+                "(180 - tz, 180 - tx, G) and the exchange (tz, tx, G) ~ (tx, tz, G); "
+                "phi: mirrors only (phi_computed); flowing-layer islands: computed at every point")
+    if "converged" in params and params["symmetry"] != "none":
+        symmetry += "; converged coverage: mirrors only (converged_computed)"
     ds.attrs.update({
         "title": "tumbler protocol atlas",
         "atlas_format": STORE_FORMAT,
         "sense": params["sense"], "max_period": P, "min_area_sr": A,
         "completeness": f"all cells of period <= {P} and area >= {A} sr",
-        "symmetry": ("none: every grid point computed" if params["symmetry"] == "none" else
-                     "cells: filled points (computed == false) are conjugate to a computed protocol by the "
-                     "mirrors (tz, tx, G) ~ (tz, 180 - tx, 180 - G) ~ (180 - tz, tx, 180 - G) ~ "
-                     "(180 - tz, 180 - tx, G) and the exchange (tz, tx, G) ~ (tx, tz, G); "
-                     "phi: mirrors only (phi_computed); flowing-layer islands: computed at every point"),
+        "symmetry": symmetry,
         "phi": json.dumps(params["phi"]) if params["phi"] is not None else "not computed",
         "fl": json.dumps(_fl_settings(params)) if params["eps"] else "not computed",
         "atlas_parameters": json.dumps(params, sort_keys=True),
         "references": "Zaman et al., Nat. Commun. 9, 3122 (2018)",
     })
+    if "converged" in params:
+        ds.attrs["converged"] = json.dumps(params["converged"])
     return ds
 
 
-def _put(ds, i, j, k, s):
-    """Write one protocol summary (the parts it holds) into the dataset arrays."""
-    if "coverage_upper" in s:
-        _put_cells(ds, i, j, k, s)
-    if "phi" in s:
-        ds["phi"].values[i, j, k] = s["phi"]
-    for e, f in enumerate(s.get("fl", ())):
-        if f["n_orbits"] is None:  # a single-axis protocol: no islands to speak of (missing values)
+def _in(ds) -> dict:
+    """The table's variables the dataset holds."""
+    return {n: v for n, v in ATLAS_VARIABLES.items() if n in ds}
+
+
+def _at(obj, path):
+    """The value at ``path`` in a summary; ``_UNSET`` when an object on the way is None."""
+    for part in path:
+        if obj is None:
+            return _UNSET
+        obj = obj[part]
+    return obj
+
+
+def _store(arr, idx, v, x):
+    if x is _UNSET:
+        if v.absent is _UNSET:
+            return
+        x = v.absent
+    elif v.put is not None:
+        x = v.put(x)
+    elif x is None:
+        return
+    arr[idx] = x
+
+
+def _put(ds, i, j, k, s, variables=None):
+    """Write one protocol summary (the parts it holds) into the dataset
+    arrays, each variable as the table says (:class:`AtlasVariable`)."""
+    variables = _in(ds) if variables is None else variables
+    skips = {}
+    for name, v in variables.items():
+        if v.flag or v.key[0] not in s:
             continue
-        ds["fl_island_area_sr"].values[i, j, k, e] = f["island_area_sr"]
-        ds["fl_n_orbits"].values[i, j, k, e] = f["n_orbits"]
-        ds["fl_largest_period"].values[i, j, k, e] = 0 if f["largest"] is None else f["largest"]["period"]
-        ds["fl_largest_area_sr"].values[i, j, k, e] = np.nan if f["largest"] is None else f["largest"]["area_sr"]
+        if not v.dims:
+            _store(ds[name].values, (i, j, k), v, _at(s, v.key))
+            continue
+        top = v.key[0]
+        if top not in skips:  # the entries left missing as a whole
+            keys = [u.key[1:] for u in ATLAS_VARIABLES.values() if u.skip_entry and u.key[0] == top]
+            skips[top] = [any(_at(entry, kk) is None for kk in keys) for entry in s[top]]
+        for e, entry in enumerate(s[top]):
+            if not skips[top][e]:
+                _store(ds[name].values, (i, j, k, e), v, _at(entry, v.key[1:]))
 
 
 def _put_cells(ds, i, j, k, s):
-    ds["coverage_upper"].values[i, j, k] = s["coverage_upper"]
-    ds["cells_area_lo_sr"].values[i, j, k], ds["cells_area_hi_sr"].values[i, j, k] = s["cells_area_sr"]
-    ds["n_cells"].values[i, j, k] = s["n_cells"]
-    ds["n_orbits"].values[i, j, k] = s["n_orbits"]
-    ds["periodic"].values[i, j, k] = s["periodic"]
-    ds["periodic_period"].values[i, j, k] = s["periodic_period"]
-    big = s["largest"]
-    ds["largest_period"].values[i, j, k] = 0 if big is None else big["period"]
-    ds["largest_area_sr"].values[i, j, k] = np.nan if big is None else big["area_sr"]
-    ds["largest_radius_deg"].values[i, j, k] = np.nan if big is None or big["radius_deg"] is None \
-        else big["radius_deg"]
-    ds["largest_shape"].values[i, j, k] = 0 if big is None else SHAPES.index(big["shape"])
+    """Write the cells of one protocol summary."""
+    _put(ds, i, j, k, s, _variables(("cells",)))
 
 
-def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period, fl_options):
-    """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G, cells, phi)``
-    (the two flags: compute the cells, compute Phi, at that point)."""
+def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period, fl_options, converged=None):
+    """Worker task: the summaries of a list of ``(i, j, k, tz, tx, G, groups)``
+    (the groups of variables computed directly at that point; the islands
+    are computed at every point)."""
     from pwi_geom import Protocol
 
     return [(i, j, k, protocol_summary(Protocol(tz, tx, G, sense), max_period, min_area,
-                                       phi=phi if do_phi else None, eps=eps, fl_max_period=fl_max_period,
-                                       fl_options=fl_options, cells=do_cells))
-            for i, j, k, tz, tx, G, do_cells, do_phi in points]
+                                       phi=phi if "phi" in todo else None, eps=eps, fl_max_period=fl_max_period,
+                                       fl_options=fl_options, cells="cells" in todo,
+                                       converged=converged if "converged" in todo else None))
+            for i, j, k, tz, tx, G, todo in points]
 
 
 def _check_int(v, name, lo, hi):
@@ -229,6 +388,26 @@ def _check_eps(eps) -> tuple[float, ...]:
     if len(set(out)) != len(out):
         raise ValueError("eps must not repeat a thickness")
     return tuple(out)
+
+
+def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_iterations, eps, pixels) -> dict:
+    """The keyword arguments of :func:`pwi_geom.converged_coverage` for the atlas, validated."""
+    from pwi_geom.backward_coverage import check_settings
+    from pwi_geom.converged import _check
+
+    tolerance = _check("tolerance", tolerance, 0.0, 1.0, lo_open=True)
+    P = _check("max_period_limit", max_period_limit, 1, 100000, integer=True)
+    A = float(min_area)
+    Amin = A if min_area_limit is None else _check("min_area_limit", min_area_limit, 0.0, A)
+    N = _check("max_iterations", max_iterations, 1, 10 ** 7, integer=True)
+    if isinstance(eps, bool) or not isinstance(eps, (int, float, np.floating, np.integer)) \
+            or not math.isfinite(eps) or not 0 < eps < math.pi / 2:
+        raise ValueError(f"coverage_eps must be an angle in radians in (0, pi/2), got {eps!r}")
+    if isinstance(pixels, bool) or not isinstance(pixels, (int, np.integer)) or not 2 <= pixels <= 20000:
+        raise ValueError(f"coverage_pixels must be an integer in [2, 20000], got {pixels!r}")
+    e, _, m = check_settings(eps, 1, pixels)
+    return {"tolerance": tolerance, "max_period_limit": P, "min_area": A, "min_area_limit": Amin, "eps": e,
+            "pixels": m, "max_iterations": N, "start_period": min(10, P)}
 
 
 #: keyword arguments of find_islands the atlas sets itself
@@ -271,14 +450,16 @@ def _check_store(store):
 def _grid_bytes(n_points: int, variables, n_eps: int) -> float:
     """Memory of the grid's own arrays: the dataset (twice: with a store, the
     template beside the store's values), the symmetry classes and masks."""
-    per = sum(np.dtype(dt).itemsize * (n_eps if extra else 1) for dt, _, extra, _ in variables.values())
+    per = sum(np.dtype(v.dtype).itemsize * (n_eps if v.dims else 1) for v in variables.values())
     return float(n_points) * (2 * per + 2 * 8 + 8 + 3 + 16)
 
 
 def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_period: int = 20,
           min_area: float = 1e-4, phi: bool = False, phi_eps: float = 1e-3, phi_iterations: int = 1000,
           phi_pixels: int = 400, eps=(), fl_max_period: int = 4, fl_options: dict | None = None,
-          symmetry: bool = True, store=None,
+          symmetry: bool = True, store=None, tolerance: float | None = None, max_period_limit: int = 40,
+          min_area_limit: float | None = None, max_iterations: int = 100000, coverage_eps: float = 1e-3,
+          coverage_pixels: int = 400,
           executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False,
           confirm: bool = False):
     """The atlas of a grid of protocols, as an :class:`xarray.Dataset`.
@@ -300,8 +481,22 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     symmetry : bool
         Compute one protocol per conjugacy class present in the grid and fill
         the others (default): the cells by the mirrors and the exchange
-        ``theta_z <-> theta_x``, Phi by the mirrors; the islands are always
-        computed at every point.  False computes everything everywhere.
+        ``theta_z <-> theta_x``, Phi and the converged coverage by the mirrors;
+        the islands are always computed at every point (the table
+        :data:`ATLAS_VARIABLES` says which group each variable belongs to,
+        :data:`~tumbler.atlas.core.SYMMETRY_GROUPS` what each group may use).
+        False computes everything everywhere.
+    tolerance : float, optional
+        Also the converged coverage (:func:`pwi_geom.converged_coverage`, as
+        ``tumbler coverage``): the period limit of the cell search (from 10,
+        starting at ``min_area``) and the iterations of the sampled estimate
+        (``coverage_eps``, ``coverage_pixels``) are raised until the gap is at
+        most ``tolerance`` or a cap is reached: ``max_period_limit``,
+        ``min_area_limit`` (default ``min_area``: not lowered),
+        ``max_iterations``.  Stored: the bound, the period and area limits
+        reached, the sampled estimate and its iterations, the gap, the
+        converged flag and the caps that stopped it.  The time is estimated
+        at the caps (:func:`estimate_resources`) and refused as every run.
     store : path, optional
         A zarr store written block by block (one region of ``theta_z`` rows per
         finished block); an existing store made with the same parameters is
@@ -344,6 +539,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
 
         e, n, m = check_settings(phi_eps, phi_iterations, phi_pixels)
         phi_par = {"eps": e, "iterations": n, "pixels": m}
+    conv = None if tolerance is None else _check_converged(tolerance, max_period_limit, min_area, min_area_limit,
+                                                            max_iterations, coverage_eps, coverage_pixels)
     eps = _check_eps(eps)
     fl_options = _check_fl_options(fl_options)
     if eps:
@@ -357,41 +554,47 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     from diffusion import check_memory, check_time, executor_slots
 
     size = len(tz) * len(tx) * len(G)
-    variables = _variables(phi_par, eps)
+    groups = _groups(phi_par, eps, conv)
+    variables = _variables(groups)
     grid_bytes = _grid_bytes(size, variables, len(eps))
     check_memory(grid_bytes, f"the atlas's grid of {size} protocols", "use a smaller grid")
-    rep = representatives(tz, tx, G, symmetry, exchange=True)  # the cells: mirrors and the exchange
-    flat = np.arange(rep.size).reshape(rep.shape)
-    computed = rep == flat
-    rep_phi = representatives(tz, tx, G, symmetry, exchange=False) if phi_par is not None else rep
-    phi_computed = (rep_phi == flat) if phi_par is not None else np.zeros_like(computed)
+    # each group's representatives (the symmetries it may use, SYMMETRY_GROUPS) and its computed points
+    reps, computed = {}, {}
+    flat = np.arange(size).reshape(len(tz), len(tx), len(G))
+    for g in groups:
+        reps[g] = group_representatives(g, tz, tx, G, symmetry)
+        computed[g] = reps[g] == flat
     del flat
-    work = computed | phi_computed | bool(eps)  # the islands are computed at every point
+    work = np.logical_or.reduce([computed[g] for g in groups])
     per_row = work.reshape(len(tz), -1).sum(axis=1)
     mean_row = max(1.0, float(per_row[per_row > 0].mean()) if np.any(per_row) else 1.0)
     rows = max(1, min(len(tz), int(round(block_size / mean_row)) or 1))
     n_local = 1 if executor is not None or workers is None else min(workers, -(-len(tz) // rows))
 
-    est = estimate_resources(int(computed.sum()), int(phi_computed.sum()), int(work.sum()) * len(eps), phi_par,
+    def n(g):
+        return int(computed[g].sum()) if g in computed else 0
+
+    est = estimate_resources(n("cells"), n("phi"), n("fl") * len(eps), phi_par,
                              workers=n_local if executor is None else executor_slots(executor),
-                             grid_bytes=grid_bytes)
+                             grid_bytes=grid_bytes, n_converged=n("converged"), converged=conv)
     # the grid lives in this process whatever the executor; the workers' memory
     # is counted only for local processes (a cluster's memory is the cluster's)
     local = est["memory_bytes"] if executor is None else grid_bytes
     check_memory(local, f"the atlas of {size} protocols ({n_local} process{'es' if n_local > 1 else ''})",
-                 "use a smaller grid, fewer --phi-pixels or fewer --workers")
+                 "use a smaller grid, fewer --phi-pixels or --coverage-pixels or fewer --workers")
     check_time(est["seconds"], f"the atlas of {size} protocols", confirm=confirm,
                how="pass --yes (in Python: confirm=True)")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
-                     block_size)
-    template = _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows)
+                     block_size, conv)
+    template = _template(tz, tx, G, eps, variables, computed, params, rows)
     lock = StoreLock(store).acquire() if store is not None else None
     try:
-        missing = {n: v[1] for n, v in variables.items()}
-        ds = open_store(store, template, rows, missing) if store is not None else template
+        missing = {n: v.missing for n, v in variables.items()}
+        checks = [(n, _flag(v.group)) for n, v in variables.items() if v.witness]
+        ds = open_store(store, template, rows, missing, checks) if store is not None else template
         del template
-        _compute(ds, store, (tz, tx, G), rows, work, computed, phi_computed, rep, rep_phi, variables,
-                 (sense, max_period, float(min_area), phi_par, eps, fl_max_period, fl_options),
+        _compute(ds, store, (tz, tx, G), rows, work, computed, reps, variables,
+                 (sense, max_period, float(min_area), phi_par, eps, fl_max_period, fl_options, conv),
                  executor, workers, progress)
     finally:
         if lock is not None:
@@ -399,8 +602,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     return ds
 
 
-def _compute(ds, path, axes, rows, work, computed, phi_computed, rep, rep_phi, variables, args, executor,
-             workers, progress):
+def _compute(ds, path, axes, rows, work, computed, reps, variables, args, executor, workers, progress):
     """Compute the blocks not yet computed and fill each block as soon as the
     blocks its conjugates lie in are computed; write each to the store, values
     before flags."""
@@ -409,13 +611,14 @@ def _compute(ds, path, axes, rows, work, computed, phi_computed, rep, rep_phi, v
     tz, tx, G = axes
     n_blocks = ds.sizes["block"]
     per_row = len(tx) * len(G)
-    fill_names = [n for n in variables if n not in ("computed", "phi_computed") and n not in FL_VARIABLES]
-    srcs = {n: (rep_phi if n in PHI_VARIABLES else rep).ravel() for n in fill_names}
+    # the table says which variables are filled, and from which representatives
+    fill_names = [n for n, v in variables.items() if not v.flag and SYMMETRY_GROUPS[v.group] != "none"]
+    srcs = {n: reps[variables[n].group].ravel() for n in fill_names}
     # which blocks each block's values come from; a block is done once they are computed
     deps = []
     for b in range(n_blocks):
         lo, hi = b * rows * per_row, min(len(tz), (b + 1) * rows) * per_row
-        src = np.union1d(rep.ravel()[lo:hi], rep_phi.ravel()[lo:hi]) // per_row // rows
+        src = np.unique(np.concatenate([r.ravel()[lo:hi] for r in reps.values()])) // per_row // rows
         deps.append(np.unique(src))
     done, comp = ds["block_done"].values, ds["block_computed"].values
     waiting = np.array([int((comp[d] == 0).sum()) for d in deps])
@@ -465,8 +668,8 @@ def _compute(ds, path, axes, rows, work, computed, phi_computed, rep, rep_phi, v
     def points(b):
         r0, r1 = rows_of(b)
         idx = np.argwhere(work[r0:r1])
-        return [(r0 + i, j, k, tz[r0 + i], tx[j], G[k], bool(computed[r0 + i, j, k]),
-                 bool(phi_computed[r0 + i, j, k])) for i, j, k in idx.tolist()]
+        return [(r0 + i, j, k, tz[r0 + i], tx[j], G[k],
+                 tuple(g for g, c in computed.items() if c[r0 + i, j, k])) for i, j, k in idx.tolist()]
 
     todo = [b for b in range(n_blocks) if not comp[b]]
     n_work = [int(work[slice(*rows_of(b))].sum()) for b in todo]
@@ -501,11 +704,14 @@ PHI_BYTES_PER_PIXEL = 120
 
 
 def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | None, workers: int = 1,
-                       grid_bytes: float = 0.0) -> dict:
+                       grid_bytes: float = 0.0, n_converged: int = 0, converged: dict | None = None) -> dict:
     """Lower estimate of the wall time (s) and peak memory (bytes) of an atlas
     run computing ``n_cells`` cell searches, ``n_phi`` Phi maps (settings
     ``phi``) and ``n_islands`` island searches on ``workers`` processes,
-    with ``grid_bytes`` for the grid's own arrays in the calling process.
+    with ``grid_bytes`` for the grid's own arrays in the calling process,
+    and ``n_converged`` converged coverages (settings ``converged``, the
+    keyword arguments of :func:`pwi_geom.converged_coverage`), each
+    estimated at its caps as ``tumbler coverage`` (:func:`pwi_geom.converged_cost`).
 
     >>> e = estimate_resources(0, 1, 0, {"eps": 1e-3, "iterations": 10 ** 7, "pixels": 20000})
     >>> e["seconds"] > 86400, e["memory_bytes"] > 40e9
@@ -515,57 +721,79 @@ def estimate_resources(n_cells: int, n_phi: int, n_islands: int, phi: dict | Non
     seconds = n_cells * SECONDS_PER_CELLS + n_islands * SECONDS_PER_ISLANDS
     if phi is not None:
         seconds += n_phi * pix * math.pi / 4 * phi["iterations"] / PHI_PIXEL_ITERATIONS_PER_SECOND
+    conv_bytes = 0.0
+    if converged is not None:
+        from pwi_geom import converged_cost
+
+        c = converged
+        s1, conv_bytes = converged_cost(c["max_period_limit"], c["min_area"], c["min_area_limit"], c["pixels"],
+                                        c["max_iterations"])
+        seconds += n_converged * s1
     workers = max(1, int(workers))
     return {"seconds": seconds / workers,
-            "memory_bytes": grid_bytes + workers * (PROCESS_BYTES + PHI_BYTES_PER_PIXEL * pix)}
+            "memory_bytes": grid_bytes + workers * (PROCESS_BYTES + max(PHI_BYTES_PER_PIXEL * pix, conv_bytes))}
 
 
 # ---------------------------------------------------------------------------
+def _place(obj, path, value):
+    """Set ``value`` at ``path`` in a JSON object, making the dicts (str
+    parts) and lists (int parts) on the way; returns the enclosing object's
+    container and key."""
+    up = None
+    for n, part in enumerate(path):
+        last = n == len(path) - 1
+        if isinstance(obj, list):
+            obj.extend([None] * (part + 1 - len(obj)))
+        elif part not in obj:
+            obj[part] = None
+        if last:
+            obj[part] = value
+            return up
+        if obj[part] is None:
+            obj[part] = [] if isinstance(path[n + 1], int) else {}
+        up = (obj, part)
+        obj = obj[part]
+    return up
+
+
 def atlas_json(ds) -> dict:
     """The ``tumbler atlas --json`` object of an atlas dataset: ``grid`` (the
-    three axes) and ``protocols`` (one entry per grid point, grid order)."""
+    three axes) and ``protocols`` (one entry per grid point, grid order),
+    each protocol's entries as the table :data:`ATLAS_VARIABLES` says."""
     from pwi_geom import json_value
 
     out = {"grid": {d: [float(x) for x in ds[d].values] for d in DIMS}, "protocols": []}
     for k in ("sense", "max_period", "min_area_sr", "completeness"):
         out[k] = json_value(ds.attrs[k])
-    has_phi, has_fl = "phi" in ds, "fl_island_area_sr" in ds
-    if has_phi:
+    if "phi" in ds:
         out["phi_settings"] = json.loads(ds.attrs["phi"])
-    if has_fl and ds.attrs.get("fl", "not computed") != "not computed":
+    if "fl_island_area_sr" in ds and ds.attrs.get("fl", "not computed") != "not computed":
         out["fl_settings"] = json.loads(ds.attrs["fl"])
-    V = {n: ds[n].values for n in ds.data_vars if "block" not in ds[n].dims}
+    if "converged" in ds and "converged" in ds.attrs:
+        out["converged_settings"] = json.loads(ds.attrs["converged"])
+    present = {v.group for n, v in ATLAS_VARIABLES.items() if n in ds and not v.flag}
+    specs = [(n if n in ds else v.fallback, v) for n, v in ATLAS_VARIABLES.items()
+             if v.group in present and (n in ds or v.fallback in ds)]
+    vals = {src: ds[src].values for src, _ in specs}
+    coords = {d: [float(x) for x in ds[d].values] for v in ATLAS_VARIABLES.values() for d in v.dims if d in ds}
     for i, tz in enumerate(out["grid"]["theta_z"]):
         for j, tx in enumerate(out["grid"]["theta_x"]):
             for k, G in enumerate(out["grid"]["axis_angle"]):
-                n = int(V["n_cells"][i, j, k])
-                largest = None
-                if int(V["largest_period"][i, j, k]) > 0:
-                    r = float(V["largest_radius_deg"][i, j, k])
-                    largest = {"period": int(V["largest_period"][i, j, k]),
-                               "area_sr": float(V["largest_area_sr"][i, j, k]),
-                               "radius_deg": None if math.isnan(r) else r,
-                               "shape": SHAPES[int(V["largest_shape"][i, j, k])]}
-                p = {"theta_z": tz, "theta_x": tx, "axis_angle": G,
-                     "coverage_upper": float(V["coverage_upper"][i, j, k]),
-                     "cells_area_sr": [float(V["cells_area_lo_sr"][i, j, k]), float(V["cells_area_hi_sr"][i, j, k])],
-                     "n_cells": n, "n_orbits": int(V["n_orbits"][i, j, k]),
-                     "periodic": bool(V["periodic"][i, j, k]),
-                     "periodic_period": int(V["periodic_period"][i, j, k]),
-                     "largest": largest, "computed": bool(V["computed"][i, j, k])}
-                if has_phi:
-                    p["phi"] = float(V["phi"][i, j, k])
-                    p["phi_computed"] = bool(V["phi_computed"][i, j, k]) if "phi_computed" in V \
-                        else bool(V["computed"][i, j, k])
-                if has_fl:
-                    fl = []
-                    for e, ev in enumerate(ds["eps"].values):
-                        lp = int(V["fl_largest_period"][i, j, k, e])
-                        no = int(V["fl_n_orbits"][i, j, k, e])
-                        fl.append({"eps": float(ev), "island_area_sr": float(V["fl_island_area_sr"][i, j, k, e]),
-                                   "n_orbits": None if no < 0 else no,
-                                   "largest": None if lp <= 0 else
-                                   {"period": lp, "area_sr": float(V["fl_largest_area_sr"][i, j, k, e])}})
-                    p["fl"] = fl
+                p = {"theta_z": tz, "theta_x": tx, "axis_angle": G}
+                nulls = []
+                for src, v in specs:
+                    x = vals[src][i, j, k]
+                    if v.dims:  # one list level per extra dimension, entries starting with the coordinate
+                        d = v.dims[0]
+                        entries = p.setdefault(v.key[0], [{d: c} for c in coords[d]])
+                        where = [(entries[e], v.key[1:], x[e]) for e in range(len(entries))]
+                    else:
+                        where = [(p, v.key, x)]
+                    for obj, path, raw in where:
+                        up = _place(obj, path, v.to_json(raw))
+                        if v.null_if is not None and v.null_if(raw):
+                            nulls.append(up)
+                for obj, key in nulls:
+                    obj[key] = None
                 out["protocols"].append(p)
     return json_value(out)

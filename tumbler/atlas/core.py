@@ -54,6 +54,13 @@ What each quantity may use (:data:`SYMMETRY_GROUPS`):
 * Phi: the mirrors only.  They are isometries that map the pixel grid onto
   itself; the exchange also conjugates by ``W_tz``, which changes the sampled
   orbits (not the measure of the exceptional set);
+* the converged coverage (``tolerance``): the mirrors only, the certified
+  bound included.  At a fixed period limit the bound is exchange-symmetric,
+  but the converged run stops at the round where the gap closes, and the gap
+  involves the sampled side (pixels, hence mirrors only), so the period
+  reached, and with it the bound, is a function of both sides; the exchange
+  partner also needs its own cells for its skip.  Filling the bound alone by
+  the exchange would pair it with another run's sampled estimate;
 * the flowing-layer islands: none.  In that model a half turn is not the
   identity, so a reversed action is not the action by ``180 - t`` and the
   mirrors map the grid outside itself; the exchange maps the islands of
@@ -72,10 +79,29 @@ import numpy as np
 from pwi_geom.periodic import certified_periodic
 
 __all__ = ["protocol_summary", "certified_periodic", "orbit_keys", "representatives", "SHAPES",
-           "SYMMETRY_GROUPS", "fl_summary", "union_area_sr"]
+           "SYMMETRY_GROUPS", "SYMMETRIES", "group_representatives", "fl_summary", "union_area_sr"]
 
 #: the symmetries each group of atlas quantities may use (see the module docstring)
-SYMMETRY_GROUPS = {"cells": "mirrors+exchange", "phi": "mirrors", "fl": "none"}
+SYMMETRY_GROUPS = {"cells": "mirrors+exchange", "phi": "mirrors", "fl": "none", "converged": "mirrors"}
+
+#: what each symmetry of :data:`SYMMETRY_GROUPS` means for :func:`representatives`
+#: (None: no filling, every point computed)
+SYMMETRIES = {"mirrors+exchange": {"exchange": True}, "mirrors": {"exchange": False}, "none": None}
+
+
+def group_representatives(group: str, tz_values, tx_values, G_values, symmetry: bool = True) -> np.ndarray:
+    """:func:`representatives` for the atlas quantities of ``group`` (a key of
+    :data:`SYMMETRY_GROUPS`): each point its own when the group may use no
+    symmetry (or ``symmetry`` is False).
+
+    >>> group_representatives("phi", [40, 50], [40, 50], [90]).ravel().tolist()
+    [0, 1, 2, 3]
+    >>> group_representatives("cells", [40, 50], [40, 50], [90]).ravel().tolist()
+    [0, 1, 1, 3]
+    """
+    how = SYMMETRIES[SYMMETRY_GROUPS[group]]
+    return representatives(tz_values, tx_values, G_values, symmetry and how is not None,
+                           exchange=bool(how and how["exchange"]))
 
 #: codes of ``largest_shape`` in the dataset
 SHAPES = ("none", "disc", "polygon")
@@ -195,7 +221,8 @@ def representatives(tz_values, tx_values, G_values, symmetry: bool = True, excha
 
 
 def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | None = None,
-                     eps=(), fl_max_period: int = 4, fl_options: dict | None = None, cells: bool = True) -> dict:
+                     eps=(), fl_max_period: int = 4, fl_options: dict | None = None, cells: bool = True,
+                     converged: dict | None = None) -> dict:
     """The atlas quantities of one protocol (the values of ``tumbler atlas --json``).
 
     The cells are those of ``tumbler cells`` (period <= ``max_period``, upper
@@ -203,7 +230,11 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
     found).  ``periodic``: certified periodic at some level ``n <= max_period``
     (``periodic_period``: the least such ``n``, else 0).  ``cells=False``
     leaves the cells out (the atlas fills them from a conjugate protocol) and
-    computes only Phi and the islands asked for.
+    computes only Phi and the islands asked for.  ``converged``: keyword
+    arguments of :func:`pwi_geom.converged_coverage` (``tolerance`` and the
+    caps); the result's ``converged`` entry holds its bound, the period and
+    area limits reached, the sampled estimate and its iterations, the gap,
+    whether it converged and the caps that stopped it.
     """
     out = {"theta_z": float(protocol.theta_z), "theta_x": float(protocol.theta_x),
            "axis_angle": float(protocol.axis_angle)}
@@ -213,9 +244,24 @@ def protocol_summary(protocol, max_period: int, min_area: float, *, phi: dict | 
         from pwi_geom import backward_coverage
 
         out["phi"] = backward_coverage(protocol, phi["eps"], phi["iterations"], phi["pixels"])
+    if converged is not None:
+        out["converged"] = converged_summary(protocol, **converged)
     if eps:
         out["fl"] = [fl_summary(protocol, e, fl_max_period, **(fl_options or {})) for e in eps]
     return out
+
+
+#: the entries of :func:`pwi_geom.converged_coverage`'s result the atlas keeps
+CONVERGED_KEYS = ("coverage_upper", "max_period", "min_area", "sampled_coverage", "iterations", "gap",
+                  "converged", "stopped_by", "outside_share")
+
+
+def converged_summary(protocol, **options) -> dict:
+    """The atlas's part of :func:`pwi_geom.converged_coverage` (``options``: its keyword arguments)."""
+    from pwi_geom import converged_coverage
+
+    r = converged_coverage(protocol, **options)
+    return {k: r[k] for k in CONVERGED_KEYS}
 
 
 def _cells_summary(protocol, max_period: int, min_area: float) -> dict:

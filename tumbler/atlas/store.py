@@ -172,12 +172,19 @@ def _create(path, template, rows, missing):
     return template.copy(deep=True)
 
 
-def open_store(path: str, template, rows: int, missing: dict):
+#: the completeness checks of :func:`open_store` by default: (variable, its group's flag)
+CHECKS = (("n_cells", "computed"), ("phi", "phi_computed"))
+
+
+def open_store(path: str, template, rows: int, missing: dict, checks=CHECKS):
     """Open the store ``path`` for writing (the caller holds its
     :class:`StoreLock`) or create it from ``template``; returns the dataset in
     memory, with the flags of damaged or incomplete blocks cleared (each
     damaged block named in an :class:`AtlasStoreWarning`).  ``missing``:
-    the missing value of each variable."""
+    the missing value of each variable; ``checks``: pairs ``(variable,
+    flag)``, a block being complete when each variable the store holds is
+    present (not missing) wherever its flag is true (or everywhere, once
+    filled)."""
     import xarray as xr
 
     if os.path.isdir(path) and not os.listdir(path):
@@ -202,10 +209,10 @@ def open_store(path: str, template, rows: int, missing: dict):
         diff = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
         raise ValueError(f"store {path} was made with other parameters ({', '.join(diff)} "
                          f"differ{'s' if len(diff) == 1 else ''}); use another store or remove it")
-    return _load_checked(path, old, template, rows)
+    return _load_checked(path, old, template, rows, missing, checks)
 
 
-def _load_checked(path, old, template, rows):
+def _load_checked(path, old, template, rows, missing, checks):
     """Load a store block by block: a block that cannot be read, or whose
     flags claim values that are missing, has its flags cleared and its values
     reset to the template's (the run computes it again)."""
@@ -236,14 +243,14 @@ def _load_checked(path, old, template, rows):
             continue
         for n in row_vars:
             ds[n].values[r0:r1] = part[n].values
-        if not _complete(ds, r0, r1, computed_only=True):
+        if not _complete(ds, r0, r1, True, missing, checks):
             warnings.warn(f"store {path}: block {b} (theta_z {float(ds.theta_z[r0]):g} to "
                           f"{float(ds.theta_z[r1 - 1]):g}) is marked computed but values are missing; "
                           "it is computed again", AtlasStoreWarning, stacklevel=3)
             for n in row_vars:
                 ds[n].values[r0:r1] = template[n].values[r0:r1]
             flags["block_computed"][b] = flags["block_done"][b] = 0
-        elif flags["block_done"][b] and not _complete(ds, r0, r1, computed_only=False):
+        elif flags["block_done"][b] and not _complete(ds, r0, r1, False, missing, checks):
             flags["block_done"][b] = 0  # filled again
     for name, v in flags.items():
         ds[name].values[:] = v
@@ -255,17 +262,17 @@ def _load_checked(path, old, template, rows):
     return ds
 
 
-def _complete(ds, r0, r1, computed_only: bool) -> bool:
-    """Whether the cells (and Phi) of rows ``r0:r1`` are present: at the
-    computed points only, or everywhere."""
-    cells = ds["n_cells"].values[r0:r1] >= 0
-    where = ds["computed"].values[r0:r1] if computed_only else np.ones_like(cells)
-    if not np.all(cells[where]):
-        return False
-    if "phi" in ds:
-        phi = np.isfinite(ds["phi"].values[r0:r1])
-        where = ds["phi_computed"].values[r0:r1] if computed_only else np.ones_like(phi)
-        if not np.all(phi[where]):
+def _complete(ds, r0, r1, computed_only: bool, missing: dict, checks) -> bool:
+    """Whether the values of ``checks`` (the cells' and Phi's, and so on) are
+    present in rows ``r0:r1``: at the points their flag marks, or everywhere."""
+    for name, flag in checks:
+        if name not in ds:
+            continue
+        v = ds[name].values[r0:r1]
+        miss = missing.get(name)
+        ok = ~np.isnan(v) if isinstance(miss, float) and np.isnan(miss) else v != miss
+        where = ds[flag].values[r0:r1] if computed_only else np.ones_like(ok)
+        if not np.all(ok[where]):
             return False
     return True
 

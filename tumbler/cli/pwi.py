@@ -160,16 +160,8 @@ def run_pwi(args) -> int:
     return 0
 
 
-# lower bounds of the cost of tumbler coverage (measured on the 2-core machine, rounded up in speed):
-# the cell search of (57, 57) took 1.4 s to P = 20 and 23 s to P = 40 at A = 1e-4 (about P^4);
-# the sampler ran 3e7 to 6e7 pixel-iterations per second and thread.
-COVERAGE_CELL_SECONDS_P20 = 0.1
-COVERAGE_PIXEL_ITERATIONS_PER_S = 2e8
-COVERAGE_BYTES_PER_PIXEL = 120
-
-
 def run_coverage(args) -> int:
-    from pwi_geom import converged_coverage, dumps_json
+    from pwi_geom import converged_coverage, converged_cost, dumps_json
 
     from .resources import BASE_BYTES, check_memory, check_time
 
@@ -185,9 +177,8 @@ def run_coverage(args) -> int:
     budget = None if args.time_budget is None else parse_float(args.time_budget, "--time-budget", 0.0, 1e9,
                                                                lo_open=True)
     what = f"--max-period-limit {args.max_period_limit} --max-iterations {args.max_iterations} --pixels {args.pixels}"
-    check_memory(BASE_BYTES + COVERAGE_BYTES_PER_PIXEL * px * px, what, "reduce --pixels")
-    seconds = COVERAGE_CELL_SECONDS_P20 * (P / 20) ** 4 * (1 + math.log10(A / Amin) if Amin > 0 else 10)
-    seconds += 0.785 * px * px * N / COVERAGE_PIXEL_ITERATIONS_PER_S * 0.01  # at least 1% of the pixels run to NMAX
+    seconds, nbytes = converged_cost(P, A, Amin, px, N)  # at the caps, as the atlas
+    check_memory(BASE_BYTES + nbytes, what, "reduce --pixels")
     if budget is not None:
         seconds = min(seconds, budget)
     check_time(seconds, what, args.yes)
