@@ -91,6 +91,19 @@ def register(sub):
     p.add_argument("--eps", action="append", default=None, metavar="E",
                    help="flowing-layer islands at layer thickness E, 0 <= E < 0.5 (repeatable; periods <= 4, "
                         "section r = 0.9)")
+    p.add_argument("--tolerance", default=None, metavar="T",
+                   help="also the converged coverage of every protocol, as tumbler coverage: the period limit and "
+                        "the iterations are raised until the gap is at most T, 0 < T < 1, or a cap is reached "
+                        "(filled by the mirrors only)")
+    p.add_argument("--max-period-limit", default=None, metavar="PMAX",
+                   help="--tolerance: cap on the period limit (default 40)")
+    p.add_argument("--min-area-limit", default=None, metavar="AMIN",
+                   help="--tolerance: cap on lowering the area limit once PMAX is reached (default: --min-area)")
+    p.add_argument("--max-iterations", default=None, metavar="NMAX",
+                   help="--tolerance: cap on the backward iterations (default 100000)")
+    p.add_argument("--coverage-eps", default=None, metavar="E",
+                   help="--tolerance: distance to the free surface, radians (default 1e-3)")
+    p.add_argument("--coverage-pixels", default=None, metavar="N", help="--tolerance: N x N pixels (default 400)")
     p.add_argument("--out", metavar="STORE.zarr", help="zarr store (a name ending in .zarr; an empty folder is "
                    "used), written as computed by one run at a time; rerun to continue")
     g = p.add_mutually_exclusive_group()
@@ -130,6 +143,22 @@ def run_atlas(args) -> int:
                           lo_open=True)
     phi_n = parse_int("1000" if args.phi_iterations is None else args.phi_iterations, "--phi-iterations", 1, 10 ** 7)
     phi_px = parse_int("400" if args.phi_pixels is None else args.phi_pixels, "--phi-pixels", 2, 20000)
+    conv = {}
+    given = [o for o, v in (("--max-period-limit", args.max_period_limit), ("--min-area-limit", args.min_area_limit),
+                            ("--max-iterations", args.max_iterations), ("--coverage-eps", args.coverage_eps),
+                            ("--coverage-pixels", args.coverage_pixels)) if v is not None]
+    if given and args.tolerance is None:
+        raise ValueError(f"{given[0]} sets the converged coverage, which is computed only with --tolerance; add "
+                         "--tolerance or leave it out")
+    if args.tolerance is not None:
+        conv["tolerance"] = parse_float(args.tolerance, "--tolerance", 0.0, 1.0, lo_open=True)
+        conv["max_period_limit"] = parse_int(args.max_period_limit or "40", "--max-period-limit", 1, 100000)
+        if args.min_area_limit is not None:
+            conv["min_area_limit"] = parse_float(args.min_area_limit, "--min-area-limit", 0.0, A, hi_open=False)
+        conv["max_iterations"] = parse_int(args.max_iterations or "100000", "--max-iterations", 1, 10 ** 7)
+        conv["coverage_eps"] = parse_float(args.coverage_eps or "1e-3", "--coverage-eps", 0.0, math.pi / 2,
+                                           lo_open=True)
+        conv["coverage_pixels"] = parse_int(args.coverage_pixels or "400", "--coverage-pixels", 2, 20000)
     eps = [parse_float(e, "--eps", 0.0, 0.5) for e in (args.eps or [])]
     if len(set(eps)) != len(eps):
         raise ValueError("--eps must not repeat a thickness")
@@ -164,7 +193,7 @@ def run_atlas(args) -> int:
             ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
                        phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
                        executor=client, workers=workers, block_size=block_size, progress=progress,
-                       confirm=args.yes)
+                       confirm=args.yes, **conv)
     finally:
         if client is not None:
             client.close()
@@ -217,6 +246,10 @@ def _summary_lines(ds) -> list[str]:
     if "phi" in ds:
         phi = ds["phi"].values
         out.append(f"Phi: {np.nanmin(phi):.4f} to {np.nanmax(phi):.4f} (median {np.nanmedian(phi):.4f})")
+    if "converged" in ds:
+        conv, gap = ds["converged"].values, ds["coverage_gap"].values
+        out.append(f"converged coverage: {int(conv.sum())} of {conv.size} within the tolerance; gap "
+                   f"{np.nanmin(gap):+.4f} to {np.nanmax(gap):+.4f} (median {np.nanmedian(gap):+.4f})")
     if "fl_island_area_sr" in ds:
         for e, ev in enumerate(ds["eps"].values):
             area = ds["fl_island_area_sr"].values[..., e]
