@@ -8,8 +8,11 @@ flowing-layer islands -- and returns an :class:`xarray.Dataset`.  The
 symmetries of protocol space (see :mod:`tumbler.atlas.core`: three mirrors
 and the exchange ``theta_z <-> theta_x``) let it compute the cells on a
 fundamental domain only and fill the rest; the variable ``computed`` says
-which points were computed (``phi_computed`` for Phi, which uses the mirrors
-only; the flowing-layer islands are computed at every point).  With ``store=`` the dataset is written to a zarr
+which points were computed (``phi_computed`` for Phi and
+``converged_computed`` for the converged coverage of ``tolerance=``, which
+use the mirrors only; the flowing-layer islands are computed at every
+point).  The table :data:`ATLAS_VARIABLES` says, per variable, its group of
+symmetries, how it is read from a protocol's summary and written to JSON.  With ``store=`` the dataset is written to a zarr
 store block by block as it is computed, and a rerun continues an interrupted
 run.
 
