@@ -61,12 +61,12 @@ def first_kernel(parallel=False):
     return njit_variant(kernel, parallel=parallel, cache=False, fastmath=False)
 
 
-def _best(f, reps):
+def _best(f, reps, clock=time.perf_counter):
     best = math.inf
     for _ in range(reps):
-        t = time.perf_counter()
+        t = clock()
         f()
-        best = min(best, time.perf_counter() - t)
+        best = min(best, clock() - t)
     return best
 
 
@@ -93,6 +93,13 @@ def kernels(quick):
          "new_parallel": _best(lambda: BackwardSampler(p, eps, px, parallel=True).run(N), reps)}
     for k, v in t.items():
         print(f"RESULT coverage_kernel_{k}_pixel_iterations_per_s {work / v:.3e} pixel-iterations/s")
+    # serial rates in CPU time of this thread: on a machine shared with other jobs the wall time
+    # measures the share of the core this process got, the CPU time the kernel's own speed
+    cpu = {"first_serial": _best(lambda: first_kernel(False)(pts, N, math.sin(eps), *arr), reps, time.thread_time),
+           "new_serial": _best(lambda: BackwardSampler(p, eps, px).run(N), reps, time.thread_time)}
+    for k, v in cpu.items():
+        print(f"RESULT coverage_kernel_{k}_cpu_pixel_iterations_per_s {work / v:.3e} pixel-iterations/s")
+    print(f"RESULT coverage_kernel_new_serial_over_first_serial_cpu {cpu['first_serial'] / cpu['new_serial']:.2f} ratio")
     print(f"RESULT coverage_kernel_new_parallel_over_first_serial {t['first_serial'] / t['new_parallel']:.2f} ratio")
     print(f"RESULT coverage_kernel_new_serial_over_first_serial {t['first_serial'] / t['new_serial']:.2f} ratio")
     print(f"RESULT coverage_kernel_new_parallel_over_first_parallel "

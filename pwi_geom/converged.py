@@ -39,10 +39,14 @@ import time
 
 import numpy as np
 
-__all__ = ["converged_coverage", "converged_cost", "CAPS"]
+__all__ = ["converged_coverage", "converged_cost", "CAPS", "STOP_REASONS"]
 
 #: Names of the caps that can stop :func:`converged_coverage`.
 CAPS = ("max_period_limit", "min_area_limit", "max_iterations", "time_budget")
+#: What can stop an unconverged run: a cap, or the sampled side standing still
+#: (its last doubling of ``N`` gained less than ``stall_gain``) with the caps
+#: of the certified side reached.
+STOP_REASONS = CAPS + ("sampled_stalled",)
 
 
 # lower bounds of the cost (measured on the 2-core machine, rounded up in speed): the cell search of
@@ -84,6 +88,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
                        min_area: float = 1e-4, min_area_limit: float | None = None, eps: float = 1e-3,
                        pixels: int = 400, max_iterations: int = 100000, start_period: int = 10,
                        period_step: int = 5, start_iterations: int = 1000, time_budget: float | None = None,
+                       stall_gain: float | None = None,
                        method: str = "numba", parallel: bool = False, progress=None) -> dict:
     """Pin the coverage of ``protocol`` between the certified bound and the sampled estimate.
 
@@ -107,6 +112,16 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
         ``P`` starts at ``start_period`` and grows by ``period_step`` a round.
     start_iterations : int
         ``N`` starts here and doubles every round.
+    stall_gain : float, optional
+        ``N`` is doubled only while its last doubling raised the sampled
+        estimate by at least this much (default ``tolerance / 10``; 0 always
+        doubles).  A doubling costs as much as all the iterations before it
+        on the pixels still unresolved, and the gain of a doubling falls from
+        one to the next (each adds the pixels whose first hit lies in
+        ``(N, 2N]``), so once one gains less than a tenth of the tolerance
+        the sampled side has stopped moving the gap and the rounds go to the
+        certified side only.  When that side has reached its caps too the
+        run stops (``stopped_by`` names the caps and ``sampled_stalled``).
     time_budget : float, optional
         Seconds: no new round starts after this much wall time (the only cap
         that makes the result depend on the machine's speed).
@@ -120,7 +135,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
         ``coverage_upper`` (certified, for ``max_period`` and ``min_area``),
         ``sampled_coverage`` (for ``eps``, ``iterations``, ``pixels``),
         ``gap``, ``converged``, ``stopped_by`` (the caps reached when not
-        converged, from :data:`CAPS`, else empty), ``periodic`` and
+        converged, from :data:`STOP_REASONS`, else empty), ``periodic`` and
         ``periodic_period`` (certified periodic: coverage exactly 0, no
         sampling, ``iterations`` 0), ``outside_share`` (pixel share outside
         the certified cells), ``n_cells``, ``pixel_iterations``,
@@ -144,6 +159,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     Nmax = _check("max_iterations", max_iterations, 1, 10 ** 7, integer=True)
     N = min(_check("start_iterations", start_iterations, 1, 10 ** 7, integer=True), Nmax)
     budget = None if time_budget is None else _check("time_budget", time_budget, 0.0, 1e9, lo_open=True)
+    stall = tolerance / 10 if stall_gain is None else _check("stall_gain", stall_gain, 0.0, 1.0)
     if P0 > Pmax:
         raise ValueError(f"start_period must be at most max_period_limit ({Pmax}), got {start_period!r}")
 
@@ -164,7 +180,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     period_n = grow(search, P)
     out = {"protocol": protocol.to_dict(), "tolerance": tolerance,
            "caps": {"max_period_limit": Pmax, "min_area_limit": Amin, "max_iterations": Nmax, "pixels": pixels,
-                    "time_budget": budget},
+                    "time_budget": budget, "stall_gain": stall},
            "eps": eps, "pixels": pixels}
     if period_n:
         out.update(coverage_upper=0.0, sampled_coverage=0.0, gap=0.0, converged=True, stopped_by=[],
@@ -187,8 +203,14 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
             mask[free] = inside_cells(new, sampler.points[free])
             sampler.skip(mask)
 
+    def run_N(n):
+        """Continue the sampler to ``n`` iterations; the gain of the sampled estimate."""
+        before = sampler.sampled_coverage()
+        sampler.run(n)
+        return sampler.sampled_coverage() - before
+
     skip_new(search.cells)
-    sampler.run(N)
+    gain = run_N(N)
     stopped = []
     while True:
         # in find_cells' order, so that the bound is the float `tumbler cells` prints
@@ -203,10 +225,12 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
             break
         can_P = search.level < Pmax
         can_A = not can_P and search.min_area > Amin
-        can_N = sampler.iterations < Nmax
+        stalled = gain < stall
+        can_N = sampler.iterations < Nmax and not stalled
         if not (can_P or can_A or can_N):
             stopped = [c for c, hit in (("max_period_limit", True), ("min_area_limit", Amin < A),
-                                        ("max_iterations", True)) if hit]
+                                        ("max_iterations", sampler.iterations >= Nmax),
+                                        ("sampled_stalled", sampler.iterations < Nmax)) if hit]
             break
         if budget is not None and time.perf_counter() - t0 >= budget:
             stopped = ["time_budget"]
@@ -227,7 +251,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
             break
         skip_new(search.cells)
         if can_N:
-            sampler.run(min(2 * sampler.iterations, Nmax))
+            gain = run_N(min(2 * sampler.iterations, Nmax))
     if period_n:
         bound = samp = 0.0
     out.update(coverage_upper=bound, sampled_coverage=samp, gap=bound - samp,

@@ -168,12 +168,36 @@ def test_converged_coverage_reports_the_caps_that_stopped_it():
     assert r["gap"] == r["coverage_upper"] - r["sampled_coverage"] > 0.01
 
 
+def test_schedule_stops_doubling_n_once_the_sampled_side_stalls():
+    """N is doubled only while its last doubling gained at least stall_gain;
+    the old schedule (stall_gain=0) doubles to the cap for little."""
+    p, eps, px = Protocol(45, 90), 1e-3, 80
+    kw = dict(tolerance=0.005, max_period_limit=15, pixels=px, eps=eps, start_iterations=100, max_iterations=25600)
+    old = converged_coverage(p, stall_gain=0, **kw)
+    new = converged_coverage(p, **kw)  # stall_gain = tolerance / 10
+    stall = new["caps"]["stall_gain"]
+    assert stall == 0.0005
+    assert old["iterations"] == 25600 and old["stopped_by"] == ["max_period_limit", "max_iterations"]
+    assert new["iterations"] < 25600 and new["stopped_by"] == ["max_period_limit", "sampled_stalled"]
+    assert new["pixel_iterations"] < 0.6 * old["pixel_iterations"]  # 0.51 measured
+    assert new["coverage_upper"] == old["coverage_upper"]
+    # the doublings left out moved the estimate by little
+    assert 0 <= old["sampled_coverage"] - new["sampled_coverage"] < 10 * stall
+    # and it stopped where the last doubling gained less than stall_gain (recomputed directly)
+    cells = find_cells(p, new["max_period"], new["min_area"])
+    n = new["iterations"]
+    assert new["sampled_coverage"] == sampled_coverage(p, cells, eps, n, px)
+    assert sampled_coverage(p, cells, eps, n, px) - sampled_coverage(p, cells, eps, n // 2, px) < stall
+    assert sampled_coverage(p, cells, eps, n // 2, px) - sampled_coverage(p, cells, eps, n // 4, px) >= stall
+
+
 @pytest.mark.parametrize("kw, word", [({"tolerance": 0}, "tolerance"), ({"tolerance": 1.5}, "tolerance"),
                                       ({"max_period_limit": 0}, "max_period_limit"),
                                       ({"min_area_limit": 1.0}, "min_area_limit"),
                                       ({"max_iterations": 0}, "max_iterations"),
                                       ({"time_budget": -1}, "time_budget"), ({"pixels": 1}, "pixels"),
-                                      ({"start_period": 50}, "start_period"), ({"eps": 0}, "eps")])
+                                      ({"start_period": 50}, "start_period"), ({"eps": 0}, "eps"),
+                                      ({"stall_gain": -0.1}, "stall_gain")])
 def test_converged_coverage_bad_arguments(kw, word):
     with pytest.raises(ValueError, match=word):
         converged_coverage(Protocol(57, 57), **kw)

@@ -72,17 +72,17 @@ def _none_if_nan(v):
 
 
 def _caps_mask(caps) -> int:
-    from pwi_geom.converged import CAPS
+    from pwi_geom.converged import STOP_REASONS
 
-    return sum(1 << CAPS.index(c) for c in caps)
+    return sum(1 << STOP_REASONS.index(c) for c in caps)
 
 
 def _caps_list(v) -> list | None:
-    from pwi_geom.converged import CAPS
+    from pwi_geom.converged import STOP_REASONS
 
     if int(v) < 0:  # missing
         return None
-    return [c for b, c in enumerate(CAPS) if int(v) >> b & 1]
+    return [c for b, c in enumerate(STOP_REASONS) if int(v) >> b & 1]
 
 
 V = AtlasVariable
@@ -158,8 +158,9 @@ ATLAS_VARIABLES = {
     "converged": V("bool", False, (), {"long_name": "gap at most the tolerance"}, "converged",
                    ("converged", "converged")),
     "converged_stopped_by": V("i1", -1, (), {"long_name": "caps that stopped an unconverged run (0: none)",
-                                             "flag_masks": [1, 2, 4, 8], "flag_meanings":
-                                             "max_period_limit min_area_limit max_iterations time_budget"},
+                                             "flag_masks": [1, 2, 4, 8, 16], "flag_meanings":
+                                             "max_period_limit min_area_limit max_iterations time_budget "
+                                             "sampled_stalled"},
                               "converged", ("converged", "stopped_by"), put=_caps_mask, get=_caps_list),
     "outside_share": V("f8", np.nan, (), {"units": "1", "long_name": "pixel share outside the certified cells "
                                           "(converged run)"}, "converged", ("converged", "outside_share")),

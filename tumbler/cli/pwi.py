@@ -58,6 +58,9 @@ def register(sub):
     c.add_argument("--eps", default="1e-3", metavar="E",
                    help="angular distance to the free surface that counts, radians, 0 < E < pi/2 (default 1e-3)")
     c.add_argument("--pixels", default="400", metavar="N", help="pixels x pixels Lambert grid (default 400)")
+    c.add_argument("--stall-gain", default=None, metavar="G",
+                   help="double the iterations only while the last doubling raised the sampled estimate by at "
+                        "least G, 0 <= G <= 1 (default: tolerance / 10; 0: always)")
     c.add_argument("--time-budget", default=None, metavar="S",
                    help="optional cap: no new round after S seconds (the result then depends on the machine)")
     c.add_argument("--json", action="store_true", help="print one JSON object")
@@ -190,7 +193,10 @@ def run_coverage(args) -> int:
                   f"N = {rec['iterations']}: sampled_coverage {rec['sampled_coverage']:.4f}; gap {rec['gap']:+.4f}",
                   file=sys.stderr)
 
+    stall = None if args.stall_gain is None else parse_float(args.stall_gain, "--stall-gain", 0.0, 1.0,
+                                                             hi_open=False)
     r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, eps=eps, pixels=px, max_iterations=N,
+                           stall_gain=stall,
                            time_budget=budget, progress=progress)
     if args.json:
         sys.stdout.write(dumps_json(r, indent=1) + "\n")
