@@ -180,7 +180,8 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     period_n = grow(search, P)
     out = {"protocol": protocol.to_dict(), "tolerance": tolerance,
            "caps": {"max_period_limit": Pmax, "min_area_limit": Amin, "max_iterations": Nmax, "pixels": pixels,
-                    "time_budget": budget, "stall_gain": stall},
+                    "time_budget": budget},
+           "stall_gain": stall,
            "eps": eps, "pixels": pixels}
     if period_n:
         out.update(coverage_upper=0.0, sampled_coverage=0.0, gap=0.0, converged=True, stopped_by=[],

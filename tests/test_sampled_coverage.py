@@ -175,7 +175,7 @@ def test_schedule_stops_doubling_n_once_the_sampled_side_stalls():
     kw = dict(tolerance=0.005, max_period_limit=15, pixels=px, eps=eps, start_iterations=100, max_iterations=25600)
     old = converged_coverage(p, stall_gain=0, **kw)
     new = converged_coverage(p, **kw)  # stall_gain = tolerance / 10
-    stall = new["caps"]["stall_gain"]
+    stall = new["stall_gain"]
     assert stall == 0.0005
     assert old["iterations"] == 25600 and old["stopped_by"] == ["max_period_limit", "max_iterations"]
     assert new["iterations"] < 25600 and new["stopped_by"] == ["max_period_limit", "sampled_stalled"]
