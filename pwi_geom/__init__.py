@@ -21,7 +21,7 @@ from .numba_cache import njit_variant
 from .vocabulary import RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import Periodicity, Tile, certified_periodic, periodicity, root_of_unity_order
-from .converged import converged_coverage
+from .converged import converged_cost, converged_coverage
 from .pwi_map import (action_inverse, action_map, exact_forward, exact_half_map, exact_inverse,
                       forward, forward_fast, half_map, inverse, itinerary, validate_points)
 
@@ -55,7 +55,7 @@ __all__ = [
     # sampled coverage of the backward pixel method
     "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
     # the sampled coverage outside the certified cells, and both sides pinned together
-    "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage",
+    "sampled_coverage", "inside_cells", "certified_periodic", "converged_coverage", "converged_cost",
     # the periodicity verdict (certified periodic, certified non-periodic, undecided)
     "periodicity", "Periodicity", "Tile", "root_of_unity_order",
 ]
