@@ -37,15 +37,15 @@ def test_one_iteration_is_not_enough_for_9090():
     """Within one iteration a pixel near x = 0 need not reach the free surface:
     the count grows with the iterations (so the iteration bound matters)."""
     p = Protocol(90, 90)
-    a = backward_coverage(p, eps=0.02, iterations=1, pixels=80)
-    b = backward_coverage(p, eps=0.02, iterations=6, pixels=80)
+    a = backward_coverage(p, surface_distance=0.02, iterations=1, pixels=80)
+    b = backward_coverage(p, surface_distance=0.02, iterations=6, pixels=80)
     assert a < b
 
 
 def test_kernel_equals_numpy_reference():
     p = Protocol(57, 57)
-    a = backward_hits(p, eps=1e-2, iterations=40, pixels=60, method="numba")
-    b = backward_hits(p, eps=1e-2, iterations=40, pixels=60, method="numpy")
+    a = backward_hits(p, surface_distance=1e-2, iterations=40, pixels=60, method="numba")
+    b = backward_hits(p, surface_distance=1e-2, iterations=40, pixels=60, method="numpy")
     assert a.shape == (60, 60)
     assert np.array_equal(a, b)
     assert 0 < a.sum() < a.size
@@ -53,16 +53,16 @@ def test_kernel_equals_numpy_reference():
 
 def test_parallel_kernel_equals_serial():
     p = Protocol(30, 60, axis_angle=60)
-    a = backward_hits(p, eps=1e-2, iterations=30, pixels=50, parallel=True)
-    b = backward_hits(p, eps=1e-2, iterations=30, pixels=50, parallel=False)
+    a = backward_hits(p, surface_distance=1e-2, iterations=30, pixels=50, parallel=True)
+    b = backward_hits(p, surface_distance=1e-2, iterations=30, pixels=50, parallel=False)
     assert np.array_equal(a, b)
 
 
 def test_phi_grows_with_eps_and_iterations():
     p = Protocol(57, 57)
-    a = backward_coverage(p, eps=1e-3, iterations=50, pixels=80)
-    b = backward_coverage(p, eps=1e-2, iterations=50, pixels=80)
-    c = backward_coverage(p, eps=1e-2, iterations=200, pixels=80)
+    a = backward_coverage(p, surface_distance=1e-3, iterations=50, pixels=80)
+    b = backward_coverage(p, surface_distance=1e-2, iterations=50, pixels=80)
+    c = backward_coverage(p, surface_distance=1e-2, iterations=200, pixels=80)
     assert a < b <= c
 
 

@@ -70,8 +70,8 @@ def test_the_band_inside_cells_is_what_phi_counts_more():
 def test_9090_sampled_coverage_is_zero_and_phi_is_not():
     p = Protocol(90, 90)
     cells = find_cells(p, 2)
-    assert sampled_coverage(p, cells, eps=0.02, iterations=20, pixels=120) == 0.0
-    assert backward_hits(p, eps=0.02, iterations=20, pixels=120).any()
+    assert sampled_coverage(p, cells, surface_distance=0.02, iterations=20, pixels=120) == 0.0
+    assert backward_hits(p, surface_distance=0.02, iterations=20, pixels=120).any()
 
 
 @pytest.mark.parametrize("method", ["numba", "numpy"])
@@ -172,7 +172,7 @@ def test_schedule_stops_doubling_n_once_the_sampled_side_stalls():
     """N is doubled only while its last doubling gained at least stall_gain;
     the old schedule (stall_gain=0) doubles to the cap for little."""
     p, eps, px = Protocol(45, 90), 1e-3, 80
-    kw = dict(tolerance=0.005, max_period_limit=15, pixels=px, eps=eps, start_iterations=100, max_iterations=25600)
+    kw = dict(tolerance=0.005, max_period_limit=15, pixels=px, surface_distance=eps, start_iterations=100, max_iterations=25600)
     old = converged_coverage(p, stall_gain=0, **kw)
     new = converged_coverage(p, **kw)  # stall_gain = tolerance / 10
     stall = new["stall_gain"]
