@@ -164,6 +164,18 @@ def _pwi_action(p, geo, mats, theta, sigma, key, ctr, rms, mode, tmp):
     return ctr, jumps
 
 
+@numba.njit(cache=True, nogil=True)
+def _pwi_iteration(p, geo, mats, thetas, sigmas, key, ctr, rms, mode, tmp):
+    """One iteration (U, then W) of the eps = 0 stochastic map on ``p``, in place;
+    returns the counter and the number of layer passes."""
+    jumps = 0
+    for a in range(2):
+        if thetas[a] > 0.0:
+            ctr, j = _pwi_action(p, geo[a], mats[a], thetas[a], sigmas[a], key, ctr, rms, mode, tmp)
+            jumps += j
+    return ctr, jumps
+
+
 def _advance_pwi_impl(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, mode, n_iter):
     n = pos.shape[0]
     for i in numba.prange(n):
@@ -174,10 +186,8 @@ def _advance_pwi_impl(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, m
         k = keys[i]
         np_ = 0
         for _ in range(n_iter):
-            for a in range(2):
-                if thetas[a] > 0.0:
-                    c, j = _pwi_action(p, geo[a], mats[a], thetas[a], sigmas[a], k, c, rms, mode, tmp)
-                    np_ += j
+            c, j = _pwi_iteration(p, geo, mats, thetas, sigmas, k, c, rms, mode, tmp)
+            np_ += j
         pos[i, 0], pos[i, 1], pos[i, 2] = p[0], p[1], p[2]
         ctrs[i] = c
         passes[i] += np_
@@ -313,10 +323,8 @@ def fused_pwi_discs(pos, keys, ctrs, passes, geo, mats, thetas, sigmas, rms, mod
         k = keys[i]
         np_ = 0
         for t in range(n_iter):
-            for a in range(2):
-                if thetas[a] > 0.0:
-                    c, j = _pwi_action(p, geo[a], mats[a], thetas[a], sigmas[a], k, c, rms, mode, tmp)
-                    np_ += j
+            c, j = _pwi_iteration(p, geo, mats, thetas, sigmas, k, c, rms, mode, tmp)
+            np_ += j
             m = _disc_label(p, centers, cosr)
             _observe_one(i, m, True, set_of, succ, st, time_in, visits, hist, sums, hop, trans)
             if record:

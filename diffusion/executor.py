@@ -23,9 +23,9 @@ import sys
 import threading
 import time
 
-import numpy as np
+from pwi_geom import check_int, check_real
 
-from .resources import usable_cpus
+from .resources import proc_fields, usable_cpus
 
 __all__ = ["as_executor", "SequentialExecutor", "Runner", "check_workers", "connect", "connect_timeout",
            "default_workers",
@@ -67,15 +67,12 @@ def check_workers(workers, name: str = "workers", *, local: bool = True) -> int 
     dask cluster) ``workers`` only shapes the chunking and is not capped."""
     if workers is None:
         return None
-    if isinstance(workers, bool) or not isinstance(workers, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer, got {type(workers).__name__}")
+    workers = check_int(workers, name)
     limit = default_workers()
     if local and not 1 <= workers <= limit:
         raise ValueError(f"{name} must be an integer in [1, {limit}] (the usable CPUs of this machine), "
                          f"got {workers!r}")
-    if workers < 1:
-        raise ValueError(f"{name} must be an integer >= 1, got {workers!r}")
-    return int(workers)
+    return check_int(workers, name, 1)
 
 
 # -- orphan protection -----------------------------------------------------------
@@ -86,13 +83,11 @@ def _proc_start_time(pid: int):
     """Start time (clock ticks since boot) of process ``pid`` from /proc, or None;
     ``"dead"`` when the process is gone or a zombie."""
     try:
-        with open(f"/proc/{pid}/stat", "rb") as f:
-            stat = f.read().decode("ascii", "replace")
+        fields = proc_fields(f"{pid}/stat")
     except FileNotFoundError:
         return "dead"
-    except OSError:  # pragma: no cover - no /proc
+    if not fields:  # pragma: no cover - no /proc
         return None
-    fields = stat[stat.rindex(")") + 2:].split()
     if fields[0] in ("Z", "X"):
         return "dead"
     return fields[19]
@@ -188,9 +183,7 @@ def process_pool(workers: int | None = None, *, max_tasks: int | None = None) ->
     (:func:`die_with_parent`)."""
     n = check_workers(workers) or default_workers()
     if max_tasks is not None:
-        if isinstance(max_tasks, bool) or not isinstance(max_tasks, (int, np.integer)) or max_tasks < 1:
-            raise ValueError(f"max_tasks must be a positive integer, got {max_tasks!r}")
-        n = min(n, int(max_tasks))
+        n = min(n, check_int(max_tasks, "max_tasks", 1))
     return cf.ProcessPoolExecutor(max_workers=n, mp_context=_context(), initializer=_init_worker,
                                   initargs=(os.getpid(),))
 
@@ -461,9 +454,9 @@ def connect(address: str, timeout: float | None = None, *, name: str = "schedule
         raise ValueError(f"{name} needs dask.distributed: pip install 'tumbler[dask]'") from exc
     if timeout is None:
         timeout = connect_timeout()
-    if isinstance(timeout, bool) or not isinstance(timeout, (int, float)) or not 0 < timeout <= 3600:
-        raise ValueError(f"timeout must be a number of seconds in (0, 3600], got {timeout!r}")
-    _probe_scheduler(address, float(timeout), name)
+    timeout = check_real(timeout, "timeout", 0.0, 3600.0, hi_open=False, what="a number of seconds",
+                         shown="(0, 3600]")
+    _probe_scheduler(address, timeout, name)
     try:
         return Client(address, timeout=timeout)
     except MemoryError:

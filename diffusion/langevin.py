@@ -51,6 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from flowing_layer import INTERFACES, check_eps, check_interface, flow_model
+from pwi_geom import check_int, check_real
 
 from . import _kernels as K
 from ._rng import tracer_keys
@@ -65,12 +66,7 @@ MAX_RMS = 0.25
 
 
 def _number(x, name):
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {type(x).__name__}")
-    x = float(x)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x!r}")
-    return x
+    return check_real(x, name, what="a finite real number")
 
 
 def check_diameter(d, name="diameter") -> float:
@@ -148,8 +144,7 @@ class TracerState:
             pos = pos[None, :]
         check_positions(pos)
         seed = check_seed(seed)
-        if isinstance(start, bool) or not isinstance(start, (int, np.integer)) or start < 0:
-            raise ValueError(f"start (index of the first tracer) must be an integer >= 0, got {start!r}")
+        start = check_int(start, "start (index of the first tracer)", 0)
         n = pos.shape[0]
         return cls(pos, tracer_keys(seed, start, start + n), np.zeros(n, np.uint64),
                    np.zeros(n, np.int64), np.arange(start, start + n, dtype=np.int64), seed)
@@ -175,9 +170,7 @@ class TracerState:
 
 
 def check_seed(seed) -> int:
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be a non-negative integer, got {seed!r}")
-    return int(seed)
+    return check_int(seed, "seed", 0)
 
 
 def check_positions(pos, tol: float = 1e-9) -> None:
@@ -254,9 +247,7 @@ class StochasticModel:
         self.radial = radial
         self.mode = 0 if radial == "fixed" else 1
         self.interface = INTERFACES[check_interface(interface)]
-        if isinstance(substeps, bool) or not isinstance(substeps, (int, np.integer)) or substeps < 2:
-            raise ValueError(f"substeps must be an integer >= 2, got {substeps!r}")
-        self.substeps = int(substeps)
+        self.substeps = check_int(substeps, "substeps", 2)
         self.parallel = bool(parallel)
         self.packed = protocol.packed
         self.flow_model = flow_model(protocol, self.eps, self.interface) if self.eps > 0 else None
@@ -267,8 +258,7 @@ class StochasticModel:
 
     def advance(self, state: TracerState, n_iter: int = 1) -> None:
         """Advance ``state`` (in place) by ``n_iter`` iterations."""
-        if isinstance(n_iter, bool) or not isinstance(n_iter, (int, np.integer)) or n_iter < 0:
-            raise ValueError(f"n_iter must be a non-negative integer, got {n_iter!r}")
+        n_iter = check_int(n_iter, "n_iter", 0)
         if n_iter == 0:
             return
         if self.eps == 0:

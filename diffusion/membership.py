@@ -41,7 +41,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from flowing_layer import check_points
-from pwi_geom import Region, cap_radius_deg
+from pwi_geom import Region, cap_radius_deg, check_int, check_real
 
 from ._kernels import make_classify_discs
 
@@ -86,14 +86,13 @@ class DiscRegion:
         if c[1] > 1e-12:
             raise ValueError(f"center must lie in the lower hemisphere (y <= 0), got y = {c[1]!r}")
         r = self.angular_radius
-        if isinstance(r, bool) or not isinstance(r, (int, float, np.floating)) or not (0 < r <= math.pi / 2):
-            raise ValueError(f"angular_radius must be a number in (0, pi/2] radians, got {r!r}")
+        r = check_real(r, "angular_radius", 0.0, math.pi / 2, hi_open=False, what="a number of radians",
+                       shown="(0, pi/2]")
         p = self.period
-        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
-            raise ValueError(f"period must be an integer >= 1, got {p!r}")
+        p = check_int(p, "period", 1)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "angular_radius", float(r))
-        object.__setattr__(self, "period", int(p))
+        object.__setattr__(self, "period", p)
 
     @property
     def area(self) -> float:
@@ -321,8 +320,7 @@ class RegionSet:
         (:func:`region_size`, radians) times ``shell``: an arc length in units
         of the tumbler radius R on the shell of radius ``shell`` (``null`` in
         JSON when undefined)."""
-        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
+        shell = check_real(shell, "shell (tracer radius, units of R)", 0.0, 1.0, hi_open=False)
         return [{"name": self.names[s], "period": self.periods[s], "orbit": _jsonable(self.orbits[s]),
                  "members": [int(m) for m in self.members_of[s]], "size_R": self.sizes[s] * float(shell)}
                 for s in range(self.n_sets)]

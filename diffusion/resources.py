@@ -35,14 +35,36 @@ def usable_cpus() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+def proc_fields(name: str, key: str | None = None) -> list[str] | None:
+    """The whitespace-separated fields of the Linux file ``/proc/NAME``: of its
+    line starting with ``key`` (``"MemAvailable:"``, the key left out) or, for
+    a ``stat`` file, after the command name (``/proc/PID/stat``: the state,
+    then the parent pid...).  ``None`` where there is no /proc or no such line;
+    FileNotFoundError when /proc exists but ``NAME`` does not (a process gone)."""
+    if not os.path.isdir("/proc"):  # pragma: no cover - not Linux
+        return None
+    try:
+        with open(f"/proc/{name}", "rb") as f:
+            text = f.read().decode("ascii", "replace")
+    except FileNotFoundError:
+        raise
+    except OSError:  # pragma: no cover
+        return None
+    if key is None:
+        return text[text.rindex(")") + 2:].split() if ")" in text else text.split()
+    for line in text.splitlines():
+        if line.startswith(key):
+            return line[len(key):].split()
+    return None
+
+
 def available_memory() -> int | None:
     """Bytes available to a new computation: ``MemAvailable`` of /proc/meminfo,
     else the free pages of ``os.sysconf``; ``None`` where unknown."""
     try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
+        fields = proc_fields("meminfo", "MemAvailable:")
+        if fields:
+            return int(fields[0]) * 1024
     except (OSError, ValueError, IndexError):
         pass  # no /proc/meminfo (not Linux): fall back to the free pages below
     try:

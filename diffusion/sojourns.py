@@ -49,6 +49,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from pwi_geom import check_real
 from scipy import stats as _stats
 
 from . import _kernels as K
@@ -260,8 +261,7 @@ class SojournStats:
         upper ``ci95`` bound are infinite (unbounded) when no exit was
         observed, ``escape_rate`` and ``mean_per_visit`` NaN without
         sojourns or visits."""
-        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"shell (tracer radius, units of R) must be in (0, 1], got {shell!r}")
+        shell = check_real(shell, "shell (tracer radius, units of R)", 0.0, 1.0, hi_open=False)
         out = []
         S = len(self.names)
         for s in range(S):

@@ -28,6 +28,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from flowing_layer import check_eps
+from pwi_geom import check_int, check_real
 
 from .resources import check_memory, check_time
 
@@ -41,9 +42,7 @@ __all__ = ["run_study", "StudyResult", "default_regions", "seed_positions", "sca
            "SECONDS_PER_TRACER_ITERATION"]
 
 def _posint(x, name, lo=1):
-    if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < lo:
-        raise ValueError(f"{name} must be an integer >= {lo}, got {x!r}")
-    return int(x)
+    return check_int(x, name, lo)
 
 
 def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: float = 0.01, tubes: bool = True):
@@ -58,9 +57,8 @@ def default_regions(protocol, eps: float, *, max_period: int = 4, min_area: floa
     (At eps = 0 the cells are cones: the PWI acts on directions only.)"""
     eps = check_eps(eps)
     _posint(max_period, "max_period")
-    if isinstance(min_area, bool) or not isinstance(min_area, (int, float)) or not (
-            math.isfinite(min_area) and min_area >= 0):
-        raise ValueError(f"min_area must be a finite number >= 0 (steradians), got {min_area!r}")
+    min_area = check_real(min_area, "min_area", 0.0, lo_open=False, what="a finite number of steradians",
+                          shown="[0, inf)")
     if eps == 0:
         from pwi_geom import find_cells
 

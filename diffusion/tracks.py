@@ -40,6 +40,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
+from pwi_geom import check_real
 
 __all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
 
@@ -63,9 +64,7 @@ class Track:
 
 
 def _num(x, name):
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
-        raise ValueError(f"{name} must be a finite number, got {x!r}")
-    return float(x)
+    return check_real(x, name, what="a finite number")
 
 
 def _decode(data, where: str) -> str:

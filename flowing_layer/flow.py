@@ -61,6 +61,15 @@ def _ret(out, was_1d):
     return out[0] if was_1d else out
 
 
+def _checked(points, protocol, eps, interface):
+    """The model of ``(protocol, eps, interface)`` and the checked points: ``(model, array, was_1d)``."""
+    check_protocol(protocol)
+    eps = check_eps(eps)
+    iface = check_interface(interface)
+    pts, was_1d = check_points(points)
+    return flow_model(protocol, eps, INTERFACES[iface]), pts, was_1d
+
+
 def flow(points, protocol, action, eps, duration, *, interface="paper", parallel=None):
     """Advance points by the steady flow of one action for a given time.
 
@@ -99,13 +108,10 @@ def flow(points, protocol, action, eps, duration, *, interface="paper", parallel
     ...
     ValueError: eps (layer thickness) must be in [0, 0.5), got 0.6
     """
-    check_protocol(protocol)
     k = check_action(action)
-    eps = check_eps(eps)
     t = check_duration(duration)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
-    out = flow_model(protocol, eps, INTERFACES[iface]).flow(pts, k, t, parallel=parallel, validate=False)
+    model, pts, was_1d = _checked(points, protocol, eps, interface)
+    out = model.flow(pts, k, t, parallel=parallel, validate=False)
     return _ret(out, was_1d)
 
 
@@ -118,12 +124,9 @@ def in_layer(points, protocol, action, eps, *, interface="paper"):
     >>> in_layer([[0.0, -0.1, 0.0], [0.0, -0.2, 0.0]], Protocol(57, 57), "U", 0.15).tolist()
     [True, False]
     """
-    check_protocol(protocol)
     k = check_action(action)
-    eps = check_eps(eps)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
-    out = flow_model(protocol, eps, INTERFACES[iface]).in_layer(pts, k, validate=False)
+    model, pts, was_1d = _checked(points, protocol, eps, interface)
+    out = model.in_layer(pts, k, validate=False)
     return out[0] if was_1d else out
 
 
@@ -182,12 +185,9 @@ def fl_map(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     >>> bool(np.allclose(fl_map(x, p, 0.0, 3), forward(x, p, 3)))
     True
     """
-    check_protocol(protocol)
-    eps = check_eps(eps)
     n = check_n(n)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
-    out = flow_model(protocol, eps, INTERFACES[iface]).map(pts, n, parallel=parallel, validate=False)
+    model, pts, was_1d = _checked(points, protocol, eps, interface)
+    out = model.map(pts, n, parallel=parallel, validate=False)
     return _ret(out, was_1d)
 
 
@@ -210,13 +210,24 @@ def fl_inverse(points, protocol, eps, n=1, *, interface="paper", parallel=None):
     >>> bool(np.allclose(fl_inverse(fl_map(x, p, 0.15, 5), p, 0.15, 5), x))
     True
     """
-    check_protocol(protocol)
-    eps = check_eps(eps)
     n = check_n(n)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
-    out = flow_model(protocol, eps, INTERFACES[iface]).inverse(pts, n, parallel=parallel, validate=False)
+    model, pts, was_1d = _checked(points, protocol, eps, interface)
+    out = model.inverse(pts, n, parallel=parallel, validate=False)
     return _ret(out, was_1d)
+
+
+def _check_dt(dt) -> float:
+    dt = check_duration(dt, "dt")
+    if dt <= 0:
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    return dt
+
+
+def _reference_input(points, protocol, eps, interface):
+    """:func:`_checked` for the reference integrator, which needs a layer (eps > 0)."""
+    if check_eps(eps) == 0.0:
+        raise ValueError("eps must be > 0 for the reference integrator (the eps = 0 layer has zero thickness)")
+    return _checked(points, protocol, eps, interface)
 
 
 def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, interface="paper",
@@ -238,18 +249,10 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
     >>> bool(err < 1e-3)
     True
     """
-    check_protocol(protocol)
     k = check_action(action)
-    eps = check_eps(eps)
     t = check_duration(duration)
-    iface = check_interface(interface)
-    dt = check_duration(dt, "dt")
-    if dt <= 0:
-        raise ValueError(f"dt must be > 0, got {dt!r}")
-    pts, was_1d = check_points(points)
-    if eps == 0.0:
-        raise ValueError("eps must be > 0 for the reference integrator (the eps = 0 layer has zero thickness)")
-    m = flow_model(protocol, eps, INTERFACES[iface])
+    dt = _check_dt(dt)
+    m, pts, was_1d = _reference_input(points, protocol, eps, interface)
     e, kap = m.thickness, m.velocity_factor
     out = K.run_reference(pts, m.frames[[k]], np.array([t]), e, e, kap, dt, parallel=parallel)
     return _ret(out, was_1d)
@@ -257,17 +260,9 @@ def reference_flow(points, protocol, action, eps, duration, *, dt=PAPER_DT, inte
 
 def reference_map(points, protocol, eps, n=1, *, dt=PAPER_DT, interface="paper", parallel=None):
     """``n`` full iterations with the reference integrator."""
-    dt = check_duration(dt, "dt")
-    if dt <= 0:
-        raise ValueError(f"dt must be > 0, got {dt!r}")
-    check_protocol(protocol)
-    eps = check_eps(eps)
+    dt = _check_dt(dt)
     n = check_n(n)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
-    if eps == 0.0:
-        raise ValueError("eps must be > 0 for the reference integrator")
-    m = flow_model(protocol, eps, INTERFACES[iface])
+    m, pts, was_1d = _reference_input(points, protocol, eps, interface)
     seq = np.tile([0, 1], n)
     e, kap = m.thickness, m.velocity_factor
     out = K.run_reference(pts, m.frames[seq], m.theta[seq], e, e, kap, float(dt), parallel=parallel)
@@ -282,14 +277,10 @@ def jacobian(points, protocol, eps, n=1, *, action=None, duration=None, interfac
     Meaningless where the stencil straddles the layer-bulk interface of a
     start or end point.
     """
-    check_protocol(protocol)
-    eps = check_eps(eps)
-    iface = check_interface(interface)
-    pts, was_1d = check_points(points)
+    model, pts, was_1d = _checked(points, protocol, eps, interface)
     m = pts.shape[0]
     st = np.concatenate([pts[:, None, :] + h * np.eye(3)[None], pts[:, None, :] - h * np.eye(3)[None]],
                         axis=1).reshape(-1, 3)
-    model = flow_model(protocol, eps, INTERFACES[iface])
     st = np.ascontiguousarray(st)
     if action is not None:
         k = check_action(action)

@@ -19,7 +19,7 @@ import numpy as np
 
 from pwi_geom.io import atomic_write
 from .model import _coefficients, flow_model
-from .validation import INTERFACES, check_eps, check_interface, check_n, check_protocol
+from .validation import INTERFACES, check_eps, check_int, check_interface, check_n, check_protocol
 
 __all__ = ["Section", "section_seeds", "poincare_section", "save_section", "load_section"]
 
@@ -81,9 +81,7 @@ def _check_radius(radius, eps, iface):
 def _check_seed(seed):
     if seed is None:
         return None
-    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
-        raise ValueError(f"seed must be None or a non-negative integer, got {seed!r}")
-    return int(seed)
+    return check_int(seed, "seed (None or an integer)", 0)
 
 
 def section_seeds(eps, radius=0.9, tracers=1000, *, interface="paper", seed=None):

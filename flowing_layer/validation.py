@@ -21,7 +21,8 @@ import numbers
 
 import numba as nb
 import numpy as np
-from pwi_geom import check_protocol  # noqa: F401  (re-exported: one check for every package)
+# re-exported: one copy of each check for every package
+from pwi_geom import check_int, check_protocol, check_real  # noqa: F401
 
 __all__ = ["INTERFACES", "EPS_MAX", "check_protocol", "check_eps", "check_interface", "check_points",
            "check_n", "check_int", "check_real"]
@@ -65,33 +66,8 @@ def check_duration(duration, name: str = "duration") -> float:
 
 
 def check_n(n, name: str = "n") -> int:
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
-    if n < 0:
-        raise ValueError(f"{name} (number of iterations) must be a non-negative integer, got {n!r}")
-    return int(n)
-
-
-def check_int(n, name: str, lo: int, hi: int | None = None) -> int:
-    """An integer in ``[lo, hi]`` (``hi`` None: no upper bound)."""
-    rng = f"[{lo}, {hi}]" if hi is not None else f">= {lo}"
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)):
-        raise TypeError(f"{name} must be an integer {rng}, got {n!r}")
-    if n < lo or (hi is not None and n > hi):
-        raise ValueError(f"{name} must be an integer {rng}, got {n!r}")
-    return int(n)
-
-
-def check_real(x, name: str, lo: float, hi: float, *, lo_open: bool = True, hi_open: bool = True) -> float:
-    """A finite real number in the given range (any numbers.Real, numpy scalars included)."""
-    lb, rb = ("(" if lo_open else "["), (")" if hi_open else "]")
-    if isinstance(x, bool) or not isinstance(x, numbers.Real):
-        raise TypeError(f"{name} must be a real number in {lb}{lo}, {hi}{rb}, got {x!r}")
-    v = float(x)
-    ok = math.isfinite(v) and (v > lo if lo_open else v >= lo) and (v < hi if hi_open else v <= hi)
-    if not ok:
-        raise ValueError(f"{name} must be a real number in {lb}{lo}, {hi}{rb}, got {x!r}")
-    return v
+    """A number of iterations: an integer >= 0."""
+    return check_int(n, f"{name} (number of iterations)", 0)
 
 
 @nb.njit(cache=True)

@@ -18,6 +18,7 @@ from .plotting import figure_cells, figure_exceptional, plot_cells, plot_excepti
 from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
+from .validation import check_flag, check_int, check_min_area, check_real
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import certified_periodic
 from .converged import converged_coverage
@@ -47,6 +48,8 @@ __all__ = [
     # result files (shared by every package of the project)
     "atomic_write", "atomic_write_bytes", "atomic_write_text", "json_value", "dumps_json", "write_json",
     "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
+    # argument checks (shared by every package of the project)
+    "check_int", "check_real", "check_flag", "check_min_area",
     # compiled kernels
     "njit_variant",
     # sampled coverage of the backward pixel method

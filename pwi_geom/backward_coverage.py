@@ -39,6 +39,8 @@ import math
 
 import numpy as np
 
+from .validation import check_int, check_real
+
 __all__ = ["backward_coverage", "lambert_pixels", "backward_hits", "check_settings", "BackwardSampler",
            "sampled_coverage", "inside_cells"]
 
@@ -47,13 +49,8 @@ METHODS = ("numba", "numpy")
 
 def check_settings(eps, iterations, pixels):
     """Validate ``(eps, iterations, pixels)``; returns them as (float, int, int)."""
-    if isinstance(eps, bool) or not isinstance(eps, (int, float, np.floating, np.integer)) \
-            or not math.isfinite(eps) or not 0 < eps < math.pi / 2:
-        raise ValueError(f"eps must be an angle in radians in (0, pi/2), got {eps!r}")
-    for name, v, lo, hi in (("iterations", iterations, 1, 10 ** 7), ("pixels", pixels, 2, 20000)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-            raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
-    return float(eps), int(iterations), int(pixels)
+    eps = check_real(eps, "eps", 0.0, math.pi / 2, what="an angle in radians", shown="(0, pi/2)")
+    return eps, check_int(iterations, "iterations", 1, 10 ** 7), check_int(pixels, "pixels", 2, 20000)
 
 
 def lambert_pixels(pixels: int = 400) -> tuple[np.ndarray, np.ndarray]:

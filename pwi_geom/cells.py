@@ -49,6 +49,7 @@ from .exact_linalg import is_identity, matmul, matpow
 from .partition import Partition
 from .polygon import SphericalPolygon
 from .predicates import LazyVec, exact_dot, exact_sign
+from .validation import check_int, check_min_area
 
 __all__ = ["Cell", "CellSearch", "find_cells", "coverage_upper"]
 
@@ -281,6 +282,7 @@ def _canonical_rotation(word):
     return min(word[2 * i:] + word[:2 * i] for i in range(p))
 
 
+
 class CellSearch:
     """Level-by-level cell search (see module docstring).
 
@@ -297,12 +299,8 @@ class CellSearch:
         from .protocol import check_protocol
 
         check_protocol(protocol)
-        if isinstance(max_period, bool) or not isinstance(max_period, (int, np.integer)) \
-                or not 1 <= max_period <= 100000:
-            raise ValueError(f"max_period must be an integer in [1, 100000], got {max_period!r}")
-        if not isinstance(min_area, (int, float)) or not math.isfinite(min_area) \
-                or not 0 <= min_area < 2 * math.pi:
-            raise ValueError(f"min_area must be a number of steradians in [0, 2 pi), got {min_area!r}")
+        max_period = check_int(max_period, "max_period", 1, 100000)
+        min_area = check_min_area(min_area)
         self.protocol = protocol
         self.max_period = int(max_period)
         self.min_area = float(min_area)
@@ -328,6 +326,18 @@ class CellSearch:
             if progress:
                 it.set_postfix(atoms=len(self.partition.atoms), cells=len(self.cells))
         return self.cells
+
+    def sorted_cells(self, *, above_min_area: bool = False) -> list[Cell]:
+        """The cells found so far, sorted by period, orbit and word.
+
+        ``above_min_area``: only those whose certified area upper bound is
+        ``>= min_area``, the list the search certifies complete (a smaller
+        cell may be found too, but others of its size may be missing).
+        """
+        cells = sorted(self.cells, key=lambda c: (c.period, c.orbit, c.word))
+        if above_min_area:
+            cells = [c for c in cells if c.area_interval[1] >= self.min_area]
+        return cells
 
     # ---------------------------------------------------------------------------
     def _scan_level(self, p):
@@ -473,8 +483,8 @@ def find_cells(protocol, max_period: int = 10, min_area: float = 0.0, progress: 
     See :mod:`pwi_geom.cells` for the method and guarantees.
     """
     search = CellSearch(protocol, max_period=max_period, min_area=min_area)
-    cells = search.run(progress=progress)
-    return sorted(cells, key=lambda c: (c.period, c.orbit, c.word))
+    search.run(progress=progress)
+    return search.sorted_cells()
 
 
 def coverage_upper(cells, total: float = 2 * math.pi) -> float:

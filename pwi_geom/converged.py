@@ -39,6 +39,8 @@ import time
 
 import numpy as np
 
+from .validation import check_int, check_real
+
 __all__ = ["converged_coverage", "CAPS"]
 
 #: Names of the caps that can stop :func:`converged_coverage`.
@@ -46,13 +48,9 @@ CAPS = ("max_period_limit", "min_area_limit", "max_iterations", "time_budget")
 
 
 def _check(name, v, lo, hi, integer=False, lo_open=False):
-    ok_type = isinstance(v, (int, np.integer)) if integer else isinstance(v, (int, float, np.integer, np.floating))
-    if isinstance(v, bool) or not ok_type or not math.isfinite(v) or not (v > lo if lo_open else v >= lo) \
-            or not v <= hi:
-        kind = "an integer" if integer else "a number"
-        lb = "(" if lo_open else "["
-        raise ValueError(f"{name} must be {kind} in {lb}{lo}, {hi}], got {v!r}")
-    return int(v) if integer else float(v)
+    if integer:
+        return check_int(v, name, lo, hi)
+    return check_real(v, name, lo, hi, lo_open=lo_open, hi_open=False, what="a number")
 
 
 def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int = 40, *,
@@ -167,7 +165,7 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     stopped = []
     while True:
         # in find_cells' order, so that the bound is the float `tumbler cells` prints
-        bound = coverage_upper(sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word)))
+        bound = coverage_upper(search.sorted_cells())
         samp = sampler.sampled_coverage()
         rec = {"max_period": search.level, "min_area": search.min_area, "coverage_upper": bound,
                "iterations": sampler.iterations, "sampled_coverage": samp, "gap": bound - samp}

@@ -30,6 +30,7 @@ import math
 import numpy as np
 
 from .predicates import LazyVec, exact_cross, orient, side
+from .validation import check_int
 
 __all__ = ["Arc", "exceptional_set", "push_arcs", "cut_arcs", "exceptional_points"]
 
@@ -142,8 +143,7 @@ def exceptional_set(protocol, n_iter: int, progress: bool = False) -> dict:
 
     Returns ``{"blue": [Arc, ...], "red": [Arc, ...], "n_iter": n_iter}``.
     """
-    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or not 0 <= n_iter <= 100000:
-        raise ValueError(f"n_iter must be an integer in [0, 100000], got {n_iter!r}")
+    n_iter = check_int(n_iter, "n_iter", 0, 100000)
     res = {}
     it = None
     if progress:
@@ -184,10 +184,8 @@ def exceptional_points(protocol, n_iter: int, n_seeds: int = 2000, seed: int = 0
     from .pwi_map import _apply_action_float
     from ._kernels import forward_arrays, make_forward_kernel
 
-    if isinstance(n_iter, bool) or not isinstance(n_iter, int) or not 1 <= n_iter <= 10 ** 6:
-        raise ValueError(f"n_iter must be an integer in [1, 1000000], got {n_iter!r}")
-    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or not 1 <= n_seeds <= 10 ** 7:
-        raise ValueError(f"n_seeds must be an integer in [1, 10000000], got {n_seeds!r}")
+    n_iter = check_int(n_iter, "n_iter", 1, 10 ** 6)
+    n_seeds = check_int(n_seeds, "n_seeds", 1, 10 ** 7)
     rng = np.random.default_rng(seed)
     kern = make_forward_kernel(True)
     arrs = forward_arrays(protocol)

@@ -27,6 +27,7 @@ import math
 from .exact_linalg import matmul
 from .polygon import lower_hemisphere
 from .predicates import LazyVec, side
+from .validation import check_int
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
 
@@ -175,8 +176,7 @@ class Partition:
 
     def iterate(self, n: int, progress: bool = False) -> None:
         """``n`` full iterations."""
-        if isinstance(n, bool) or not isinstance(n, int) or n < 0:
-            raise ValueError(f"n must be a non-negative integer, got {n!r}")
+        n = check_int(n, "n", 0)
         it = range(n)
         if progress:
             from tqdm.auto import tqdm

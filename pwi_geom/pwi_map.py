@@ -31,6 +31,7 @@ import numpy as np
 
 from .exact_linalg import matTvec, matvec
 from .predicates import sign_dot
+from .validation import check_int
 
 __all__ = [
     "forward", "inverse", "half_map", "action_map", "action_inverse",
@@ -119,9 +120,7 @@ def _which(which):
 
 
 def _check_n(n):
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"n (number of iterations) must be a non-negative integer, got {n!r}")
-    return int(n)
+    return check_int(n, "n (number of iterations)", 0)
 
 
 def half_map(points, protocol) -> np.ndarray:
@@ -129,11 +128,16 @@ def half_map(points, protocol) -> np.ndarray:
     return action_map(points, protocol, "U")
 
 
-def forward(points, protocol, n: int = 1) -> np.ndarray:
-    """``f^n`` on float points of shape ``(3,)`` or ``(n, 3)``."""
+def _float_input(points, protocol, n):
+    """The checked ``(points, n)`` of a map on float points."""
     _check_protocol(protocol)
     n = _check_n(n)
-    pts = validate_points(points)
+    return validate_points(points), n
+
+
+def forward(points, protocol, n: int = 1) -> np.ndarray:
+    """``f^n`` on float points of shape ``(3,)`` or ``(n, 3)``."""
+    pts, n = _float_input(points, protocol, n)
     U, W = protocol.actions
     for _ in range(n):
         pts = _apply_action_float(W, _apply_action_float(U, pts))
@@ -145,17 +149,13 @@ def forward_fast(points, protocol, n: int = 1, parallel: bool = True) -> np.ndar
     points; same results as :func:`forward` (identical arithmetic)."""
     from ._kernels import forward_arrays, make_forward_kernel
 
-    _check_protocol(protocol)
-    n = _check_n(n)
-    pts = validate_points(points)
+    pts, n = _float_input(points, protocol, n)
     return make_forward_kernel(bool(parallel))(np.ascontiguousarray(pts), n, *forward_arrays(protocol))
 
 
 def inverse(points, protocol, n: int = 1) -> np.ndarray:
     """``f^-n`` on float points."""
-    _check_protocol(protocol)
-    n = _check_n(n)
-    pts = validate_points(points)
+    pts, n = _float_input(points, protocol, n)
     U, W = protocol.actions
     for _ in range(n):
         pts = _apply_action_inverse_float(U, _apply_action_inverse_float(W, pts))
@@ -209,31 +209,30 @@ def exact_half_map(p, protocol):
     return exact_action(_exact_point(protocol, p), protocol, "U")
 
 
-def exact_forward(p, protocol, n: int = 1):
-    """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
+def _exact_iterate(p, protocol, n, step):
+    """``n`` times ``v = step(v)`` from the checked exact ray ``p``."""
     n = _check_n(n)
     v = _exact_point(protocol, p)
     for _ in range(n):
-        v = exact_action(exact_action(v, protocol, "U"), protocol, "W")
+        v = step(v)
     return v
+
+
+def exact_forward(p, protocol, n: int = 1):
+    """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
+    return _exact_iterate(p, protocol, n, lambda v: exact_action(exact_action(v, protocol, "U"), protocol, "W"))
 
 
 def exact_inverse(p, protocol, n: int = 1):
     """``f^-n`` exactly on one ray."""
-    n = _check_n(n)
-    v = _exact_point(protocol, p)
-    for _ in range(n):
-        v = exact_action_inverse(exact_action_inverse(v, protocol, "W"), protocol, "U")
-    return v
+    return _exact_iterate(p, protocol, n, lambda v: exact_action_inverse(exact_action_inverse(v, protocol, "W"),
+                                                                         protocol, "U"))
 
 
 def itinerary(p, protocol, n: int) -> tuple[int, ...]:
     """Exact itinerary of a ray over ``n`` iterations: the piece (0/1) of
     each half step, length ``2 n``."""
-    n = _check_n(n)
-    v = _exact_point(protocol, p)
     word: list[int] = []
-    for _ in range(n):
-        v = exact_action(v, protocol, "U", piece=word)
-        v = exact_action(v, protocol, "W", piece=word)
+    _exact_iterate(p, protocol, n, lambda v: exact_action(exact_action(v, protocol, "U", piece=word), protocol,
+                                                           "W", piece=word))
     return tuple(word)

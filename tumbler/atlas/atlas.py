@@ -9,6 +9,7 @@ import os
 from fractions import Fraction
 
 import numpy as np
+from pwi_geom import check_flag, check_int, check_min_area
 
 from .core import SHAPES, SYMMETRY_GROUPS, protocol_summary, representatives
 from .store import FLAGS, STORE_FORMAT, STORE_SUFFIX, StoreLock, open_store, write_blocks
@@ -197,19 +198,6 @@ def _run_block(points, sense, max_period, min_area, phi, eps, fl_max_period, fl_
             for i, j, k, tz, tx, G, do_cells, do_phi in points]
 
 
-def _check_int(v, name, lo, hi):
-    if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-        raise ValueError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
-    return int(v)
-
-
-def _check_flag(v, name) -> bool:
-    """Flags take booleans only (``bool`` and ``numpy.bool_``): ``'no'`` is not False."""
-    if not isinstance(v, (bool, np.bool_)):
-        raise TypeError(f"{name} must be True or False, got {type(v).__name__} {v!r}")
-    return bool(v)
-
-
 def _check_eps(eps) -> tuple[float, ...]:
     """Flowing-layer thicknesses: one number or a sequence of numbers in [0, 0.5)."""
     import numbers
@@ -329,15 +317,13 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     tz = grid_values(theta_z, "theta_z")
     tx = grid_values(theta_x, "theta_x")
     G = grid_values(axis_angle, "axis_angle")
-    max_period = _check_int(max_period, "max_period", 1, 100000)
-    if isinstance(min_area, bool) or not isinstance(min_area, (int, float)) or not math.isfinite(min_area) \
-            or not 0 <= min_area < 2 * math.pi:
-        raise ValueError(f"min_area must be a number of steradians in [0, 2 pi), got {min_area!r}")
-    block_size = _check_int(block_size, "block_size", 1, 10 ** 7)
-    phi = _check_flag(phi, "phi")
-    symmetry = _check_flag(symmetry, "symmetry")
-    progress = _check_flag(progress, "progress")
-    confirm = _check_flag(confirm, "confirm")
+    max_period = check_int(max_period, "max_period", 1, 100000)
+    min_area = check_min_area(min_area)
+    block_size = check_int(block_size, "block_size", 1, 10 ** 7)
+    phi = check_flag(phi, "phi")
+    symmetry = check_flag(symmetry, "symmetry")
+    progress = check_flag(progress, "progress")
+    confirm = check_flag(confirm, "confirm")
     phi_par = None
     if phi:
         from pwi_geom.backward_coverage import check_settings
@@ -347,7 +333,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     eps = _check_eps(eps)
     fl_options = _check_fl_options(fl_options)
     if eps:
-        fl_max_period = _check_int(fl_max_period, "fl_max_period", 1, 1000)
+        fl_max_period = check_int(fl_max_period, "fl_max_period", 1, 1000)
     if workers is not None:
         from diffusion import check_workers
 

@@ -229,8 +229,7 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
         if not period_n and certified_periodic(search):
             period_n = p
     search.max_period = max_period
-    cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= min_area]
+    shown = search.sorted_cells(above_min_area=True)
     lo = math.fsum(c.area_interval[0] for c in shown)
     hi = math.fsum(c.area_interval[1] for c in shown)
     if shown:
@@ -244,7 +243,7 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
                    "shape": d["shape"]}
     return {
         # certified periodic: every point is periodic, the coverage is exactly 0
-        "coverage_upper": 0.0 if period_n else coverage_upper(cells),
+        "coverage_upper": 0.0 if period_n else coverage_upper(search.cells),
         "cells_area_sr": [lo, hi],
         "n_cells": len(shown),
         "n_orbits": len({c.orbit for c in shown}),

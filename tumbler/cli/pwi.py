@@ -96,8 +96,9 @@ def run_cells(args) -> int:
     N = parse_int(args.iterations, "--iterations", 0, 100000)
     search = CellSearch(proto, max_period=P, min_area=A)
     progress = progress_from_args(args)
-    cells = sorted(search.run(progress=progress), key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= A]
+    search.run(progress=progress)
+    cells = search.sorted_cells()
+    shown = search.sorted_cells(above_min_area=True)
     cov = coverage_upper(cells)
     if args.plot:
         from pwi_geom import exceptional_set

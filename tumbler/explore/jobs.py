@@ -250,16 +250,8 @@ class Runner:
             self._spare = None
         proc, conn = self._proc, self._conn
         self._proc = self._conn = None
-        if proc is None:
-            return
-        if proc.is_alive():
-            proc.kill()
-        proc.join(10)
-        self.killed_pids.append(proc.pid)
-        try:
-            conn.close()
-        except OSError:
-            pass
+        if proc is not None:
+            self._end(proc, conn)
 
     def _loop(self):
         while True:

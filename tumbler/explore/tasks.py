@@ -106,8 +106,8 @@ def cells_task(params: dict, report) -> dict:
         report(0.6 * (p - 1) / P, f"exact cells: period {p} of {P}")
         search.max_period = p
         search.run()
-    cells = sorted(search.cells, key=lambda c: (c.period, c.orbit, c.word))
-    shown = [c for c in cells if c.area_interval[1] >= A]
+    cells = search.sorted_cells()
+    shown = search.sorted_cells(above_min_area=True)
     out = {"label": params["label"], "notes": params["notes"], "params": _public(params),
            "cells": _cell_rows(shown, project), "coverage_upper": coverage_upper(cells),
            "seconds_cells": time.monotonic() - t0}

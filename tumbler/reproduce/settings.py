@@ -6,6 +6,8 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from pwi_geom import check_int
+
 from .paper import (PAPER_EPS, PAPER_EPS_SERIES, PAPER_FL_ITERATIONS, PAPER_PWI_ITERATIONS,
                     PAPER_RADIUS, PAPER_VIDEO_ITERATIONS)
 
@@ -57,10 +59,7 @@ class Settings:
                 "video_frames_per_action": 1, "video_iterations": 1, "seed": 0}
         for name, lo in ints.items():
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int):
-                raise TypeError(f"Settings.{name} must be an integer >= {lo}, got {v!r}")
-            if v < lo:
-                raise ValueError(f"Settings.{name} must be an integer >= {lo}, got {v}")
+            check_int(v, f"Settings.{name}", lo)
 
         def number(name, v, ok, rng):
             if isinstance(v, bool) or not isinstance(v, (int, float)):
