@@ -101,7 +101,7 @@ def check_memory(estimate: float, what: str, hint: str, *, available: int | None
                          f"{format_bytes(avail)} available (MemAvailable); {hint}")
 
 
-def check_time(seconds: float, what: str, *, confirm: bool, how: str = "pass --yes") -> None:
+def check_time(seconds: float, what: str, *, confirm: bool, how: str = "pass confirm=True") -> None:
     """Refuse (``ValueError``, one line) a run estimated over :data:`MAX_SECONDS`
     unless ``confirm``; ``how`` says how to confirm (``"pass --yes"`` on the
     command line, ``"pass confirm=True"`` from Python)."""

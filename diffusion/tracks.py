@@ -200,7 +200,7 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, shell: flo
     if units == "mm":
         if np.max(np.abs(a)) <= 1.0:
             raise ValueError(f"{where}: every position is within 1 mm of the centre of a {radius_mm:g} mm "
-                             "tumbler; are they in units of R? pass units='R' (--units R)")
+                             "tumbler; are they in units of R? then read them with units='R'")
         a = a / radius_mm
     if view == "3d":
         pos = a

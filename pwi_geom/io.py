@@ -75,7 +75,10 @@ def atomic_write(path, write: Callable[[str], object], *, suffix: str | None = N
     ``os.replace`` is atomic) and keeps the destination's suffix unless
     ``suffix`` is given (writers such as ``savefig`` read the format from
     it).  On any error, including ``KeyboardInterrupt``, it is removed and
-    ``path`` is left untouched.  Returns ``path``.
+    ``path`` is left untouched; an ``OSError`` about the temporary file (a
+    full disk, a folder made read-only meanwhile) is raised again naming
+    ``path``: ``[Errno 28] cannot write out/fig.png: No space left on device``,
+    the error's ``strerror`` being that text.  Returns ``path``.
     """
     path = os.fspath(path)
     if not path:
@@ -91,9 +94,11 @@ def atomic_write(path, write: Callable[[str], object], *, suffix: str | None = N
         write(tmp)
         os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600 files
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as exc:
         with contextlib.suppress(FileNotFoundError):  # the writer may have removed it
             os.unlink(tmp)
+        if isinstance(exc, OSError) and tmp in (exc.filename, exc.filename2):
+            raise OSError(exc.errno, f"cannot write {path}: {exc.strerror or type(exc).__name__}") from exc
         raise
     return path
 

@@ -165,13 +165,29 @@ def test_workers_above_the_cpus_refused(cmd, monkeypatch, capsys):
     _one_line(capsys, "--workers")
 
 
+def _full_disk(tmp):
+    raise OSError(28, "No space left on device", tmp)
+
+
 def test_a_failed_write_names_the_file_not_its_temporary(monkeypatch, capsys, tmp_path):
-    tmp = str(tmp_path / ".s.png.k2j4_x9a.tmp.png")
+    import pwi_geom
 
-    def full_disk(*args, **kw):
-        raise OSError(28, "No space left on device", tmp)
+    target = str(tmp_path / "s.png")
 
-    monkeypatch.setattr(flowing_layer, "poincare_section", full_disk)
-    assert main(["section", "57", "57", "--eps", "0.1", "--plot", str(tmp_path / "s.png")]) == 2
+    def section(*args, **kw):  # the write of the result fails on a full disk
+        pwi_geom.atomic_write(target, _full_disk)
+
+    monkeypatch.setattr(flowing_layer, "poincare_section", section)
+    assert main(["section", "57", "57", "--eps", "0.1", "--plot", target]) == 2
     err = _one_line(capsys, "No space left on device")
-    assert f"cannot write {tmp_path / 's.png'}" in err
+    assert f"cannot write {target}" in err and ".tmp" not in err
+
+
+def test_atomic_write_errors_name_the_target(tmp_path):
+    import pwi_geom
+
+    target = tmp_path / "r.json"
+    with pytest.raises(OSError, match=f"cannot write {target}: No space left on device") as info:
+        pwi_geom.atomic_write(target, _full_disk)
+    assert info.value.errno == 28 and ".tmp" not in str(info.value)
+    assert list(tmp_path.iterdir()) == []  # the temporary file is gone, nothing written

@@ -175,3 +175,154 @@ def test_help_does_not_import_the_models():
             "print(sorted(m for m in ('numpy', 'numba', 'flint', 'matplotlib', 'scipy') if m in sys.modules))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert r.stdout.strip() == "[]"
+
+
+# -- one set of conventions for the shared options, in every subcommand ------------
+from tumbler.cli import args as cli_args  # noqa: E402
+
+ALL = tuple(sorted(_subparsers()))
+#: subcommands whose runs can be long: a time estimate refused without --yes
+LONG_RUNS = ("atlas", "cells", "coverage", "islands", "pwi", "residence", "section", "track")
+
+
+def _action(name, option):
+    sub = _subparsers()[name]
+    sub.format_help()  # fills in the help read from the library (atlas)
+    found = [a for a in sub._actions if option in a.option_strings]
+    return found[0] if found else None
+
+
+def test_the_subcommands_are_all_checked():
+    assert set(ALL) == {"atlas", "cells", "coverage", "explore", "islands", "pwi", "reproduce", "residence",
+                        "section", "track"}
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_workers_option(name):
+    a = _action(name, "--workers")
+    if a is None:
+        return
+    assert a.default is None and a.help.endswith(cli_args.WORKERS_RULE), a.help  # all usable CPUs
+    assert a.metavar == "N"
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_seed_option(name):
+    a = _action(name, "--seed")
+    if a is None:
+        return
+    assert a.default == "0" and a.help.startswith(cli_args.SEED_RULE)
+    # the seed's independence of --workers is said only where there is --workers
+    assert ("--workers" in a.help) == (_action(name, "--workers") is not None), a.help
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_progress_option(name):
+    a = _action(name, "--progress")
+    if name == "explore":  # a server: no progress bar
+        assert a is None
+        return
+    assert a is not None and "--no-progress" in a.option_strings
+    assert a.default is None and a.help == cli_args.PROGRESS_RULE  # on when stderr is a terminal
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_yes_option(name):
+    a = _action(name, "--yes")
+    assert (a is not None) == (name in LONG_RUNS), name
+    if a is not None:
+        assert a.help.startswith(cli_args.YES_RULE) and a.default is False
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_json_plot_and_out_options(name):
+    j = _action(name, "--json")
+    if j is not None:
+        assert j.help.startswith(cli_args.JSON_RULE) and j.default is False
+    p = _action(name, "--plot")
+    if p is not None:
+        assert p.metavar == "FILE" and p.help.startswith("write a figure: ") and ".svg" in p.help
+    o = _action(name, "--out")
+    if o is not None:
+        assert "-o" in o.option_strings
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_short_options_are_the_same_everywhere(name):
+    for a in _subparsers()[name]._actions:
+        longs = [s for s in a.option_strings if s.startswith("--")]
+        shorts = [s for s in a.option_strings if not s.startswith("--")]
+        if "-h" in shorts:
+            continue
+        expected = [cli_args.SHORT_OPTIONS[s] for s in longs if s in cli_args.SHORT_OPTIONS]
+        assert shorts == expected, (name, a.option_strings)
+
+
+def test_atlas_takes_its_defaults_and_ranges_from_the_library():
+    import inspect
+
+    from tumbler.atlas import INT_RANGES, atlas
+
+    sig = inspect.signature(atlas).parameters
+    text = _subparsers()["atlas"].format_help()
+    assert "{default}" not in text and "{lo}" not in text and "{max_points}" not in text
+    for opt, param in [("--max-period", "max_period"), ("--phi-iterations", "phi_iterations"),
+                       ("--phi-pixels", "phi_pixels"), ("--block-size", "block_size")]:
+        a = _action("atlas", opt)
+        assert f"(default {sig[param].default})" in a.help and a.default is None
+        lo, hi = INT_RANGES[param]
+        assert f"[{lo}, {cli_args._fmt_bound(hi)}]" in a.help
+
+
+def test_atlas_defaults_to_all_usable_cpus_and_the_library_defaults(monkeypatch):
+    import importlib
+    import inspect
+
+    import tumbler.atlas
+    from tumbler.cli import resources
+
+    sig = inspect.signature(importlib.import_module("tumbler.atlas.atlas").atlas).parameters
+    seen = {}
+    _stand_in(monkeypatch, tumbler.atlas, "atlas", seen)
+    with pytest.raises(_Reached):
+        main(["atlas", "--theta-z", "57", "--theta-x", "57"])
+    assert seen["workers"] == resources.usable_cpus()
+    for p in ("max_period", "min_area", "phi_eps", "phi_iterations", "phi_pixels", "block_size"):
+        assert seen[p] == sig[p].default, p
+    assert seen["names"]["confirm"] == "--yes" and seen["names"]["store"] == "--out"
+    with pytest.raises(_Reached):
+        main(["atlas", "--theta-z", "57", "--theta-x", "57", "-j", "1", "--max-period", "3"])
+    assert seen["workers"] == 1 and seen["max_period"] == 3
+
+
+def test_atlas_library_errors_name_the_options(tmp_path, capsys):
+    # a run refused by the library speaks of the command's options
+    base = ["atlas", "--theta-z", "57", "--theta-x", "57", "-j", "1", "--phi", "--phi-iterations", "1e7"]
+    assert main(base + ["--phi-pixels", "2000"]) == 2  # about 4 days
+    err = capsys.readouterr().err
+    assert "would take" in err and "pass --yes" in err and "confirm" not in err
+    assert main(base + ["--phi-pixels", "20000", "--yes"]) == 2  # tens of GB
+    err = capsys.readouterr().err
+    assert "fewer --phi-pixels or fewer --workers" in err and "phi_pixels" not in err
+
+
+def test_cells_refuses_a_search_of_more_than_a_day(capsys):
+    assert main(["cells", "57", "57", "--max-period", "100000"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "would take" in err and "--yes" in err and "\n" not in err
+
+
+def test_negative_angles_rely_on_argparse_reading_its_matcher():
+    # argparse has no public switch for values starting with "-"; the CLI sets its private
+    # _negative_number_matcher in one place (tumbler.cli._Parser). If argparse renames or
+    # stops reading it, this fails.
+    import argparse
+    import re
+
+    plain = argparse.ArgumentParser()
+    assert isinstance(getattr(plain, "_negative_number_matcher", None), re.Pattern)
+    plain.add_argument("x")
+    plain._negative_number_matcher = re.compile(r"^-\d+/\d+$")
+    assert plain.parse_args(["-115/2"]).x == "-115/2"  # argparse uses the attribute
+    args = build_parser().parse_args(["cells", "-115/2", "-acos(1/3)", "--max-period", "1"])
+    assert (args.theta_z, args.theta_x) == ("-115/2", "-acos(1/3)")

@@ -22,10 +22,10 @@ Examples
 [True, True, False]
 """
 
-from .atlas import ATLAS_VARIABLES, atlas, atlas_json, grid_values
+from .atlas import ATLAS_VARIABLES, INT_RANGES, MAX_POINTS, atlas, atlas_json, grid_values
 from .core import certified_periodic, orbit_keys, protocol_summary
 from .plotting import figure_atlas
 from .store import STORE_FORMAT, AtlasStoreWarning
 
-__all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "protocol_summary", "certified_periodic",
+__all__ = ["atlas", "atlas_json", "grid_values", "ATLAS_VARIABLES", "INT_RANGES", "MAX_POINTS", "protocol_summary", "certified_periodic",
            "orbit_keys", "figure_atlas", "STORE_FORMAT", "AtlasStoreWarning"]

@@ -57,7 +57,12 @@ FL_VARIABLES = {
     "fl_largest_area_sr": ("f8", np.nan, ("eps",), {"units": "sr", "long_name": "area of the largest island"}),
 }
 
+#: grids of more points need ``confirm`` (``tumbler atlas --yes``)
 MAX_POINTS = 10 ** 6
+#: the accepted (inclusive) ranges of the atlas's integer parameters; the phi_
+#: ones are those of :func:`pwi_geom.backward_coverage`
+INT_RANGES = {"max_period": (1, 100000), "block_size": (1, 10 ** 7), "fl_max_period": (1, 1000),
+              "phi_iterations": (1, 10 ** 7), "phi_pixels": (2, 20000)}
 
 
 # ---------------------------------------------------------------------------
@@ -241,18 +246,26 @@ def _check_fl_options(opts) -> dict:
     return dict(opts)
 
 
-def _check_store(store):
+def _namer(names):
+    """``name(parameter)``: the parameter as the caller calls it (see ``atlas(names=)``)."""
+    if names is not None and (not isinstance(names, dict) or not all(isinstance(v, str) for v in names.values())):
+        raise TypeError(f"names must be a dict of parameter names to the names to use in messages, got {names!r}")
+    names = dict(names or {})
+    return lambda p: names.get(p, p)
+
+
+def _check_store(store, name="store"):
     from pwi_geom import check_output_path
 
     if store is None:
         return None
     if not isinstance(store, (str, os.PathLike)):
-        raise TypeError(f"store must be a path (str or os.PathLike) of a zarr store, got {type(store).__name__} "
+        raise TypeError(f"{name} must be a path (str or os.PathLike) of a zarr store, got {type(store).__name__} "
                         f"{store!r}")
     store = os.fspath(store)
     if not store.rstrip(os.sep).lower().endswith(STORE_SUFFIX):
-        raise ValueError(f"store {store}: a zarr store's name must end in {STORE_SUFFIX}")
-    check_output_path(store, "store", directory=True)
+        raise ValueError(f"{name} {store}: a zarr store's name must end in {STORE_SUFFIX}")
+    check_output_path(store, name, directory=True)
     return store.rstrip(os.sep)
 
 
@@ -268,7 +281,7 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
           phi_pixels: int = 400, eps=(), fl_max_period: int = 4, fl_options: dict | None = None,
           symmetry: bool = True, store=None,
           executor=None, workers: int | None = None, block_size: int = 64, progress: bool = False,
-          confirm: bool = False):
+          confirm: bool = False, names: dict | None = None):
     """The atlas of a grid of protocols, as an :class:`xarray.Dataset`.
 
     Parameters
@@ -298,13 +311,18 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         Where the blocks run: None (in this process when ``workers`` is None or
         1, else a local process pool of ``workers``), any
         ``concurrent.futures.Executor`` or a dask ``distributed.Client``.
-        Results do not depend on it.
+        Results do not depend on it.  ``workers=None`` runs in this process
+        (the ``tumbler atlas`` command passes all usable CPUs by default).
     block_size : int
         Target number of computed protocols per task (whole ``theta_z`` rows).
     confirm : bool
         Run even when the estimated time exceeds a day (:func:`estimate_resources`);
         a run whose local worker processes would not fit in the available
         memory is always refused.
+    names : dict, optional
+        How the caller names the parameters in error messages, e.g.
+        ``{"workers": "--workers", "confirm": "--yes"}`` (the command line
+        passes its options); a parameter not in it is named as here.
 
     Returns
     -------
@@ -312,14 +330,15 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
         Dimensions ``theta_z``, ``theta_x``, ``axis_angle`` (and ``eps`` for the
         islands); units and completeness in the attributes.
     """
+    name = _namer(names)
     if sense not in ("paper", "right"):
-        raise ValueError(f"sense must be one of ('paper', 'right'), got {sense!r}")
+        raise ValueError(f"{name('sense')} must be one of ('paper', 'right'), got {sense!r}")
     tz = grid_values(theta_z, "theta_z")
     tx = grid_values(theta_x, "theta_x")
     G = grid_values(axis_angle, "axis_angle")
-    max_period = check_int(max_period, "max_period", 1, 100000)
+    max_period = check_int(max_period, name("max_period"), *INT_RANGES["max_period"])
     min_area = check_min_area(min_area)
-    block_size = check_int(block_size, "block_size", 1, 10 ** 7)
+    block_size = check_int(block_size, name("block_size"), *INT_RANGES["block_size"])
     phi = check_flag(phi, "phi")
     symmetry = check_flag(symmetry, "symmetry")
     progress = check_flag(progress, "progress")
@@ -333,12 +352,12 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     eps = _check_eps(eps)
     fl_options = _check_fl_options(fl_options)
     if eps:
-        fl_max_period = check_int(fl_max_period, "fl_max_period", 1, 1000)
+        fl_max_period = check_int(fl_max_period, name("fl_max_period"), *INT_RANGES["fl_max_period"])
     if workers is not None:
         from diffusion import check_workers
 
-        workers = check_workers(workers, local=executor is None)  # a local pool: at most the usable CPUs
-    store = _check_store(store)
+        workers = check_workers(workers, name("workers"), local=executor is None)  # a local pool: at most the usable CPUs
+    store = _check_store(store, name("store"))
 
     from diffusion import check_memory, check_time, executor_slots
 
@@ -365,9 +384,9 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     # is counted only for local processes (a cluster's memory is the cluster's)
     local = est["memory_bytes"] if executor is None else grid_bytes
     check_memory(local, f"the atlas of {size} protocols ({n_local} process{'es' if n_local > 1 else ''})",
-                 "use a smaller grid, fewer --phi-pixels or fewer --workers")
+                 f"use a smaller grid, fewer {name('phi_pixels')} or fewer {name('workers')}")
     check_time(est["seconds"], f"the atlas of {size} protocols", confirm=confirm,
-               how="pass --yes (in Python: confirm=True)")
+               how=f"pass {name('confirm')}" if names and "confirm" in names else "pass confirm=True")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,
                      block_size)
     template = _template(tz, tx, G, eps, variables, computed, phi_computed, params, rows)

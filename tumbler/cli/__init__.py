@@ -32,18 +32,31 @@ class _UsageError(Exception):
         self.prog = prog
 
 
-# Negative numbers are arguments, not options: "-57", "-1e300", "-115/2", "-inf"
-# (argparse alone reads only "-57" and "-5.7" so).  No tumbler option has a
-# single dash followed by a digit, "." or "inf"/"nan".
+# Negative numbers are arguments, not options: "-57", "-1e300", "-115/2", "-inf",
+# "-acos(1/3)" (argparse alone reads only "-57" and "-5.7" so).  No tumbler option
+# has a single dash followed by a digit, "." or "inf"/"nan"/"acos(".  argparse has
+# no public way to say so (a value cannot be pasted to a positional argument as
+# "--opt=-115/2" can to an option), so this is the one place that sets its private
+# ``_negative_number_matcher``; tests/test_cli_uniform.py fails if argparse stops
+# reading it.
 _NEGATIVE_NUMBER = re.compile(r"^-(\d|\.\d|inf|nan|acos\(|asin\(|atan\()", re.IGNORECASE)
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with one-line errors and negative numbers read as values."""
 
+    #: called before the help is formatted: a subcommand fills in values it reads
+    #: from the library (its defaults and ranges) only when they are shown
+    help_hook = None
+
     def __init__(self, *args, **kw):
         super().__init__(*args, **kw)
         self._negative_number_matcher = _NEGATIVE_NUMBER
+
+    def format_help(self):
+        if self.help_hook is not None:
+            self.help_hook()
+        return super().format_help()
 
     def error(self, message):
         raise _UsageError(self.prog, message)
@@ -58,19 +71,11 @@ def _on_sigterm(signum, frame):
     raise _Terminated()
 
 
-# the temporary file of pwi_geom.atomic_write: ".NAME.<random>.tmp<suffix>" next to NAME
-_TMP_NAME = re.compile(r"^\.(?P<name>.+)\.[A-Za-z0-9_]{8}\.tmp")
-
-
 def _error_text(exc) -> str:
-    """One line for an error; a failed write names the file asked for, not its temporary file."""
-    import os
-
-    fn = getattr(exc, "filename", None)
-    if isinstance(exc, OSError) and isinstance(fn, str):
-        m = _TMP_NAME.match(os.path.basename(fn))
-        if m:
-            return f"cannot write {os.path.join(os.path.dirname(fn), m['name'])}: {exc.strerror or type(exc).__name__}"
+    """One line for an error (an OSError that names no file, such as the failed
+    writes of :func:`pwi_geom.atomic_write`, by its text alone)."""
+    if isinstance(exc, OSError) and exc.strerror and exc.filename is None:
+        return exc.strerror.strip().splitlines()[0]
     text = str(exc).strip()
     return text.splitlines()[0] if text else type(exc).__name__
 

@@ -12,12 +12,19 @@ whole usage message):
 * ``--shell R``: the radius of the sphere the tracers live on (``--radius``
   is a deprecated alias kept for old scripts);
 * ``--seed S``: an integer ``0 <= S < 2**63``, default 0, in every
-  subcommand that draws random numbers; the same seed gives the same
-  numbers whatever ``--workers``;
+  subcommand that draws random numbers (:data:`SEED_RULE`; a subcommand
+  with ``--workers`` adds that the numbers do not depend on it);
 * ``--progress/--no-progress`` (default: a bar when stderr is a terminal);
-* ``--workers N``: at most the CPUs this process may use;
+* ``--workers N`` (``-j N``): at most the CPUs this process may use, by
+  default all of them;
+* ``--yes``: run although the time estimate is over a day (the estimate is
+  shown and the run refused before anything is computed otherwise);
+* ``--json``, ``--plot FILE``, ``--out`` (``-o``): one help phrase each;
 * output paths, all checked together before any computation
   (:func:`check_outputs`).
+
+The short options are the same in every subcommand that has the long one:
+``-j`` (``--workers``), ``-o`` (``--out``).
 """
 
 from __future__ import annotations
@@ -27,12 +34,20 @@ import math
 import sys
 
 __all__ = ["add_protocol_args", "add_model_args", "add_shell_arg", "add_seed_arg", "add_progress_arg",
-           "add_workers_arg", "add_yes_arg", "protocol_from_args", "parse_int", "parse_float",
-           "parse_seed", "parse_workers", "progress_from_args", "check_outputs", "check_output_path",
-           "SEED_RULE", "INTERFACES"]
+           "add_workers_arg", "add_yes_arg", "add_json_arg", "add_plot_arg", "add_out_arg", "protocol_from_args",
+           "parse_int", "parse_float", "parse_seed", "parse_workers", "progress_from_args", "check_outputs",
+           "check_output_path", "SEED_RULE", "WORKERS_RULE", "YES_RULE", "PROGRESS_RULE", "JSON_RULE",
+           "SHORT_OPTIONS", "INTERFACES"]
 
-SEED_RULE = "random seed, an integer 0 <= S < 2^63 (default 0; the same seed gives the same numbers " \
-            "whatever --workers)"
+SEED_RULE = "random seed, an integer 0 <= S < 2^63 (default 0)"
+#: added to SEED_RULE where the subcommand has --workers
+SEED_WORKERS = "the same seed gives the same numbers whatever --workers"
+WORKERS_RULE = "at most the CPUs this process may use (default: all of them)"
+YES_RULE = "run even when the estimated time is over a day on this machine"
+PROGRESS_RULE = "progress bar on stderr (default: when stderr is a terminal)"
+JSON_RULE = "print one JSON object"
+#: the short spelling of a long option, the same in every subcommand that has the long one
+SHORT_OPTIONS = {"--workers": "-j", "--out": "-o", "--figure": "-f"}
 
 #: Layer interface variants of the flowing-layer model (``flowing_layer`` checks them again).
 INTERFACES = ("paper", "balanced", "conservative")
@@ -78,23 +93,41 @@ def add_shell_arg(p, help: str, default: str = "0.9", old: tuple = ()) -> None:
                        help=argparse.SUPPRESS)
 
 
-def add_seed_arg(p, what: str = "") -> None:
-    p.add_argument("--seed", default="0", metavar="S", help=SEED_RULE + (f"; {what}" if what else ""))
+def add_seed_arg(p, what: str = "", *, workers: bool = False):
+    """``--seed S``; ``workers``: the subcommand has ``--workers`` (the help says the
+    numbers do not depend on it)."""
+    extra = [x for x in (SEED_WORKERS if workers else "", what) if x]
+    return p.add_argument("--seed", default="0", metavar="S", help="; ".join([SEED_RULE, *extra]))
 
 
-def add_progress_arg(p) -> None:
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar on stderr (default: when stderr is a terminal)")
+def add_progress_arg(p):
+    return p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None, help=PROGRESS_RULE)
 
 
-def add_workers_arg(p, what: str = "local worker processes") -> None:
-    p.add_argument("--workers", default=None, metavar="N",
-                   help=f"{what}, at most the CPUs this process may use (default: all of them)")
+def add_workers_arg(p, what: str = "local worker processes"):
+    """``--workers N`` / ``-j N`` (``p`` may be a mutually exclusive group)."""
+    return p.add_argument("--workers", SHORT_OPTIONS["--workers"], default=None, metavar="N",
+                          help=f"{what}, {WORKERS_RULE}")
 
 
-def add_yes_arg(p) -> None:
-    p.add_argument("--yes", action="store_true",
-                   help="run even when the estimated time is over a day on this machine")
+def add_yes_arg(p, also: str = ""):
+    """``--yes``; ``also``: what else it allows (``"a grid of more than 10^6 points"``)."""
+    return p.add_argument("--yes", action="store_true", help=YES_RULE + (f"; also {also}" if also else ""))
+
+
+def add_json_arg(p, what: str = ""):
+    return p.add_argument("--json", action="store_true", help=JSON_RULE + (f" ({what})" if what else ""))
+
+
+def add_plot_arg(p, what: str, *, required: bool = False):
+    """``--plot FILE``: a figure, its format from the suffix (:data:`pwi_geom.FIGURE_SUFFIXES`)."""
+    return p.add_argument("--plot", metavar="FILE", default=None, required=required,
+                          help=f"write a figure: {what} (.png, .pdf, .svg, .jpg, .jpeg, .gif)")
+
+
+def add_out_arg(p, metavar: str, help: str, default=None):
+    """``--out`` / ``-o``: where a subcommand writes its results."""
+    return p.add_argument("--out", SHORT_OPTIONS["--out"], default=default, metavar=metavar, help=help)
 
 
 def progress_from_args(args) -> bool:

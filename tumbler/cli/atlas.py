@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from fractions import Fraction
 
-from .args import parse_float, parse_int, parse_workers
-
+#: values of one range (START:STOP:STEP) at the most
 MAX_POINTS = 10 ** 6
 
 
@@ -65,7 +63,34 @@ def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> 
     return out
 
 
+#: option -> the parameter of tumbler.atlas.atlas it sets (its default and range are the library's)
+PARAMETERS = {"--theta-z": "theta_z", "--theta-x": "theta_x", "--axis-angle": "axis_angle", "--sense": "sense",
+              "--max-period": "max_period", "--min-area": "min_area", "--phi": "phi", "--phi-eps": "phi_eps",
+              "--phi-iterations": "phi_iterations", "--phi-pixels": "phi_pixels", "--eps": "eps",
+              "--out": "store", "--workers": "workers", "--block-size": "block_size", "--no-symmetry": "symmetry",
+              "--progress": "progress", "--yes": "confirm"}
+
+
+def library_values() -> dict:
+    """The defaults of :func:`tumbler.atlas.atlas` and the ranges of its integer
+    parameters (``{"max_period": {"default": 20, "lo": 1, "hi": 100000}, ...}``)."""
+    import importlib
+    import inspect
+
+    from tumbler.atlas import INT_RANGES, MAX_POINTS
+
+    atlas = importlib.import_module("tumbler.atlas.atlas").atlas  # the module's (tumbler.atlas.atlas is the function)
+    out = {}
+    for name, par in inspect.signature(atlas).parameters.items():
+        lo, hi = INT_RANGES.get(name, (None, None))
+        out[name] = {"default": par.default, "lo": lo, "hi": hi}
+    out["max_points"] = MAX_POINTS
+    return out
+
+
 def register(sub):
+    from .args import add_json_arg, add_out_arg, add_plot_arg, add_progress_arg, add_workers_arg, add_yes_arg
+
     p = sub.add_parser("atlas", help="exact cells and mixing over a grid of protocols",
                        description="Evaluate every protocol of a grid (theta_z x theta_x x axis angle): exact "
                                    "cells complete to --max-period and --min-area, the certified mixing bound, "
@@ -73,6 +98,12 @@ def register(sub):
                                    "are START:STOP:STEP in degrees and include STOP. Points conjugate by a "
                                    "mirror or by the exchange theta_z <-> theta_x are filled from a computed "
                                    "protocol (the cells; Phi by the mirrors only; the islands never).")
+    templates = []  # (action, help with {default}, {lo}, {hi} of the library parameter), filled when shown
+
+    def lib(action, template):
+        templates.append((action, template))
+        return action
+
     p.add_argument("--theta-z", required=True, metavar="START:STOP:STEP", help="U angles, degrees")
     p.add_argument("--theta-x", required=True, metavar="START:STOP:STEP", help="W angles, degrees")
     p.add_argument("--axis-angle", default="90", metavar="G|START:STOP:STEP",
@@ -80,61 +111,92 @@ def register(sub):
     p.add_argument("--sense", choices=("paper", "right"), default="paper",
                    help="rotation senses: 'paper' (the default: U left-handed, W right-handed) or 'right' "
                         "(both actions right-handed)")
-    p.add_argument("--max-period", default="20", metavar="P", help="largest period of the cells (default 20)")
-    p.add_argument("--min-area", default="1e-4", metavar="A",
-                   help="completeness threshold, steradians, 0 <= A < 2 pi (default 1e-4)")
+    lib(p.add_argument("--max-period", default=None, metavar="P"),
+        "largest period of the cells, an integer in [{lo}, {hi}] (default {default})")
+    lib(p.add_argument("--min-area", default=None, metavar="A"),
+        "completeness threshold, steradians, 0 <= A < 2 pi (default {default})")
     p.add_argument("--phi", action="store_true", help="also the sampled coverage Phi (backward pixel method)")
-    p.add_argument("--phi-eps", default=None, metavar="E", help="Phi: distance to the free surface, radians "
-                   "(default 1e-3)")
-    p.add_argument("--phi-iterations", default=None, metavar="N", help="Phi: backward iterations (default 1000)")
-    p.add_argument("--phi-pixels", default=None, metavar="N", help="Phi: N x N pixels (default 400)")
-    p.add_argument("--eps", action="append", default=None, metavar="E",
-                   help="flowing-layer islands at layer thickness E, 0 <= E < 0.5 (repeatable; periods <= 4, "
-                        "section r = 0.9)")
-    p.add_argument("--out", metavar="STORE.zarr", help="zarr store (a name ending in .zarr; an empty folder is "
-                   "used), written as computed by one run at a time; rerun to continue")
+    lib(p.add_argument("--phi-eps", default=None, metavar="E"),
+        "Phi: distance to the free surface, radians, 0 < E < pi/2 (default {default})")
+    lib(p.add_argument("--phi-iterations", default=None, metavar="N"),
+        "Phi: backward iterations, an integer in [{lo}, {hi}] (default {default})")
+    lib(p.add_argument("--phi-pixels", default=None, metavar="N"),
+        "Phi: N x N pixels, an integer in [{lo}, {hi}] (default {default})")
+    lib(p.add_argument("--eps", action="append", default=None, metavar="E"),
+        "flowing-layer islands at layer thickness E, 0 <= E < 0.5 (repeatable; periods <= {fl_max_period}, "
+        "section r = 0.9)")
+    add_out_arg(p, "STORE.zarr", "zarr store (a name ending in .zarr; an empty folder is used), written as "
+                "computed by one run at a time; rerun to continue")
     g = p.add_mutually_exclusive_group()
-    g.add_argument("--workers", default=None, metavar="N", help="local worker processes (default 1)")
+    add_workers_arg(g)
     g.add_argument("--scheduler", default=None, metavar="ADDRESS", help="dask scheduler address")
-    p.add_argument("--block-size", default="64", metavar="N",
-                   help="protocols to compute per task, in whole theta_z rows (default 64)")
+    lib(p.add_argument("--block-size", default=None, metavar="N"),
+        "protocols to compute per task, in whole theta_z rows, an integer in [{lo}, {hi}] (default {default})")
     p.add_argument("--no-symmetry", dest="symmetry", action="store_false",
                    help="compute every grid point (no filling by symmetry)")
-    p.add_argument("--plot", metavar="FILE.png", help="maps over (theta_z, theta_x), one row per axis angle "
-                   "(.png, .pdf, .svg, .jpg, .jpeg, .gif)")
-    p.add_argument("--json", action="store_true", help="print one JSON object (grid and protocols)")
-    p.add_argument("--yes", action="store_true", help=f"allow a grid of more than {MAX_POINTS} points or a run "
-                   "estimated at more than a day")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
-                   help="progress bar (default: on when stderr is a terminal)")
+    add_plot_arg(p, "maps over (theta_z, theta_x), one row per axis angle")
+    add_json_arg(p, "grid and protocols")
+    lib(add_yes_arg(p, "a grid of more than {max_points} points"), None)
+    add_progress_arg(p)
     p.set_defaults(func=run_atlas)
+
+    def fill_help():
+        from .args import _fmt_bound
+
+        values = library_values()
+        for action, template in templates:
+            if template is None:
+                template = action.help
+            param = values[PARAMETERS[action.option_strings[0]]]
+            action.help = template.format(default=param["default"], lo=_fmt_bound(param["lo"]),
+                                          hi=_fmt_bound(param["hi"]), max_points=_fmt_bound(values["max_points"]),
+                                          fl_max_period=values["fl_max_period"]["default"])
+        p.help_hook = None  # once
+
+    p.help_hook = fill_help
 
 
 def run_atlas(args) -> int:
     from pwi_geom import FIGURE_SUFFIXES, check_output_path, check_output_paths, dumps_json
+
+    from .args import parse_float, parse_int, parse_workers, progress_from_args
+
+    lib = library_values()
+
+    def given(opt, parse):
+        """The option's value parsed, or the library's default when it is not given."""
+        v = getattr(args, opt.lstrip("-").replace("-", "_"))
+        par = lib[PARAMETERS[opt]]
+        return par["default"] if v is None else parse(v, opt, par)
+
+    def integer(v, opt, par):
+        return parse_int(v, opt, par["lo"], par["hi"])
 
     tz = parse_range(args.theta_z, "--theta-z")
     tx = parse_range(args.theta_x, "--theta-x")
     G = parse_range(args.axis_angle, "--axis-angle", lo=0, hi=180, lo_open=True)
 
     n = len(tz) * len(tx) * len(G)
-    if n > MAX_POINTS and not args.yes:
-        raise ValueError(f"the grid has {n} protocols, more than {MAX_POINTS}; add --yes to run it")
-    P = parse_int(args.max_period, "--max-period", 1, 100000)
-    A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
-    given = [o for o, v in (("--phi-eps", args.phi_eps), ("--phi-iterations", args.phi_iterations),
-                            ("--phi-pixels", args.phi_pixels)) if v is not None]
-    if given and not args.phi:
-        raise ValueError(f"{given[0]} sets Phi, which is computed only with --phi; add --phi or leave it out")
-    phi_eps = parse_float("1e-3" if args.phi_eps is None else args.phi_eps, "--phi-eps", 0.0, math.pi / 2,
-                          lo_open=True)
-    phi_n = parse_int("1000" if args.phi_iterations is None else args.phi_iterations, "--phi-iterations", 1, 10 ** 7)
-    phi_px = parse_int("400" if args.phi_pixels is None else args.phi_pixels, "--phi-pixels", 2, 20000)
+    if n > lib["max_points"] and not args.yes:
+        raise ValueError(f"the grid has {n} protocols, more than {lib['max_points']}; add --yes to run it")
+    P = given("--max-period", integer)
+    A = given("--min-area", lambda v, opt, par: parse_float(v, opt, 0.0, 2 * math.pi))
+    phi_given = [o for o in ("--phi-eps", "--phi-iterations", "--phi-pixels")
+                 if getattr(args, o.lstrip("-").replace("-", "_")) is not None]
+    if phi_given and not args.phi:
+        raise ValueError(f"{phi_given[0]} sets Phi, which is computed only with --phi; add --phi or leave it out")
+    phi_eps = given("--phi-eps", lambda v, opt, par: parse_float(v, opt, 0.0, math.pi / 2, lo_open=True))
+    phi_n = given("--phi-iterations", integer)
+    phi_px = given("--phi-pixels", integer)
     eps = [parse_float(e, "--eps", 0.0, 0.5) for e in (args.eps or [])]
     if len(set(eps)) != len(eps):
         raise ValueError("--eps must not repeat a thickness")
     workers = parse_workers(args.workers)
-    block_size = parse_int(args.block_size, "--block-size", 1, 10 ** 7)
+    if workers is None and args.scheduler is None:
+        from .resources import usable_cpus
+
+        workers = usable_cpus()  # the default of every subcommand: all usable CPUs
+    block_size = given("--block-size", integer)
     check_output_paths({"--plot": args.plot}, {"--plot": FIGURE_SUFFIXES})
     check_output_path(args.out, "--out", directory=True, suffixes=(".zarr",))
     client = None
@@ -142,7 +204,7 @@ def run_atlas(args) -> int:
         from diffusion import connect
 
         client = connect(args.scheduler, name="--scheduler")
-    progress = sys.stderr.isatty() if args.progress is None else args.progress
+    progress = progress_from_args(args)
     from tumbler.atlas import atlas, atlas_json, figure_atlas
 
     import warnings
@@ -164,7 +226,7 @@ def run_atlas(args) -> int:
             ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_eps=phi_eps,
                        phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
                        executor=client, workers=workers, block_size=block_size, progress=progress,
-                       confirm=args.yes)
+                       confirm=args.yes, names={param: opt for opt, param in PARAMETERS.items()})
     finally:
         if client is not None:
             client.close()

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import math
 
-from .args import add_model_args, add_progress_arg, add_protocol_args, add_seed_arg, add_shell_arg, add_workers_arg
+from .args import (add_json_arg, add_model_args, add_plot_arg, add_progress_arg, add_protocol_args, add_seed_arg,
+                   add_shell_arg, add_workers_arg)
 from .args import add_yes_arg, check_outputs, parse_float, parse_int, parse_seed, parse_workers
 from .args import progress_from_args, protocol_from_args
 
@@ -27,7 +28,7 @@ def register(subparsers) -> None:
                    help="rms displacement per layer pass in units of R (default 1.89/70)")
     p.add_argument("--tracers", default="1000", metavar="N", help="number of tracers (default 1000)")
     p.add_argument("--iterations", default="500", metavar="N", help="iterations per tracer (default 500)")
-    add_seed_arg(p)
+    add_seed_arg(p, workers=True)
     add_workers_arg(p)
     p.add_argument("--scheduler", default=None, metavar="ADDRESS",
                    help="dask scheduler address (tcp://host:port) to run the chunks on a cluster")
@@ -39,8 +40,8 @@ def register(subparsers) -> None:
     p.add_argument("--radial", choices=["fixed", "free"], default=None,
                    help="kick tangentially keeping the radius, or in 3-D (default: fixed at eps=0, free otherwise)")
     _island_args(p)
-    p.add_argument("--json", action="store_true", help="print the result as JSON")
-    p.add_argument("--plot", default=None, metavar="FILE", help="write the residence-time distributions")
+    add_json_arg(p)
+    add_plot_arg(p, "the residence-time distributions")
     add_progress_arg(p)
     add_yes_arg(p)
     p.set_defaults(func=run_residence)
@@ -63,10 +64,10 @@ def register(subparsers) -> None:
     t.add_argument("--compare", default="0", metavar="N",
                    help="also run N virtual experiments (same start, same length) and compare (default 0)")
     t.add_argument("--diameter", default=None, metavar="D", help="rms per pass for --compare (units of R)")
-    add_seed_arg(t, "of --compare")
+    add_seed_arg(t, "of --compare", workers=True)
     add_workers_arg(t, "local worker processes for --compare")
-    t.add_argument("--json", action="store_true", help="print the result as JSON")
-    t.add_argument("--plot", default=None, metavar="FILE", help="write the itinerary coloured by island set")
+    add_json_arg(t)
+    add_plot_arg(t, "the itinerary coloured by island set")
     add_progress_arg(t)
     add_yes_arg(t)
     t.set_defaults(func=run_track)

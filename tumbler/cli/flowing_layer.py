@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from .args import add_model_args, add_progress_arg, add_protocol_args, add_seed_arg, add_shell_arg, add_yes_arg
+from .args import (add_json_arg, add_model_args, add_plot_arg, add_progress_arg, add_protocol_args, add_seed_arg,
+                   add_shell_arg, add_yes_arg)
 from .args import check_outputs, parse_seed, progress_from_args, protocol_from_args
 from .args import parse_float as _float
 from .args import parse_int as _int
@@ -26,7 +27,7 @@ def register(sub):
     p.add_argument("--tracers", default="1000", metavar="N", help="tracers of each colour (default 1000)")
     p.add_argument("--iterations", default="500", metavar="N", help="iterations (default 500)")
     add_seed_arg(p, "turns the seed circle by a random angle")
-    p.add_argument("--plot", metavar="FILE", help="figure: bed and flowing-layer bottom views")
+    add_plot_arg(p, "bed and flowing-layer bottom views")
     p.add_argument("--cells", action="store_true", help="overlay the PWI cells on --plot")
     p.add_argument("--npz", metavar="FILE", help="save the section (float32 blue/red arrays, .npz)")
     add_progress_arg(p)
@@ -43,11 +44,11 @@ def register(sub):
     q.add_argument("--grid", default="6000", metavar="N", help="scan points on the hemisphere (default 6000)")
     q.add_argument("--cells", action="store_true",
                    help="also start Newton from the PWI cell centres (and draw the cells on --plot)")
-    q.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_arg(q)
     q.add_argument("--tubes", action="store_true",
                    help="also follow each elliptic island through the ball (its area on spheres "
                         "|p| = 0.05, 0.10, ..., 0.95; about 0.5 s per island)")
-    q.add_argument("--plot", metavar="FILE", help="figure: section with the island boundaries")
+    add_plot_arg(q, "the section with the island boundaries")
     add_progress_arg(q)
     add_yes_arg(q)
     q.set_defaults(func=run_islands)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .args import add_progress_arg, add_seed_arg, add_yes_arg, check_outputs, parse_float, parse_int, parse_seed
+from .args import (add_json_arg, add_plot_arg, add_progress_arg, add_seed_arg, add_yes_arg, check_outputs, parse_float,
+                   parse_int, parse_seed)
 from .args import add_protocol_args as _protocol_args
 from .args import progress_from_args, protocol_from_args
 
@@ -20,9 +21,10 @@ def register(sub):
                    help="completeness threshold, steradians, 0 <= A < 2 pi (default 1e-4)")
     p.add_argument("--iterations", default="40", metavar="N",
                    help="iterations of the exceptional set drawn with --plot (default 40)")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-    p.add_argument("--plot", metavar="FILE", help="bottom view of the exceptional set with the cells")
+    add_json_arg(p)
+    add_plot_arg(p, "bottom view of the exceptional set with the cells")
     add_progress_arg(p)
+    add_yes_arg(p)
     p.set_defaults(func=run_cells)
 
     q = sub.add_parser("pwi", help="the PWI exceptional set (blue/red), as the paper's Fig. 1d",
@@ -30,7 +32,7 @@ def register(sub):
                                    "in the bottom view and the Lambert equal-area view.")
     _protocol_args(q)
     q.add_argument("--iterations", default="60", metavar="N", help="iterations (default 60)")
-    q.add_argument("--plot", metavar="FILE", required=True, help="output figure")
+    add_plot_arg(q, "bottom and Lambert equal-area views of the exceptional set", required=True)
     q.add_argument("--cells", action="store_true", help="outline the cells of period <= 12")
     q.add_argument("--method", choices=("arcs", "points"), default="arcs",
                    help="'arcs': exact images of the cuts (default); 'points': the paper's float "
@@ -60,7 +62,7 @@ def register(sub):
     c.add_argument("--pixels", default="400", metavar="N", help="pixels x pixels Lambert grid (default 400)")
     c.add_argument("--time-budget", default=None, metavar="S",
                    help="optional cap: no new round after S seconds (the result then depends on the machine)")
-    c.add_argument("--json", action="store_true", help="print one JSON object")
+    add_json_arg(c)
     add_progress_arg(c)
     add_yes_arg(c)
     c.set_defaults(func=run_coverage)
@@ -94,6 +96,9 @@ def run_cells(args) -> int:
     P = parse_int(args.max_period, "--max-period", 1, 100000)
     A = parse_float(args.min_area, "--min-area", 0.0, 2 * math.pi)
     N = parse_int(args.iterations, "--iterations", 0, 100000)
+    from .resources import check_time
+
+    check_time(cell_search_seconds(P, A), f"--max-period {args.max_period} --min-area {args.min_area}", args.yes)
     search = CellSearch(proto, max_period=P, min_area=A)
     progress = progress_from_args(args)
     search.run(progress=progress)
@@ -169,6 +174,12 @@ COVERAGE_PIXEL_ITERATIONS_PER_S = 2e8
 COVERAGE_BYTES_PER_PIXEL = 120
 
 
+def cell_search_seconds(max_period: int, min_area: float | None = None) -> float:
+    """A lower bound of the time of the exact cell search to ``max_period`` (about
+    ``P^4``; ``min_area`` 0 prunes nothing: ten times longer at least)."""
+    return COVERAGE_CELL_SECONDS_P20 * (max_period / 20) ** 4 * (10 if min_area == 0 else 1)
+
+
 def run_coverage(args) -> int:
     from pwi_geom import converged_coverage, dumps_json
 
@@ -187,7 +198,7 @@ def run_coverage(args) -> int:
                                                                lo_open=True)
     what = f"--max-period-limit {args.max_period_limit} --max-iterations {args.max_iterations} --pixels {args.pixels}"
     check_memory(BASE_BYTES + COVERAGE_BYTES_PER_PIXEL * px * px, what, "reduce --pixels")
-    seconds = COVERAGE_CELL_SECONDS_P20 * (P / 20) ** 4 * (1 + math.log10(A / Amin) if Amin > 0 else 10)
+    seconds = cell_search_seconds(P) * (1 + math.log10(A / Amin) if Amin > 0 else 10)
     seconds += 0.785 * px * px * N / COVERAGE_PIXEL_ITERATIONS_PER_S * 0.01  # at least 1% of the pixels run to NMAX
     if budget is not None:
         seconds = min(seconds, budget)

@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import argparse
-
 __all__ = ["register", "run_fn"]
 
 _HELP = """\
@@ -18,17 +16,18 @@ before anything is computed.
 
 
 def register(subparsers) -> None:
+    from .args import SHORT_OPTIONS, add_out_arg, add_progress_arg
+
     p = subparsers.add_parser("reproduce", help="regenerate the paper's figures and a summary",
                               description=_HELP)
-    p.add_argument("--figure", "-f", dest="figures", metavar="NAME", action="extend", nargs="+",
+    p.add_argument("--figure", SHORT_OPTIONS["--figure"], dest="figures", metavar="NAME", action="extend", nargs="+",
                    help="panel or group to make (repeatable; default: all)")
-    p.add_argument("--out", "-o", default="paper-figures", metavar="DIR",
-                   help="output directory, created if its parent exists (default: ./paper-figures)")
+    add_out_arg(p, "DIR", "output directory, created if its parent exists (default: ./paper-figures)",
+                default="paper-figures")
     p.add_argument("--quick", action="store_true",
                    help="reduced tracer counts: a few minutes on a laptop")
     p.add_argument("--list", action="store_true", help="list the panels and exit")
-    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=True,
-                   help="print progress lines to standard error (default: yes)")
+    add_progress_arg(p)
     p.set_defaults(func=run_fn)
 
 
@@ -38,6 +37,8 @@ def run_fn(args) -> int:
     from pwi_geom import check_output_path
 
     from tumbler import reproduce as R
+
+    from .args import progress_from_args
 
     if getattr(args, "list", False):
         for name, panel in R.PANELS.items():
@@ -54,7 +55,7 @@ def run_fn(args) -> int:
         os.makedirs(args.out, exist_ok=True)
     except OSError as exc:
         raise ValueError(f"--out {args.out}: cannot create the folder ({exc.strerror})") from None
-    result = R.reproduce(names, out_dir=args.out, settings=settings, progress=args.progress)
+    result = R.reproduce(names, out_dir=args.out, settings=settings, progress=progress_from_args(args))
     failed = [n for n, r in result["panels"].items() if r["status"].startswith("failed")]
     done = [n for n, r in result["panels"].items() if r["status"] == "done"]
     print(f"{len(done)} of {len(result['panels'])} panels made in {args.out}; "
