@@ -28,7 +28,7 @@ import numpy as np
 
 @lru_cache(maxsize=None)
 def first_kernel(parallel=False):
-    """The first Phi kernel (pwi_geom/_coverage_kernels.py before issue 18)."""
+    """The first, plain Phi kernel, kept as the baseline of the benchmark."""
     import numba
 
     from pwi_geom.numba_cache import njit_variant

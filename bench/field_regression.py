@@ -1,4 +1,4 @@
-"""Rational-degree protocols keep the cyclotomic fast path (issue 17).
+"""Rational-degree protocols keep the cyclotomic fast path.
 
 Times ``find_cells(Protocol(57, 57), max_period=P, min_area=1e-4)`` in the code
 of this tree and in a base checkout beside it (for example a git worktree of

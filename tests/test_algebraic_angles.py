@@ -1,4 +1,4 @@
-"""Algebraic angles (issue 17): acos/asin/atan of real algebraic numbers, their
+"""Algebraic angles: acos/asin/atan of real algebraic numbers, their
 number fields, and exact cells at such protocols checked against float iteration."""
 
 import json

@@ -1,7 +1,7 @@
-"""The shared angle parser bounds its input before building exact values (issue 15).
+"""The shared angle parser bounds its input before building exact values.
 
-Each refusal is checked in a subprocess with a generous timeout: on the tree
-before the bounds, these inputs were accepted, or took seconds to hours.
+Each refusal is checked in a subprocess with a generous timeout: without the
+bounds, these inputs would be accepted, or take seconds to hours.
 """
 
 import subprocess

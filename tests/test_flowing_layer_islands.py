@@ -254,7 +254,7 @@ def test_cli_errors(argv, match, capsys):
 
 def test_coarse_rays_do_not_zero_the_area(islands_5757_015):
     """Rays whose every seed escapes (island smaller than the first seed distance on them)
-    no longer make the area 0: the orbits of the other rays' seeds fill the polygon."""
+    do not make the area 0: the orbits of the other rays' seeds fill the polygon."""
     i = [j for j in islands_5757_015 if j.kind == "elliptic"][0]
     coarse = fl.island_boundary(P, 0.15, i.center, i.period, n_rays=24, n_dist=1, refine=2, d_max=1.0)
     assert np.any(coarse["ray_distances"] == 0) and coarse["ray_area"] == 0.0

@@ -1,4 +1,4 @@
-"""Inputs the review found unchecked: each is now a clear error."""
+"""Inputs of the flowing-layer functions that must be refused: each is a clear error."""
 
 import numpy as np
 import pytest

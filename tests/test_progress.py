@@ -1,5 +1,5 @@
-"""Long subcommands show progress with --progress (issue: `islands --max-period 50` and
-`pwi --method points` printed nothing while they worked)."""
+"""Long subcommands show progress with --progress (`islands --max-period 50` and
+`pwi --method points` among them: they report while they work)."""
 
 from tumbler.cli import main
 

@@ -1,4 +1,4 @@
-"""Independent reference for the PWI cells (reviewer's test).
+"""Independent reference for the PWI cells.
 
 Nothing of ``pwi_geom`` is used here except ``Protocol`` (to parse and reduce
 the angles) and the public results under test (``find_cells``, ``forward``).

@@ -45,7 +45,7 @@ is periodic if and only if the other is.  A filled value is certified for
 the protocol it is filled into; the searches are not conjugate atom by atom
 (they drop different small atoms), so only borderline cells below
 ``min_area`` or at it, or the level of certified periodicity, could differ
-from a direct run (none did in about 400 pairs checked).
+from a direct run (tests/test_atlas_symmetry.py compares filled and direct values).
 
 What each quantity may use (:data:`SYMMETRY_GROUPS`):
 
@@ -292,8 +292,8 @@ def union_area_sr(regions, n: int = UNION_POINTS) -> float:
 
     The islands of one map can overlap: chains of higher period live inside
     the islands of lower period, and near a single-axis protocol the finder
-    reports hundreds of nested islands, so their sum double counts (it was
-    22.9 sr at (5, 50), more than the hemisphere's 2 pi).  Here the regions
+    reports hundreds of nested islands, so their sum double counts (and can
+    exceed the hemisphere's 2 pi; see the protocol-space page).  Here the regions
     are taken from the largest ``area_sr`` down; each adds its own area times
     the share of its polygon (sampled on ``n`` golden-angle points of the
     hemisphere, equal-area and deterministic) that no larger region covers.
