@@ -168,7 +168,7 @@ def test_summary_in_words(drawn):
 
 def test_progress_flags():
     p = build_parser()
-    assert p.parse_args(["reproduce"]).progress is True
+    assert p.parse_args(["reproduce"]).progress is None  # as every subcommand: on when stderr is a terminal
     assert p.parse_args(["reproduce", "--progress"]).progress is True
     assert p.parse_args(["reproduce", "--no-progress"]).progress is False
 
