@@ -43,7 +43,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from flowing_layer import check_points
-from pwi_geom import cap_radius_deg, deprecated_alias, Region, renamed
+from pwi_geom import Region, cap_radius_deg, check_int, check_real, deprecated_alias, renamed
 
 from ._kernels import make_classify_discs
 
@@ -97,15 +97,13 @@ class DiscRegion:
         c = c / np.linalg.norm(c)
         if c[1] > 1e-12:
             raise ValueError(f"center must lie in the lower hemisphere (y <= 0), got y = {c[1]!r}")
-        r = self.radius_rad
-        if isinstance(r, bool) or not isinstance(r, (int, float, np.floating)) or not (0 < r <= math.pi / 2):
-            raise ValueError(f"radius_rad must be a number in (0, pi/2] radians, got {r!r}")
+        r = check_real(self.radius_rad, "radius_rad", 0.0, math.pi / 2, hi_open=False, what="a number of radians",
+                       shown="(0, pi/2]")
         p = self.period
-        if isinstance(p, bool) or not isinstance(p, (int, np.integer)) or p < 1:
-            raise ValueError(f"period must be an integer >= 1, got {p!r}")
+        p = check_int(p, "period", 1)
         object.__setattr__(self, "center", c)
         object.__setattr__(self, "radius_rad", float(r))
-        object.__setattr__(self, "period", int(p))
+        object.__setattr__(self, "period", p)
 
     @property
     def area_sr(self) -> float:
@@ -335,9 +333,7 @@ class RegionSet:
         (:func:`region_diameter_rad`, radians) times ``shell``: an arc length in units
         of the tumbler radius R on the shell of radius ``shell`` (``null`` in
         JSON when undefined)."""
-        shell = radius
-        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"radius (the tracers' shell, units of R) must be in (0, 1], got {shell!r}")
+        shell = check_real(radius, "radius (the tracers' shell, units of R)", 0.0, 1.0, hi_open=False)
         return [{"name": self.names[s], "period": self.periods[s], "orbit": _jsonable(self.orbits[s]),
                  "members": [int(m) for m in self.members_of[s]], "size_R": self.sizes[s] * float(shell)}
                 for s in range(self.n_sets)]

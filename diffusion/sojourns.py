@@ -49,7 +49,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from pwi_geom import deprecated_alias, renamed
+from pwi_geom import check_real, deprecated_alias, renamed
 from scipy import stats as _stats
 
 from . import _kernels as K
@@ -270,9 +270,7 @@ class SojournStats:
         upper ``ci95`` bound are infinite (unbounded) when no exit was
         observed, ``escape_rate`` and ``mean_per_visit`` NaN without
         sojourns or visits."""
-        shell = radius
-        if isinstance(shell, bool) or not isinstance(shell, (int, float, np.floating)) or not 0 < shell <= 1:
-            raise ValueError(f"radius (the tracers' shell, units of R) must be in (0, 1], got {shell!r}")
+        shell = check_real(radius, "radius (the tracers' shell, units of R)", 0.0, 1.0, hi_open=False)
         out = []
         S = len(self.names)
         for s in range(S):

@@ -40,7 +40,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from pwi_geom import renamed
+from pwi_geom import check_real, renamed
 
 __all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
 
@@ -64,9 +64,7 @@ class Track:
 
 
 def _num(x, name):
-    if isinstance(x, bool) or not isinstance(x, (int, float, np.integer, np.floating)) or not math.isfinite(x):
-        raise ValueError(f"{name} must be a finite number, got {x!r}")
-    return float(x)
+    return check_real(x, name, what="a finite number")
 
 
 def _decode(data, where: str) -> str:
@@ -204,7 +202,7 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
     if units == "mm":
         if np.max(np.abs(a)) <= 1.0:
             raise ValueError(f"{where}: every position is within 1 mm of the centre of a {radius_mm:g} mm "
-                             "tumbler; are they in units of R? pass units='R' (--units R)")
+                             "tumbler; are they in units of R? then read them with units='R'")
         a = a / radius_mm
     if view == "3d":
         pos = a

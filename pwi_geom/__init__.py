@@ -19,6 +19,7 @@ from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
 from .vocabulary import RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
+from .validation import check_flag, check_int, check_min_area, check_real
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import Periodicity, Tile, certified_periodic, periodicity, root_of_unity_order
 from .converged import converged_cost, converged_coverage
@@ -48,6 +49,8 @@ __all__ = [
     # result files (shared by every package of the project)
     "atomic_write", "atomic_write_bytes", "atomic_write_text", "json_value", "dumps_json", "write_json",
     "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
+    # argument checks (shared by every package of the project)
+    "check_int", "check_real", "check_flag", "check_min_area",
     # compiled kernels
     "njit_variant",
     # the vocabulary (one name per quantity) and the deprecated aliases of renamed names

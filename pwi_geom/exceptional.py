@@ -31,6 +31,7 @@ import numpy as np
 
 from .predicates import LazyVec, exact_cross, orient, side
 from .vocabulary import renamed
+from .validation import check_int
 
 __all__ = ["Arc", "exceptional_set", "push_arcs", "cut_arcs", "exceptional_points"]
 
@@ -145,8 +146,7 @@ def exceptional_set(protocol, iterations: int, progress: bool = False) -> dict:
 
     Returns ``{"blue": [Arc, ...], "red": [Arc, ...], "iterations": iterations}``.
     """
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or not 0 <= iterations <= 100000:
-        raise ValueError(f"iterations must be an integer in [0, 100000], got {iterations!r}")
+    iterations = check_int(iterations, "iterations", 0, 100000)
     res = {}
     it = None
     if progress:
@@ -188,10 +188,8 @@ def exceptional_points(protocol, iterations: int, n_seeds: int = 2000, seed: int
     from .pwi_map import _apply_action_float
     from ._kernels import forward_arrays, make_forward_kernel
 
-    if isinstance(iterations, bool) or not isinstance(iterations, int) or not 1 <= iterations <= 10 ** 6:
-        raise ValueError(f"iterations must be an integer in [1, 1000000], got {iterations!r}")
-    if isinstance(n_seeds, bool) or not isinstance(n_seeds, int) or not 1 <= n_seeds <= 10 ** 7:
-        raise ValueError(f"n_seeds must be an integer in [1, 10000000], got {n_seeds!r}")
+    iterations = check_int(iterations, "iterations", 1, 10 ** 6)
+    n_seeds = check_int(n_seeds, "n_seeds", 1, 10 ** 7)
     rng = np.random.default_rng(seed)
     kern = make_forward_kernel(True)
     arrs = forward_arrays(protocol)

@@ -28,6 +28,7 @@ from .vocabulary import deprecated_alias, renamed
 from .exact_linalg import matmul
 from .polygon import lower_hemisphere
 from .predicates import LazyVec, side
+from .validation import check_int
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
 
@@ -180,9 +181,8 @@ class Partition:
     @renamed(n="iterations")
     def iterate(self, iterations: int, progress: bool = False) -> None:
         """``iterations`` full iterations."""
-        if isinstance(iterations, bool) or not isinstance(iterations, int) or iterations < 0:
-            raise ValueError(f"iterations must be a non-negative integer, got {iterations!r}")
-        it = range(iterations)
+        n = check_int(iterations, "iterations", 0)
+        it = range(n)
         if progress:
             from tqdm.auto import tqdm
             it = tqdm(it, desc="atoms", unit="iter")

@@ -32,6 +32,7 @@ import numpy as np
 from .exact_linalg import matTvec, matvec
 from .vocabulary import renamed
 from .predicates import sign_dot
+from .validation import check_int
 
 __all__ = [
     "forward", "inverse", "half_map", "action_map", "action_inverse",
@@ -120,9 +121,7 @@ def _which(which):
 
 
 def _check_n(n):
-    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 0:
-        raise ValueError(f"iterations must be a non-negative integer, got {n!r}")
-    return int(n)
+    return check_int(n, "iterations", 0)
 
 
 def half_map(points, protocol) -> np.ndarray:
@@ -130,12 +129,17 @@ def half_map(points, protocol) -> np.ndarray:
     return action_map(points, protocol, "U")
 
 
+def _float_input(points, protocol, n):
+    """The checked ``(points, n)`` of a map on float points."""
+    _check_protocol(protocol)
+    n = _check_n(n)
+    return validate_points(points), n
+
+
 @renamed(n="iterations")
 def forward(points, protocol, iterations: int = 1) -> np.ndarray:
     """``f^n`` (``n = iterations``) on float points of shape ``(3,)`` or ``(n, 3)``."""
-    _check_protocol(protocol)
-    n = _check_n(iterations)
-    pts = validate_points(points)
+    pts, n = _float_input(points, protocol, iterations)
     U, W = protocol.actions
     for _ in range(n):
         pts = _apply_action_float(W, _apply_action_float(U, pts))
@@ -148,18 +152,14 @@ def forward_fast(points, protocol, iterations: int = 1, parallel: bool = True) -
     points; same results as :func:`forward` (identical arithmetic)."""
     from ._kernels import forward_arrays, make_forward_kernel
 
-    _check_protocol(protocol)
-    n = _check_n(iterations)
-    pts = validate_points(points)
+    pts, n = _float_input(points, protocol, iterations)
     return make_forward_kernel(bool(parallel))(np.ascontiguousarray(pts), n, *forward_arrays(protocol))
 
 
 @renamed(n="iterations")
 def inverse(points, protocol, iterations: int = 1) -> np.ndarray:
     """``f^-n`` on float points."""
-    _check_protocol(protocol)
-    n = _check_n(iterations)
-    pts = validate_points(points)
+    pts, n = _float_input(points, protocol, iterations)
     U, W = protocol.actions
     for _ in range(n):
         pts = _apply_action_inverse_float(U, _apply_action_inverse_float(W, pts))
@@ -213,34 +213,35 @@ def exact_half_map(p, protocol):
     return exact_action(_exact_point(protocol, p), protocol, "U")
 
 
+def _exact_iterate(p, protocol, n, step):
+    """``n`` times ``v = step(v)`` from the checked exact ray ``p``."""
+    n = _check_n(n)
+    v = _exact_point(protocol, p)
+    for _ in range(n):
+        v = step(v)
+    return v
+
+
 @renamed(n="iterations")
 def exact_forward(p, protocol, iterations: int = 1):
     """``f^n`` exactly on one ray ``p`` (coordinates: ints, Fractions or field elements)."""
-    n = _check_n(iterations)
-    v = _exact_point(protocol, p)
-    for _ in range(n):
-        v = exact_action(exact_action(v, protocol, "U"), protocol, "W")
-    return v
+    return _exact_iterate(p, protocol, iterations,
+                          lambda v: exact_action(exact_action(v, protocol, "U"), protocol, "W"))
 
 
 @renamed(n="iterations")
 def exact_inverse(p, protocol, iterations: int = 1):
     """``f^-n`` exactly on one ray."""
-    n = _check_n(iterations)
-    v = _exact_point(protocol, p)
-    for _ in range(n):
-        v = exact_action_inverse(exact_action_inverse(v, protocol, "W"), protocol, "U")
-    return v
+    return _exact_iterate(p, protocol, iterations,
+                          lambda v: exact_action_inverse(exact_action_inverse(v, protocol, "W"), protocol, "U"))
 
 
 @renamed(n="iterations")
 def itinerary(p, protocol, iterations: int) -> tuple[int, ...]:
     """Exact itinerary of a ray over ``iterations`` iterations: the piece
     (0/1) of each half step, length ``2 * iterations``."""
-    n = _check_n(iterations)
-    v = _exact_point(protocol, p)
+    n = iterations
     word: list[int] = []
-    for _ in range(n):
-        v = exact_action(v, protocol, "U", piece=word)
-        v = exact_action(v, protocol, "W", piece=word)
+    _exact_iterate(p, protocol, n, lambda v: exact_action(exact_action(v, protocol, "U", piece=word), protocol,
+                                                           "W", piece=word))
     return tuple(word)
