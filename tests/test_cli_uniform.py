@@ -109,7 +109,7 @@ def test_integers_in_exponent_notation(monkeypatch):
     _stand_in(monkeypatch, diffusion, "run_study", seen)
     with pytest.raises(_Reached):
         main(["residence", "57", "57", "--eps", "0", "--tracers", "1e3", "--iterations", "2e2", "--workers", "1"])
-    assert seen["n_tracers"] == 1000 and seen["n_iter"] == 200
+    assert seen["tracers"] == 1000 and seen["iterations"] == 200
 
 
 # -- the same options everywhere --------------------------------------------------
@@ -152,7 +152,7 @@ def test_residence_passes_interface_seed_shell_and_progress(monkeypatch):
     with pytest.raises(_Reached):
         main(["residence", "57", "57", "--eps", "0.1", "--interface", "balanced", "--shell", "0.8",
               "--seed", "7", "--workers", "1", "--progress"])
-    assert seen["interface"] == "balanced" and seen["shell"] == 0.8 and seen["seed"] == 7
+    assert seen["interface"] == "balanced" and seen["radius"] == 0.8 and seen["seed"] == 7
     assert seen["progress"] is True and seen["workers"] == 1
     with pytest.raises(_Reached):
         main(["residence", "57", "57", "--eps", "0", "--no-progress", "--workers", "1"])
@@ -182,7 +182,7 @@ from tumbler.cli import args as cli_args  # noqa: E402
 
 ALL = tuple(sorted(_subparsers()))
 #: subcommands whose runs can be long: a time estimate refused without --yes
-LONG_RUNS = ("atlas", "cells", "coverage", "islands", "pwi", "residence", "section", "track")
+LONG_RUNS = ("atlas", "cells", "coverage", "islands", "periodic", "pwi", "residence", "section", "track")
 
 
 def _action(name, option):
@@ -193,7 +193,7 @@ def _action(name, option):
 
 
 def test_the_subcommands_are_all_checked():
-    assert set(ALL) == {"atlas", "cells", "coverage", "explore", "islands", "pwi", "reproduce", "residence",
+    assert set(ALL) == {"atlas", "cells", "coverage", "explore", "islands", "periodic", "pwi", "reproduce", "residence",
                         "section", "track"}
 
 
@@ -287,7 +287,7 @@ def test_atlas_defaults_to_all_usable_cpus_and_the_library_defaults(monkeypatch)
     with pytest.raises(_Reached):
         main(["atlas", "--theta-z", "57", "--theta-x", "57"])
     assert seen["workers"] == resources.usable_cpus()
-    for p in ("max_period", "min_area", "phi_eps", "phi_iterations", "phi_pixels", "block_size"):
+    for p in ("max_period", "min_area", "phi_surface_distance", "phi_iterations", "phi_pixels", "block_size"):
         assert seen[p] == sig[p].default, p
     assert seen["names"]["confirm"] == "--yes" and seen["names"]["store"] == "--out"
     with pytest.raises(_Reached):

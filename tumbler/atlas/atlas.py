@@ -387,13 +387,14 @@ def _check_eps(eps) -> tuple[float, ...]:
 def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_iterations, eps, pixels) -> dict:
     """The keyword arguments of :func:`pwi_geom.converged_coverage` for the atlas, validated."""
     from pwi_geom.backward_coverage import check_settings
-    from pwi_geom.converged import _check
+    from pwi_geom import check_int, check_real
 
-    tolerance = _check("tolerance", tolerance, 0.0, 1.0, lo_open=True)
-    P = _check("max_period_limit", max_period_limit, 1, 100000, integer=True)
+    tolerance = check_real(tolerance, "tolerance", 0.0, 1.0, hi_open=False, what="a number")
+    P = check_int(max_period_limit, "max_period_limit", 1, 100000)
     A = float(min_area)
-    Amin = A if min_area_limit is None else _check("min_area_limit", min_area_limit, 0.0, A)
-    N = _check("max_iterations", max_iterations, 1, 10 ** 7, integer=True)
+    Amin = A if min_area_limit is None else check_real(min_area_limit, "min_area_limit", 0.0, A, lo_open=False,
+                                                       hi_open=False, what="a number")
+    N = check_int(max_iterations, "max_iterations", 1, 10 ** 7)
     if isinstance(eps, bool) or not isinstance(eps, (int, float, np.floating, np.integer)) \
             or not math.isfinite(eps) or not 0 < eps < math.pi / 2:
         raise ValueError(f"coverage_surface_distance must be an angle in radians in (0, pi/2), got {eps!r}")
@@ -588,7 +589,8 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     # is counted only for local processes (a cluster's memory is the cluster's)
     local = est["memory_bytes"] if executor is None else grid_bytes
     check_memory(local, f"the atlas of {size} protocols ({n_local} process{'es' if n_local > 1 else ''})",
-                 f"use a smaller grid, fewer {name('phi_pixels')} or {name('coverage_pixels')} or fewer {name('workers')}")
+                 f"use a smaller grid, fewer {name('phi_pixels')}"
+                 + (f" or {name('coverage_pixels')}" if conv else "") + f" or fewer {name('workers')}")
     check_time(est["seconds"], f"the atlas of {size} protocols", confirm=confirm,
                how=f"pass {name('confirm')}" if names and "confirm" in names else "pass confirm=True")
     params = _params(tz, tx, G, sense, max_period, min_area, phi_par, eps, fl_max_period, fl_options, symmetry,

@@ -202,11 +202,11 @@ def run_atlas(args) -> int:
     phi_n = given("--phi-iterations", integer)
     phi_px = given("--phi-pixels", integer)
     conv = {}
-    given = [o for o, v in (("--max-period-limit", args.max_period_limit), ("--min-area-limit", args.min_area_limit),
+    conv_given = [o for o, v in (("--max-period-limit", args.max_period_limit), ("--min-area-limit", args.min_area_limit),
                             ("--max-iterations", args.max_iterations), ("--coverage-surface-distance", args.coverage_surface_distance),
                             ("--coverage-pixels", args.coverage_pixels)) if v is not None]
-    if given and args.tolerance is None:
-        raise ValueError(f"{given[0]} sets the converged coverage, which is computed only with --tolerance; add "
+    if conv_given and args.tolerance is None:
+        raise ValueError(f"{conv_given[0]} sets the converged coverage, which is computed only with --tolerance; add "
                          "--tolerance or leave it out")
     if args.tolerance is not None:
         conv["tolerance"] = parse_float(args.tolerance, "--tolerance", 0.0, 1.0, lo_open=True)
