@@ -66,20 +66,21 @@ def test_phi_grows_with_eps_and_iterations():
     assert a < b <= c
 
 
-@pytest.mark.parametrize("kw, word", [({"eps": 0}, "eps"), ({"eps": math.nan}, "eps"),
+@pytest.mark.parametrize("kw, word", [({"surface_distance": 0}, "surface_distance"),
+                                      ({"surface_distance": math.nan}, "surface_distance"),
                                       ({"iterations": 0}, "iterations"), ({"pixels": 1}, "pixels"),
                                       ({"method": "gpu"}, "method")])
 def test_bad_arguments(kw, word):
     with pytest.raises(ValueError, match=word):
-        backward_coverage(Protocol(57, 57), **{"eps": 1e-3, "iterations": 5, "pixels": 10, **kw})
+        backward_coverage(Protocol(57, 57), **{"surface_distance": 1e-3, "iterations": 5, "pixels": 10, **kw})
 
 
 @pytest.mark.parametrize("kw, word", [({"pixels": 10.5}, "pixels must be an integer"),
                                       ({"iterations": True}, "iterations must be an integer"),
-                                      ({"eps": "0.1"}, "eps must be an angle in radians")])
+                                      ({"surface_distance": "0.1"}, "surface_distance must be an angle in radians")])
 def test_arguments_of_the_wrong_kind(kw, word):
     with pytest.raises(TypeError, match=word):
-        backward_coverage(Protocol(57, 57), **{"eps": 1e-3, "iterations": 5, "pixels": 10, **kw})
+        backward_coverage(Protocol(57, 57), **{"surface_distance": 1e-3, "iterations": 5, "pixels": 10, **kw})
 
 
 def test_protocol_type_checked():

@@ -35,7 +35,7 @@ def _cell_track(n=30, radius=0.9):
         out.append(pwi_geom.forward(out[-1], P, 1)[0])
     out = np.array(out)
     out[-5:] = np.array([0.0, -0.3, 1.0]) / np.hypot(0.3, 1.0)  # outside A and B
-    return shell * out
+    return radius * out
 
 
 def test_read_track_bottom_view_and_3d(tmp_path):
