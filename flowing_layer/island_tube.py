@@ -137,7 +137,7 @@ class IslandTube:
         d = self.island.to_dict()
         return {"period": d["period"], "orbit": d["orbit"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
                 "island": d, "spacing": float(self.spacing),
-                "sections": [{"radius": float(r), "center": [float(v) for v in s.center], "area_sr": float(s.area),
+                "sections": [{"radius": float(r), "center": [float(v) for v in s.center], "area_sr": float(s.area_sr),
                               "area_error_sr": float(s.area_error), "radius_deg": s.radius_deg,
                               "capped": bool(s.capped)}
                              for r, s in zip(self.radii, self.sections)]}

@@ -70,7 +70,7 @@ def _draw_cells(ax, cells, scale):
         if c is None:
             continue
         bf = getattr(cell, "boundary_float", None)
-        rho = getattr(cell, "radius_float", None)
+        rho = getattr(cell, "radius_rad", None)
         if callable(bf):
             pts = scale * np.asarray(bf(256), float)
         elif rho is not None:

@@ -317,7 +317,7 @@ def sampled_coverage(protocol, cells, surface_distance: float = 1e-3, iterations
     --------
     >>> from pwi_geom import Protocol, find_cells
     >>> p = Protocol(90, 90)
-    >>> sampled_coverage(p, find_cells(p, 2), eps=0.05, iterations=10, pixels=100)
+    >>> sampled_coverage(p, find_cells(p, 2), surface_distance=0.05, iterations=10, pixels=100)
     0.0
     """
     from .pwi_map import _check_protocol

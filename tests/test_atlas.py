@@ -125,7 +125,7 @@ def test_certified_periodic_exact():
 
 
 def test_phi_and_fl_in_atlas():
-    ds = atlas([90], [90], [90], max_period=2, min_area=1e-3, phi=True, phi_eps=0.02, phi_iterations=6,
+    ds = atlas([90], [90], [90], max_period=2, min_area=1e-3, phi=True, phi_surface_distance=0.02, phi_iterations=6,
                phi_pixels=60)
     from pwi_geom import backward_coverage
 

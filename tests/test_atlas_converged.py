@@ -124,7 +124,7 @@ def test_converged_bad_input_names_the_parameter(kw, msg):
 
 
 def test_converged_caps_are_estimated_and_refused():
-    with pytest.raises(ValueError, match="pass --yes"):
+    with pytest.raises(ValueError, match="pass confirm=True"):
         atlas([40], [57], max_period=2, min_area=1e-3, tolerance=0.02, max_period_limit=2000)
     e = A_MOD.estimate_resources(0, 0, 0, None, n_converged=2, converged=A_MOD._check_converged(
         0.02, 40, 1e-4, None, 100000, 1e-3, 400))

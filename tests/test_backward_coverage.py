@@ -26,7 +26,7 @@ def test_phi_9090_is_share_within_eps_of_quarter_boundaries(method):
     of a turn, so a pixel comes within eps of the free surface iff it is
     within eps of a quarter boundary."""
     eps = 0.02
-    phi = backward_coverage(Protocol(90, 90), eps=eps, iterations=6, pixels=120, method=method)
+    phi = backward_coverage(Protocol(90, 90), surface_distance=eps, iterations=6, pixels=120, method=method)
     pts, _ = lambert_pixels(120)
     want = np.mean(np.min(np.abs(pts), axis=1) < math.sin(eps))
     assert phi == want

@@ -26,7 +26,7 @@ def test_deterministic_limit_is_the_fl_map_and_passes_are_counted():
     x = _ball(3000, 0)
     st = TracerState.at(x, 1)
     StochasticModel(P, EPS, diameter=0.0).advance(st, 3)
-    assert np.abs(st.positions - fl.fl_map(x, P, EPS, n=3)).max() < 1e-10
+    assert np.abs(st.positions - fl.fl_map(x, P, EPS, iterations=3)).max() < 1e-10
     # layer passes seen with 4 sub-steps per transit = passes seen with 40
     fine = TracerState.at(x, 1)
     StochasticModel(P, EPS, diameter=0.0, substeps=40).advance(fine, 3)
