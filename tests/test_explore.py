@@ -215,3 +215,19 @@ def test_cli_other_host_warns(monkeypatch, capsys):
     assert main(["explore"]) == 0
     assert seen["host"] == "127.0.0.1" and seen["port"] == 5006
     assert capsys.readouterr().err == ""
+
+
+def test_a_store_of_another_format_is_refused(tmp_path):
+    """The explorer reads the atlas's store format only (block_done means complete there)."""
+    import zarr
+
+    from tumbler.atlas import atlas
+    from tumbler.explore.store import open_store
+
+    out = tmp_path / "f.zarr"
+    atlas([45], [57], max_period=2, store=out)
+    assert float(open_store(out).coverage_upper.values.ravel()[0]) == float(atlas([45], [57], max_period=2)
+                                                                           .coverage_upper.values.ravel()[0])
+    del zarr.open_group(str(out), mode="r+").attrs["atlas_format"]
+    with pytest.raises(ValueError, match="has atlas store format 1, this tumbler reads format 2"):
+        open_store(out)

@@ -120,6 +120,12 @@ def open_store(path=None):
         except Exception as exc:  # noqa: BLE001
             raise ValueError(f"store {p}: not a zarr atlas store ({type(exc).__name__}); make one with "
                              "tumbler atlas --out STORE.zarr") from None
+        from tumbler.atlas import STORE_FORMAT
+
+        fmt = ds.attrs.get("atlas_format", 1)
+        if "atlas_parameters" in ds.attrs and fmt != STORE_FORMAT:
+            raise ValueError(f"store {p} has atlas store format {fmt}, this tumbler reads format {STORE_FORMAT}; "
+                             "rerun its tumbler atlas command into a new store")
     missing = [v for v in ("coverage_upper", "largest_period", "largest_area_sr") if v not in ds]
     if missing or not {"theta_z", "theta_x", "axis_angle"} <= set(ds.dims):
         raise ValueError(f"store {p}: not an atlas store (missing {', '.join(missing) or 'its dimensions'})")
