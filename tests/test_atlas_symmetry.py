@@ -106,7 +106,7 @@ def test_exchange_halves_the_g90_domain():
 
 
 def test_phi_uses_the_mirrors_not_the_exchange():
-    settings = {"phi_eps": 0.02, "phi_iterations": 5, "phi_pixels": 40}
+    settings = {"phi_surface_distance": 0.02, "phi_iterations": 5, "phi_pixels": 40}
     ds = atlas([40, 65, 140], [65], [90], max_period=2, min_area=1e-2, phi=True, **settings)
     d = {p["theta_z"]: p for p in atlas_json(ds)["protocols"]}
     assert d[140.0]["phi_computed"] is False and d[140.0]["computed"] is False  # mirror of (40, 65)
