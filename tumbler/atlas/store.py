@@ -31,6 +31,7 @@ is only informative).  Readers take no lock.
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import json
 import os
@@ -108,10 +109,8 @@ class StoreLock:
     def release(self) -> None:
         if self.fd is None:
             return
-        try:
-            os.unlink(self.path)  # while holding it: a waiting opener sees another inode and retries
-        except FileNotFoundError:
-            pass
+        with contextlib.suppress(FileNotFoundError):  # while holding it: a waiting opener sees another inode
+            os.unlink(self.path)
         os.close(self.fd)
         self.fd = None
 

@@ -18,6 +18,7 @@ partial results through a callback.
 from __future__ import annotations
 
 import collections
+import contextlib
 import itertools
 import multiprocessing as mp
 import os
@@ -73,10 +74,8 @@ def _worker_main(conn, parent_pid: int, warm: bool) -> None:
     from .tasks import TASKS, warm_up
 
     if warm:
-        try:
+        with contextlib.suppress(Exception):  # a failed warm-up only costs time later
             warm_up()
-        except Exception:  # noqa: BLE001 - a failed warm-up only costs time later
-            pass
     conn.send(("ready",))
     while True:
         try:
@@ -239,10 +238,8 @@ class Runner:
             proc.kill()
         proc.join(10)
         self.killed_pids.append(proc.pid)
-        try:
+        with contextlib.suppress(OSError):
             conn.close()
-        except OSError:
-            pass
 
     def _kill_worker(self, spare: bool = False):
         if spare and self._spare is not None:

@@ -10,6 +10,7 @@ it; the worker is ended with it.
 
 from __future__ import annotations
 
+import contextlib
 import functools
 import os
 import socket
@@ -70,8 +71,6 @@ def serve(stores, *, host: str = "127.0.0.1", port: int = 5006, open_browser: bo
         return 0
     finally:
         runner.shutdown()
-        try:
+        with contextlib.suppress(Exception):  # stopping an already stopped server
             server.stop()
-        except Exception:  # noqa: BLE001 - stopping an already stopped server
-            pass
     return 0

@@ -21,6 +21,7 @@ Examples
 
 from __future__ import annotations
 
+import contextlib
 import os
 import tempfile
 import time
@@ -49,10 +50,8 @@ def _png(draw) -> bytes:
         with open(path, "rb") as f:
             return f.read()
     finally:
-        try:
+        with contextlib.suppress(OSError):
             os.remove(path)
-        except OSError:
-            pass
 
 
 def _cell_rows(cells, project):
