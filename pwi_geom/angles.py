@@ -221,7 +221,7 @@ def format_degrees(deg) -> str:
 #: limits of the algebraic grammar, all checked before any exact value is built
 MAX_NESTING = 12      # parentheses and sqrt nested at most this deep
 MAX_NUMBER_DIGITS = 30  # digits of every number in X
-MAX_SQRT = 6          # sqrt nodes in X (its degree is at most 2**MAX_SQRT)
+MAX_SQRT = 6          # distinct sqrt(...) subexpressions of X (its degree is at most 2**MAX_SQRT)
 
 _FUNCS = ("acos", "asin", "atan")
 _TOKEN = re.compile(r"\s*(?:(\d+(?:\.\d*)?|\.\d+)|([A-Za-z_][A-Za-z_0-9]*)|(\*\*|[-+*/()^,]))")
@@ -276,7 +276,7 @@ class _Parser:
                     self.fail(f"{op!r} is not in the grammar")
                 self.toks.append(("op", op))
             pos = m.end()
-        self.i, self.depth, self.n_sqrt = 0, 0, 0
+        self.i, self.depth, self.sqrts = 0, 0, set()
 
     def fail(self, why: str):
         raise ValueError(f"{self.name} must be degrees or acos/asin/atan of a real algebraic number written "
@@ -348,11 +348,15 @@ class _Parser:
         if tok[0] == "num":
             return ("num", Fraction(self.take()[1]))
         if tok == ("id", "sqrt"):
+            # X lies in Q(sqrt r_1, ..., sqrt r_k), r_i the distinct radicands (each in the field
+            # of the sqrt inside it), a tower of k quadratic steps: degree <= 2^k.  A repeated
+            # sqrt(2) adds nothing; the text limit bounds the repeats.
             self.take()
-            self.n_sqrt += 1
-            if self.n_sqrt > MAX_SQRT:
-                self.fail(f"at most {MAX_SQRT} sqrt")
-            return ("sqrt", self.paren())
+            node = ("sqrt", self.paren())
+            self.sqrts.add(node)
+            if len(self.sqrts) > MAX_SQRT:
+                self.fail(f"at most {MAX_SQRT} distinct sqrt(...)")
+            return node
         if tok == ("op", "("):
             return self.paren()
         self.fail("expected a number, sqrt(...) or (" + (f" at {tok[1]!r}" if tok[1] else " at the end"))

@@ -49,7 +49,8 @@ def test_algebraic_values(text, value):
     ("acos(sqrt(-2)/4)", "sqrt of a negative"), ("acos(2**2)", "'**' is not in the grammar"),
     ("cos(1/3)", "'cos' is not in the grammar"), ("acos(1/3)+1", "unexpected"), ("45+acos(1/3)", "multiple of 90"),
     ("acos(" + "(" * 20 + "0" + ")" * 21, "nesting"), ("acos(acos(0))", "expected a number"), ("acos(" + "1" * 40 + ")", "at most 30 digits"),
-    ("atan(" + "+".join(["sqrt(2)"] * 7) + ")", "at most 6 sqrt"), ("acos(__import__('os'))", "not in the grammar"),
+    ("atan(" + "+".join(f"sqrt({r})" for r in (2, 3, 5, 6, 7, 10, 11)) + ")", "at most 6 distinct sqrt"),
+    ("atan(sqrt(2+sqrt(2))+sqrt(2+sqrt(3))+sqrt(3)+sqrt(5)+sqrt(11)+sqrt(13))", "at most 6 distinct sqrt"), ("acos(__import__('os'))", "not in the grammar"),
     ("acos(" + "1+" * 120 + "1)", "at most 200 characters")])
 def test_bad_algebraic_angles_one_line(text, word):
     with pytest.raises(ValueError) as e:
@@ -175,3 +176,17 @@ def test_atlas_certifies_periodicity_at_algebraic_angles(G, periodic, capsys):
         assert row["periodic_period"] == 6 and row["coverage_upper"] == 0.0
     else:
         assert row["largest"]["shape"] == "disc"  # a rotation of infinite order: not periodic
+
+
+def test_sqrt_limit_counts_distinct_radicands():
+    """The degree bound 2^k counts distinct sqrt(...): a repeated sqrt(2) adds
+    no degree, so seven of them parse (X = 7 sqrt 2, degree 2), and the
+    nested sqrt(2+sqrt(2)) counts as two (itself and sqrt(2))."""
+    v = parse_degrees("atan(" + "+".join(["sqrt(2)"] * 7) + ")")
+    assert float(v) == pytest.approx(math.degrees(math.atan(7 * math.sqrt(2))), abs=1e-12)
+    assert v == parse_degrees("atan(7*sqrt(2))")
+    ok = "acos((sqrt(2+sqrt(2))-sqrt(2))/2+sqrt(2)/4)"  # two distinct: sqrt(2+sqrt(2)) and sqrt(2)
+    assert float(parse_degrees(ok)) == pytest.approx(math.degrees(math.acos(
+        (math.sqrt(2 + math.sqrt(2)) - math.sqrt(2)) / 2 + math.sqrt(2) / 4)), abs=1e-12)
+    with pytest.raises(ValueError, match="at most 6 distinct sqrt"):
+        parse_degrees("acos((sqrt(2+sqrt(2))+sqrt(3)+sqrt(5)+sqrt(7)+sqrt(11)+sqrt(13))/40)")
