@@ -64,7 +64,8 @@ VOCABULARY = [
      "rejected": []},
 ]
 
-#: every rename of 0.2: (where, old name, new name); CHANGELOG.md lists the same
+#: every rename of 0.2: (where, old name, new name); CHANGELOG.md lists the same.  On the
+#: command line (``where`` says "flag") the old flag stays a hidden alias that prints a note.
 RENAMES = [
     ("pwi_geom: forward, forward_fast, inverse, exact_forward, exact_inverse, itinerary, plot_exceptional, "
      "Partition.iterate", "n", "iterations"),
@@ -99,6 +100,10 @@ RENAMES = [
     ("pwi_geom: the dict of exceptional_set and exceptional_points", "n_iter", "iterations"),
     ("flowing_layer: TubeSection (property)", "area", "area_sr"),
     ("diffusion: DiscRegion (property)", "area", "area_sr"),
+    # the command line: a flag is the library's parameter with dashes (the old flag a hidden alias with a note)
+    ("tumbler section, islands, residence, track (flag)", "--shell", "--radius"),
+    ("tumbler coverage (flag; --eps is the layer thickness everywhere else)", "--eps", "--surface-distance"),
+    ("tumbler atlas (flag)", "--phi-eps", "--phi-surface-distance"),
 ]
 
 

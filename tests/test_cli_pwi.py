@@ -122,7 +122,7 @@ def test_coverage_json_small_case(capsys):
     (["coverage", "57", "57", "--max-period-limit", "0"], "--max-period-limit"),
     (["coverage", "57", "57", "--max-iterations", "1.5"], "--max-iterations"),
     (["coverage", "57", "57", "--pixels", "1"], "--pixels"),
-    (["coverage", "57", "57", "--eps", "2"], "--eps"),
+    (["coverage", "57", "57", "--surface-distance", "2"], "--surface-distance"),
     (["coverage", "57", "57", "--time-budget", "-3"], "--time-budget"),
     (["coverage", "57", "57", "--min-area-limit", "0.5"], "--min-area-limit"),
     (["coverage", "57", "57", "--max-period-limit", "100000"], "--yes"),

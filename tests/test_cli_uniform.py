@@ -1,5 +1,6 @@
-"""One command line: the same protocol parser, flags, seed rule, shell option
-and one-line errors in every subcommand; angles as the user wrote them."""
+"""One command line: the same protocol parser, flags, seed rule, radius option
+and one-line errors in every subcommand; angles as the user wrote them; flags
+spelt as the library's parameters (old spellings hidden, with a note)."""
 
 import json
 import subprocess
@@ -124,11 +125,11 @@ def test_every_subcommand_has_the_shared_options(name):
 
 
 @pytest.mark.parametrize("name", ["section", "islands", "residence", "track"])
-def test_model_options_and_shell(name):
+def test_model_options_and_radius(name):
     opts = _options(name)
-    assert {"--eps", "--interface", "--shell"} <= opts
+    assert {"--eps", "--interface", "--radius"} <= opts
     help_text = _subparsers()[name].format_help()
-    assert "--shell" in help_text and "--radius " not in help_text  # the old spelling is hidden
+    assert "--radius R" in help_text and "--shell" not in help_text  # the old spelling is hidden
 
 
 @pytest.mark.parametrize("name", ["pwi", "section", "residence", "track"])
@@ -138,19 +139,22 @@ def test_seed_rule(name):
     assert seed.default == "0" and "0 <= S < 2^63" in seed.help
 
 
-@pytest.mark.parametrize("name", ["section", "islands"])
-def test_radius_is_a_deprecated_alias_of_shell(name, capsys):
-    argv = [name, "57", "57", "--eps", "0.1", "--radius", "0.8"]
-    args = build_parser().parse_args(argv)
-    assert args.shell == "0.8"
-    assert "--radius is deprecated, use --shell" in capsys.readouterr().err
+@pytest.mark.parametrize("name", ["section", "islands", "residence", "track"])
+def test_shell_is_a_deprecated_alias_of_radius(name, capsys):
+    argv = ([name] if name != "track" else [name, "t.csv"]) + ["57", "57", "--eps", "0.1"]
+    new = build_parser().parse_args(argv + ["--radius", "0.8"])
+    assert new.radius == "0.8" and "deprecated" not in capsys.readouterr().err
+    old = build_parser().parse_args(argv + ["--shell", "0.8"])
+    assert "note: --shell is deprecated, use --radius" in capsys.readouterr().err
+    assert vars(old) == vars(new)  # the same arguments, so the same result
+    assert build_parser().parse_args(argv).radius == "0.9"  # the alias does not touch the default
 
 
-def test_residence_passes_interface_seed_shell_and_progress(monkeypatch):
+def test_residence_passes_interface_seed_radius_and_progress(monkeypatch):
     seen = {}
     _stand_in(monkeypatch, diffusion, "run_study", seen)
     with pytest.raises(_Reached):
-        main(["residence", "57", "57", "--eps", "0.1", "--interface", "balanced", "--shell", "0.8",
+        main(["residence", "57", "57", "--eps", "0.1", "--interface", "balanced", "--radius", "0.8",
               "--seed", "7", "--workers", "1", "--progress"])
     assert seen["interface"] == "balanced" and seen["radius"] == 0.8 and seen["seed"] == 7
     assert seen["progress"] is True and seen["workers"] == 1
@@ -326,3 +330,101 @@ def test_negative_angles_rely_on_argparse_reading_its_matcher():
     assert plain.parse_args(["-115/2"]).x == "-115/2"  # argparse uses the attribute
     args = build_parser().parse_args(["cells", "-115/2", "-acos(1/3)", "--max-period", "1"])
     assert (args.theta_z, args.theta_x) == ("-115/2", "-acos(1/3)")
+
+
+# -- flags spelt as the library's parameters; old spellings hidden, with a note -------------------
+def _visible(action):
+    import argparse
+
+    return action.help != argparse.SUPPRESS
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_no_flag_spells_a_rejected_synonym(name):
+    """A shown flag is never a rejected synonym of pwi_geom.VOCABULARY (``--shell``,
+    ``--n-iter``, ``--phi-eps``); a hidden one is a deprecated alias of a shown flag."""
+    from pwi_geom import rejected_names
+
+    bad = rejected_names()
+    sub = _subparsers()[name]
+    sub.format_help()
+    shown = {s: a for a in sub._actions if _visible(a) for s in a.option_strings}
+    for a in sub._actions:
+        for s in a.option_strings:
+            ident = s.lstrip("-").replace("-", "_")
+            if _visible(a):
+                assert ident not in bad, f"tumbler {name} {s}: use --{bad[ident].replace('_', '-')}"
+            else:
+                assert isinstance(a, cli_args._DeprecatedAlias), (name, s)
+                assert a.new in shown and shown[a.new].dest == a.dest, (name, s, a.new)
+
+
+@pytest.mark.parametrize("name", ALL)
+def test_eps_is_the_layer_thickness_wherever_it_is_shown(name):
+    a = _action(name, "--eps")
+    if a is not None and _visible(a):
+        assert a.dest == "eps" and "thickness" in a.help, (name, a.help)
+
+
+def test_atlas_flags_are_the_library_parameters():
+    from tumbler.cli.atlas import PARAMETERS
+
+    conventions = {"--out": "store", "--yes": "confirm", "--no-symmetry": "symmetry"}  # the shared CLI flags
+    for opt, param in PARAMETERS.items():
+        if opt not in conventions:
+            assert opt == "--" + param.replace("_", "-"), (opt, param)
+        assert _action("atlas", opt) is not None and _visible(_action("atlas", opt)), opt
+
+
+@pytest.mark.parametrize("name, argv, new, old, param", [
+    ("coverage", ["coverage", "57", "57"], "--surface-distance", "--eps", "surface_distance"),
+    ("atlas", ["atlas", "--theta-z", "57", "--theta-x", "57", "--phi"], "--phi-surface-distance", "--phi-eps",
+     "phi_surface_distance"),
+])
+def test_renamed_flags_reach_the_library(monkeypatch, capsys, name, argv, new, old, param):
+    import pwi_geom
+    import tumbler.atlas
+
+    module, func = (pwi_geom, "converged_coverage") if name == "coverage" else (tumbler.atlas, "atlas")
+    seen = {}
+    _stand_in(monkeypatch, module, func, seen)
+    with pytest.raises(_Reached):
+        main(argv + [new, "0.02"])
+    assert seen[param] == 0.02 and "deprecated" not in capsys.readouterr().err
+    def same(kw):  # the progress callback is a new function each run
+        return {k: v for k, v in kw.items() if not callable(v)}
+
+    new_kw = same(seen)
+    with pytest.raises(_Reached):
+        main(argv + [old, "0.02"])
+    assert f"tumbler {name}: note: {old} is deprecated, use {new}" in capsys.readouterr().err
+    assert same(seen) == new_kw
+    assert main(argv + [old, "2"]) == 2  # checked as the new flag, and named so
+    assert f"{new} must be a number in (0.0, " in capsys.readouterr().err
+
+
+def test_coverage_surface_distance_old_and_new_give_the_same_result(capsys):
+    base = ["coverage", "45", "90", "--tolerance", "0.3", "--max-period-limit", "12", "--pixels", "40",
+            "--max-iterations", "100", "--json", "--no-progress"]
+    assert main(base + ["--surface-distance", "0.01"]) == 0
+    cap = capsys.readouterr()
+    new = json.loads(cap.out)
+    assert new["surface_distance"] == 0.01 and "deprecated" not in cap.err
+    assert main(base + ["--eps", "0.01"]) == 0
+    cap = capsys.readouterr()
+    old = json.loads(cap.out)
+    assert "note: --eps is deprecated, use --surface-distance" in cap.err
+    old.pop("seconds"), new.pop("seconds")  # the run time
+    assert old == new
+
+
+def test_atlas_phi_surface_distance_old_and_new_give_the_same_result(capsys):
+    base = ["atlas", "--theta-z", "90", "--theta-x", "90", "--max-period", "2", "--min-area", "1e-3", "--phi",
+            "--phi-iterations", "6", "--phi-pixels", "60", "-j", "1", "--json", "--no-progress"]
+    assert main(base + ["--phi-surface-distance", "0.02"]) == 0
+    cap = capsys.readouterr()
+    new = json.loads(cap.out)
+    assert "deprecated" not in cap.err
+    assert main(base + ["--phi-eps", "0.02"]) == 0
+    cap = capsys.readouterr()
+    assert json.loads(cap.out) == new and "note: --phi-eps is deprecated, use --phi-surface-distance" in cap.err

@@ -239,7 +239,7 @@ def test_cli_section(tmp_path, capsys):
 @pytest.mark.parametrize("argv, match", [
     (["section", "57", "57", "--eps", "0.5"], "--eps"),
     (["section", "57", "57", "--eps", "nan"], "--eps"),
-    (["section", "57", "57", "--eps", "0.1", "--shell", "0.05"], "radius"),
+    (["section", "57", "57", "--eps", "0.1", "--radius", "0.05"], "radius"),
     (["section", "57", "57", "--eps", "0.1", "--tracers", "0"], "--tracers"),
     (["islands", "57", "57", "--eps", "-0.1"], "--eps"),
     (["islands", "nan", "57", "--eps", "0.1"], "theta_z"),

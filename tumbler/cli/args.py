@@ -9,8 +9,9 @@ whole usage message):
   angles exact (``57``, ``57.5``, ``115/2``, negative numbers too), reduced
   modulo 180 degrees with a note on stderr when that changes an angle;
 * the model: ``--eps E`` and ``--interface``;
-* ``--shell R``: the radius of the sphere the tracers live on (``--radius``
-  is a deprecated alias kept for old scripts);
+* ``--radius R``: the radius of the sphere the tracers live on, the
+  library's ``radius`` (``--shell`` is a deprecated alias kept for old
+  scripts);
 * ``--seed S``: an integer ``0 <= S < 2**63``, default 0, in every
   subcommand that draws random numbers (:data:`SEED_RULE`; a subcommand
   with ``--workers`` adds that the numbers do not depend on it);
@@ -23,6 +24,11 @@ whole usage message):
 * output paths, all checked together before any computation
   (:func:`check_outputs`).
 
+A flag is the library's parameter name with dashes (``--radius``,
+``--surface-distance``, ``--phi-surface-distance``); an old spelling stays a
+hidden alias that works and says on stderr what to use instead
+(:func:`add_deprecated_alias`).
+
 The short options are the same in every subcommand that has the long one:
 ``-j`` (``--workers``), ``-o`` (``--out``).
 """
@@ -33,7 +39,7 @@ import argparse
 import math
 import sys
 
-__all__ = ["add_protocol_args", "add_model_args", "add_shell_arg", "add_seed_arg", "add_progress_arg",
+__all__ = ["add_protocol_args", "add_model_args", "add_radius_arg", "add_deprecated_alias", "add_seed_arg", "add_progress_arg",
            "add_workers_arg", "add_yes_arg", "add_json_arg", "add_plot_arg", "add_out_arg", "protocol_from_args",
            "parse_int", "parse_float", "parse_seed", "parse_workers", "progress_from_args", "check_outputs",
            "check_output_path", "SEED_RULE", "WORKERS_RULE", "YES_RULE", "PROGRESS_RULE", "JSON_RULE",
@@ -85,12 +91,21 @@ class _DeprecatedAlias(argparse.Action):
         setattr(namespace, self.dest, values)
 
 
-def add_shell_arg(p, help: str, default: str = "0.9", old: tuple = ()) -> None:
-    """``--shell R`` (units of the tumbler radius); ``old`` spellings stay as hidden aliases."""
-    p.add_argument("--shell", default=default, metavar="R", help=help)
-    for name in old:
-        p.add_argument(name, dest="shell", metavar="R", action=_DeprecatedAlias, new="--shell",
-                       help=argparse.SUPPRESS)
+def add_deprecated_alias(p, old: str, new: str, *, metavar: str | None = None):
+    """``old``: a hidden spelling of the option ``new`` (same destination), kept
+    for old scripts; it works and prints ``note: OLD is deprecated, use NEW``
+    on stderr.  Add it after ``new``."""
+    dest = new.lstrip("-").replace("-", "_")
+    return p.add_argument(old, dest=dest, metavar=metavar, action=_DeprecatedAlias, new=new,
+                          default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+
+
+def add_radius_arg(p, help: str, default: str = "0.9"):
+    """``--radius R``, the library's ``radius``: the sub-shell (sphere) radius in
+    units of the tumbler radius; ``--shell`` stays a hidden deprecated alias."""
+    a = p.add_argument("--radius", default=default, metavar="R", help=help)
+    add_deprecated_alias(p, "--shell", "--radius", metavar="R")
+    return a
 
 
 def add_seed_arg(p, what: str = "", *, workers: bool = False):

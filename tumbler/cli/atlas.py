@@ -65,7 +65,8 @@ def parse_range(text, name: str, *, lo=None, hi=None, lo_open: bool = False) -> 
 
 #: option -> the parameter of tumbler.atlas.atlas it sets (its default and range are the library's)
 PARAMETERS = {"--theta-z": "theta_z", "--theta-x": "theta_x", "--axis-angle": "axis_angle", "--sense": "sense",
-              "--max-period": "max_period", "--min-area": "min_area", "--phi": "phi", "--phi-eps": "phi_surface_distance",
+              "--max-period": "max_period", "--min-area": "min_area", "--phi": "phi",
+              "--phi-surface-distance": "phi_surface_distance",
               "--phi-iterations": "phi_iterations", "--phi-pixels": "phi_pixels", "--eps": "eps",
               "--out": "store", "--workers": "workers", "--block-size": "block_size", "--no-symmetry": "symmetry",
               "--progress": "progress", "--yes": "confirm"}
@@ -89,7 +90,7 @@ def library_values() -> dict:
 
 
 def register(sub):
-    from .args import add_json_arg, add_out_arg, add_plot_arg, add_progress_arg, add_workers_arg, add_yes_arg
+    from .args import add_deprecated_alias, add_json_arg, add_out_arg, add_plot_arg, add_progress_arg, add_workers_arg, add_yes_arg
 
     p = sub.add_parser("atlas", help="exact cells and mixing over a grid of protocols",
                        description="Evaluate every protocol of a grid (theta_z x theta_x x axis angle): exact "
@@ -116,8 +117,9 @@ def register(sub):
     lib(p.add_argument("--min-area", default=None, metavar="A"),
         "completeness threshold, steradians, 0 <= A < 2 pi (default {default})")
     p.add_argument("--phi", action="store_true", help="also the sampled coverage Phi (backward pixel method)")
-    lib(p.add_argument("--phi-eps", default=None, metavar="E"),
+    lib(p.add_argument("--phi-surface-distance", default=None, metavar="E"),
         "Phi: distance to the free surface, radians, 0 < E < pi/2 (default {default})")
+    add_deprecated_alias(p, "--phi-eps", "--phi-surface-distance", metavar="E")
     lib(p.add_argument("--phi-iterations", default=None, metavar="N"),
         "Phi: backward iterations, an integer in [{lo}, {hi}] (default {default})")
     lib(p.add_argument("--phi-pixels", default=None, metavar="N"),
@@ -194,11 +196,11 @@ def run_atlas(args) -> int:
         raise ValueError(f"the grid has {n} protocols, more than {lib['max_points']}; add --yes to run it")
     P = given("--max-period", integer)
     A = given("--min-area", lambda v, opt, par: parse_float(v, opt, 0.0, 2 * math.pi))
-    phi_given = [o for o in ("--phi-eps", "--phi-iterations", "--phi-pixels")
+    phi_given = [o for o in ("--phi-surface-distance", "--phi-iterations", "--phi-pixels")
                  if getattr(args, o.lstrip("-").replace("-", "_")) is not None]
     if phi_given and not args.phi:
         raise ValueError(f"{phi_given[0]} sets Phi, which is computed only with --phi; add --phi or leave it out")
-    phi_eps = given("--phi-eps", lambda v, opt, par: parse_float(v, opt, 0.0, math.pi / 2, lo_open=True))
+    phi_distance = given("--phi-surface-distance", lambda v, opt, par: parse_float(v, opt, 0.0, math.pi / 2, lo_open=True))
     phi_n = given("--phi-iterations", integer)
     phi_px = given("--phi-pixels", integer)
     conv = {}
@@ -252,7 +254,7 @@ def run_atlas(args) -> int:
         with warnings.catch_warnings():
             warnings.simplefilter("always", AtlasStoreWarning)
             warnings.showwarning = note
-            ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_surface_distance=phi_eps,
+            ds = atlas(tz, tx, G, sense=args.sense, max_period=P, min_area=A, phi=args.phi, phi_surface_distance=phi_distance,
                        phi_iterations=phi_n, phi_pixels=phi_px, eps=eps, symmetry=args.symmetry, store=args.out,
                        executor=client, workers=workers, block_size=block_size, progress=progress,
                        confirm=args.yes, names={param: opt for opt, param in PARAMETERS.items()}, **conv)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 
 from .args import (add_json_arg, add_model_args, add_plot_arg, add_progress_arg, add_protocol_args, add_seed_arg,
-                   add_shell_arg, add_workers_arg)
+                   add_radius_arg, add_workers_arg)
 from .args import add_yes_arg, check_outputs, parse_float, parse_int, parse_seed, parse_workers
 from .args import progress_from_args, protocol_from_args
 
@@ -36,7 +36,7 @@ def register(subparsers) -> None:
                    help="checkpoint directory: an interrupted run resumes from it")
     p.add_argument("--where", choices=["islands", "everywhere"], default="islands",
                    help="seed tracers uniformly in the islands (default) or on the whole shell")
-    add_shell_arg(p, "radius of the tracers' shell |p| = R, units of the tumbler radius (default 0.9)")
+    add_radius_arg(p, "radius of the tracers' shell |p| = R, units of the tumbler radius (default 0.9)")
     p.add_argument("--radial", choices=["fixed", "free"], default=None,
                    help="kick tangentially keeping the radius, or in 3-D (default: fixed at eps=0, free otherwise)")
     _island_args(p)
@@ -56,7 +56,7 @@ def register(subparsers) -> None:
     add_model_args(t)
     t.add_argument("--radius-mm", default="70", metavar="MM", help="tumbler radius in mm (default 70)")
     t.add_argument("--units", choices=["mm", "R"], default="mm", help="units of the positions (default mm)")
-    add_shell_arg(t, "radius (units of R) a bottom-view point is lifted onto (default 0.9)")
+    add_radius_arg(t, "radius (units of R) a bottom-view point is lifted onto (default 0.9)")
     t.add_argument("--beyond-shell", choices=["error", "rim"], default="error",
                    help="bottom view: a point outside the shell's horizontal radius is an error "
                         "(default) or placed on the rim y = 0 (counted in the output)")
@@ -115,7 +115,7 @@ def run_residence(args) -> int:
     n_tracers = parse_int(args.tracers, "--tracers", 1, 10 ** 9)
     n_iter = parse_int(args.iterations, "--iterations", 1, 10 ** 15)
     seed = parse_seed(args.seed)
-    shell = parse_float(args.shell, "--shell", 0.0, 1.0, lo_open=True, hi_open=False)
+    radius = parse_float(args.radius, "--radius", 0.0, 1.0, lo_open=True, hi_open=False)
     workers = None if args.scheduler else parse_workers(args.workers)
     if args.scheduler and args.workers is not None:
         workers = parse_int(args.workers, "--workers", 1, 10 ** 6)
@@ -134,7 +134,7 @@ def run_residence(args) -> int:
     client = connect(args.scheduler, name="--scheduler") if args.scheduler else None
     try:
         res = run_study(prot, eps, diameter=d, tracers=n_tracers, iterations=n_iter,
-                        seed=seed, where=args.where, radius=shell, radial=args.radial,
+                        seed=seed, where=args.where, radius=radius, radial=args.radial,
                         executor=client, workers=workers, checkpoint=args.checkpoint,
                         progress=progress_from_args(args), max_period=P, min_area=A,
                         interface=args.interface, confirm=args.yes)
@@ -181,7 +181,7 @@ def run_track(args) -> int:
     check_outputs(args, figures=["--plot"])
     eps, P, A, d = _model_numbers(args)
     radius_mm = parse_float(args.radius_mm, "--radius-mm", 0.0, 1e6, lo_open=True)
-    shell = parse_float(args.shell, "--shell", 0.0, 1.0, lo_open=True, hi_open=False)
+    radius = parse_float(args.radius, "--radius", 0.0, 1.0, lo_open=True, hi_open=False)
     n_compare = parse_int(args.compare, "--compare", 0, 10 ** 7)
     seed = parse_seed(args.seed)
     workers = parse_workers(args.workers)
@@ -193,7 +193,7 @@ def run_track(args) -> int:
     from diffusion import DEFAULT_DIAMETER, comparison_table, read_track, track_statistics, virtual_experiment
     from pwi_geom import dumps_json
 
-    tr = read_track(args.file, units=args.units, radius_mm=radius_mm, radius=shell,
+    tr = read_track(args.file, units=args.units, radius_mm=radius_mm, radius=radius,
                     beyond_shell=args.beyond_shell)
     if n_compare:
         _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", eps, n_compare,
@@ -204,7 +204,7 @@ def run_track(args) -> int:
            "n_iter": tr.n_iter, "first_iteration": int(tr.iterations[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
            "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size_R": d["size_R"]}
-                       for s, d in zip(summ, rs.describe(radius=shell))],
+                       for s, d in zip(summ, rs.describe(radius=radius))],
            "labels": [int(x) for x in labels]}
     if n_compare:
         d = DEFAULT_DIAMETER if d is None else d

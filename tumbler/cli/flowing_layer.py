@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 
 from .args import (add_json_arg, add_model_args, add_plot_arg, add_progress_arg, add_protocol_args, add_seed_arg,
-                   add_shell_arg, add_yes_arg)
+                   add_radius_arg, add_yes_arg)
 from .args import check_outputs, parse_seed, progress_from_args, protocol_from_args
 from .args import parse_float as _float
 from .args import parse_int as _int
@@ -22,8 +22,7 @@ def register(sub):
                                    "red at t = 1/2), iterate, and save/draw the stroboscopic section "
                                    "(bottom view).")
     _protocol_args(p)
-    add_shell_arg(p, "radius of the seed sphere |p| = R, units of the tumbler radius (default 0.9)",
-                  old=("--radius",))
+    add_radius_arg(p, "radius of the seed sphere |p| = R, units of the tumbler radius (default 0.9)")
     p.add_argument("--tracers", default="1000", metavar="N", help="tracers of each colour (default 1000)")
     p.add_argument("--iterations", default="500", metavar="N", help="iterations (default 500)")
     add_seed_arg(p, "turns the seed circle by a random angle")
@@ -39,8 +38,7 @@ def register(sub):
                                    "eigenvalues of D f^p, and measure the islands of the elliptic ones.")
     _protocol_args(q)
     q.add_argument("--max-period", default="4", metavar="P", help="largest period (default 4)")
-    add_shell_arg(q, "radius of the section sphere |p| = R, units of the tumbler radius (default 0.9)",
-                  old=("--radius",))
+    add_radius_arg(q, "radius of the section sphere |p| = R, units of the tumbler radius (default 0.9)")
     q.add_argument("--grid", default="6000", metavar="N", help="scan points on the hemisphere (default 6000)")
     q.add_argument("--cells", action="store_true",
                    help="also start Newton from the PWI cell centres (and draw the cells on --plot)")
@@ -63,7 +61,7 @@ def run_section(args) -> int:
     proto = protocol_from_args(args)
     check_outputs(args, figures=["--plot"], files={"--npz": (".npz",)})
     eps = _float(args.eps, "--eps", 0.0, 0.5)
-    r = _float(args.shell, "--shell", 0.0, 1.0, lo_open=True, hi_open=False)
+    r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True, hi_open=False)
     n = _int(args.tracers, "--tracers", 1, 10 ** 7)
     it = _int(args.iterations, "--iterations", 0, 10 ** 7)
     seed = parse_seed(args.seed)
@@ -111,7 +109,7 @@ def run_islands(args) -> int:
     check_outputs(args, figures=["--plot"])
     eps = _float(args.eps, "--eps", 0.0, 0.5)
     P = _int(args.max_period, "--max-period", 1, 50)
-    r = _float(args.shell, "--shell", 0.0, 1.0, lo_open=True)
+    r = _float(args.radius, "--radius", 0.0, 1.0, lo_open=True)
     g = _int(args.grid, "--grid", 100, 10 ** 7)
     what = f"--grid {args.grid} --max-period {args.max_period}"
     check_memory(BASE_BYTES + ISLANDS_GRID_BYTES * g, what, "reduce --grid")

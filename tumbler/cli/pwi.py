@@ -5,8 +5,8 @@ from __future__ import annotations
 import math
 import sys
 
-from .args import (add_json_arg, add_plot_arg, add_progress_arg, add_seed_arg, add_yes_arg, check_outputs, parse_float,
-                   parse_int, parse_seed)
+from .args import (add_deprecated_alias, add_json_arg, add_plot_arg, add_progress_arg, add_seed_arg, add_yes_arg,
+                   check_outputs, parse_float, parse_int, parse_seed)
 from .args import add_protocol_args as _protocol_args
 from .args import progress_from_args, protocol_from_args
 
@@ -57,8 +57,9 @@ def register(sub):
                    help="cap on lowering the area limit once PMAX is reached (default: --min-area, not lowered)")
     c.add_argument("--max-iterations", default="100000", metavar="NMAX",
                    help="cap on the backward iterations of the sampled estimate (default 100000)")
-    c.add_argument("--eps", default="1e-3", metavar="E",
+    c.add_argument("--surface-distance", default="1e-3", metavar="E",
                    help="angular distance to the free surface that counts, radians, 0 < E < pi/2 (default 1e-3)")
+    add_deprecated_alias(c, "--eps", "--surface-distance", metavar="E")  # --eps is the layer thickness elsewhere
     c.add_argument("--pixels", default="400", metavar="N", help="pixels x pixels Lambert grid (default 400)")
     c.add_argument("--stall-gain", default=None, metavar="G",
                    help="double the iterations only while the last doubling raised the sampled estimate by at "
@@ -205,7 +206,7 @@ def run_coverage(args) -> int:
     Amin = A if args.min_area_limit is None else parse_float(args.min_area_limit, "--min-area-limit", 0.0, A,
                                                              hi_open=False)
     N = parse_int(args.max_iterations, "--max-iterations", 1, 10 ** 7)
-    eps = parse_float(args.eps, "--eps", 0.0, math.pi / 2, lo_open=True)
+    distance = parse_float(args.surface_distance, "--surface-distance", 0.0, math.pi / 2, lo_open=True)
     px = parse_int(args.pixels, "--pixels", 2, 20000)
     budget = None if args.time_budget is None else parse_float(args.time_budget, "--time-budget", 0.0, 1e9,
                                                                lo_open=True)
@@ -225,7 +226,7 @@ def run_coverage(args) -> int:
 
     stall = None if args.stall_gain is None else parse_float(args.stall_gain, "--stall-gain", 0.0, 1.0,
                                                              hi_open=False)
-    r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, surface_distance=eps, pixels=px, max_iterations=N,
+    r = converged_coverage(proto, T, P, min_area=A, min_area_limit=Amin, surface_distance=distance, pixels=px, max_iterations=N,
                            stall_gain=stall,
                            time_budget=budget, progress=progress)
     if args.json:
