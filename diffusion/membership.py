@@ -42,8 +42,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from flowing_layer import check_points
-from pwi_geom import Region, cap_radius_deg, check_int, check_real, deprecated_alias, renamed
+from pwi_geom import Region, cap_radius_deg, check_int, check_points_in, check_real, deprecated_alias, renamed
 
 from ._kernels import make_classify_discs
 
@@ -301,7 +300,7 @@ class RegionSet:
         (shape (n, 3) or (3,)), int64 array (n,).  The points are checked once
         here (``ValueError`` for NaN, a wrong shape or points outside the half
         ball), then every region is asked with ``contains(..., validate=False)``."""
-        pts = check_points(points)[0]
+        pts = check_points_in(points, "half_ball")
         out = np.full(pts.shape[0], -1, dtype=np.int64)
         if not self.regions or pts.shape[0] == 0:
             return out

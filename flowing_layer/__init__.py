@@ -53,5 +53,6 @@ __all__ = [
     "Island", "find_islands", "periodic_orbit", "island_boundary", "continue_islands",
     "barrier_orbit", "find_barrier", "IslandTube", "island_tube",
     # input checks (shared with the packages built on this one)
-    "INTERFACES", "EPS_MAX", "check_eps", "check_interface", "check_points", "check_protocol",
+    "INTERFACES", "EPS_MAX", "check_eps", "check_interface", "check_protocol",
+    "check_points",  # deprecated (0.2): pwi_geom.check_points_in(points, "half_ball")
 ]

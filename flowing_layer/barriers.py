@@ -26,9 +26,9 @@ def barrier_orbit(protocol, eps, seed_point, iterations=500, *, interface="paper
     eps = check_eps(eps)
     iface = check_interface(interface)
     n = check_n(iterations, "iterations")
-    from .validation import check_points
+    from .validation import check_points_in
 
-    s, _ = check_points(seed_point, "seed_point")
+    s = check_points_in(seed_point, "half_ball", "seed_point")
     if s.shape[0] != 1:
         raise ValueError(f"seed_point must be one point (3,), got shape {np.shape(seed_point)}")
     start = s

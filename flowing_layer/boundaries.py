@@ -141,12 +141,12 @@ def island_boundary(protocol, eps, center, period, *, interface="paper", n_rays=
       came within 5% of the cap -- then the island may be larger than
       reported; raise ``d_max``), ``surface`` and ``method``.
     """
-    from .validation import check_int, check_points
+    from .validation import check_int, check_points_in
 
     check_protocol(protocol)
     eps = check_eps(eps)
     iface = check_interface(interface)
-    cpts, _ = check_points(center, "center")
+    cpts = check_points_in(center, "half_ball", "center")
     if cpts.shape[0] != 1:
         raise ValueError(f"center must be one point of shape (3,), got {cpts.shape[0]} points")
     center = cpts[0]

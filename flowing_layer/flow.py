@@ -48,7 +48,7 @@ from pwi_geom import renamed
 from . import _kernels as K
 from .model import _coefficients, flow_model
 from .validation import (INTERFACES, check_action, check_duration, check_eps, check_interface, check_n,
-                         check_points, check_protocol)
+                         check_points_in, check_protocol)
 
 __all__ = ["flow", "in_layer", "fl_map", "fl_half_map", "fl_inverse", "reference_flow",
            "reference_map", "layer_thickness", "layer_transit_time", "jacobian", "jacobian_det",
@@ -67,7 +67,7 @@ def _checked(points, protocol, eps, interface):
     check_protocol(protocol)
     eps = check_eps(eps)
     iface = check_interface(interface)
-    pts, was_1d = check_points(points)
+    pts, was_1d = check_points_in(points, "half_ball"), np.ndim(points) == 1
     return flow_model(protocol, eps, INTERFACES[iface]), pts, was_1d
 
 
@@ -143,7 +143,7 @@ def layer_thickness(points, eps, *, interface="paper"):
     """
     eps = check_eps(eps)
     iface = check_interface(interface)
-    pts, was_1d = check_points(points)
+    pts, was_1d = check_points_in(points, "half_ball"), np.ndim(points) == 1
     s2 = np.clip(1.0 - pts[:, 0] ** 2 - pts[:, 2] ** 2, 0.0, None)
     d = _coefficients(eps, iface).thickness * np.sqrt(s2)
     return d[0] if was_1d else d

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 from pwi_geom import deprecated_alias
 
-from .validation import check_eps, check_interface, check_points, check_protocol
+from .validation import check_eps, check_interface, check_points_in, check_protocol
 from .boundaries import _check_boundary_params
 from .islands import Island, _follow
 
@@ -114,7 +114,7 @@ class IslandTube:
         >>> bool(a.contains(deep[None])[0]), bool(t.contains(deep[None])[0])
         (True, False)
         """
-        return self._contains(check_points(points)[0] if validate else points)
+        return self._contains(check_points_in(points, "half_ball") if validate else points)
 
     def _contains(self, pts):
         out = np.zeros(pts.shape[0], dtype=bool)

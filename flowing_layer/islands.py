@@ -115,9 +115,9 @@ class Island:
         True
         """
         if validate:
-            from .validation import check_points
+            from .validation import check_points_in
 
-            points = check_points(points)[0]
+            points = check_points_in(points, "half_ball")
         return self._contains(points)
 
     # the region interface (see pwi_geom.Region)
@@ -231,9 +231,9 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
             if p <= P:
                 cands[p] = np.concatenate([v, cands.get(p, np.zeros((0, 3)))])
     if seeds is not None:
-        from .validation import check_points
+        from .validation import check_points_in
 
-        s, _ = check_points(seeds, "seeds")
+        s = check_points_in(seeds, "half_ball", "seeds")
         for p in range(1, P + 1):
             cands[p] = np.concatenate([s, cands.get(p, np.zeros((0, 3)))])
     orbits = []  # (period, points (p,3), family)

@@ -58,7 +58,7 @@ import numpy as np
 from pwi_geom import renamed
 
 from . import _kernels as K
-from .validation import INTERFACES, check_action, check_eps, check_interface, check_n, check_points, check_protocol
+from .validation import INTERFACES, check_action, check_eps, check_interface, check_n, check_points_in, check_protocol
 
 __all__ = ["FlowModel", "flow_model", "LayerCoefficients", "layer_coefficients"]
 
@@ -178,7 +178,7 @@ class FlowModel:
     @staticmethod
     def _points(points, validate):
         if validate:
-            return check_points(points)
+            return check_points_in(points, "half_ball"), np.ndim(points) == 1
         return points, False
 
     # -- the maps -----------------------------------------------------------------

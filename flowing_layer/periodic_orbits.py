@@ -195,9 +195,9 @@ def periodic_orbit(protocol, eps, start, period, *, radius=None, interface="pape
     p = check_n(period, "period")
     if p < 1:
         raise ValueError(f"period must be >= 1, got {period!r}")
-    from .validation import check_points, check_real
+    from .validation import check_points_in, check_real
 
-    s, _ = check_points(start, "start")
+    s = check_points_in(start, "half_ball", "start")
     if s.shape[0] != 1:
         raise ValueError(f"start must be one point of shape (3,), got {s.shape[0]} points")
     if radius is not None:

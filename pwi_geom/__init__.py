@@ -19,7 +19,7 @@ from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
 from .vocabulary import RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
-from .validation import check_flag, check_int, check_min_area, check_real
+from .validation import check_flag, check_int, check_min_area, check_points_in, check_real
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import Periodicity, Tile, certified_periodic, periodicity, root_of_unity_order
 from .converged import converged_cost, converged_coverage
@@ -37,7 +37,8 @@ __all__ = [
     "LazyVec", "orient", "side", "predicate_stats", "reset_predicate_stats",
     # the map
     "forward", "forward_fast", "inverse", "half_map", "action_map", "action_inverse",
-    "exact_forward", "exact_inverse", "exact_half_map", "itinerary", "validate_points",
+    "exact_forward", "exact_inverse", "exact_half_map", "itinerary",
+    "validate_points",  # deprecated (0.2): check_points_in
     # geometry, partition, cells
     "SphericalPolygon", "lower_hemisphere", "Atom", "ExactRotations", "Partition",
     "Cell", "CellSearch", "find_cells", "coverage_upper",
@@ -50,7 +51,7 @@ __all__ = [
     "atomic_write", "atomic_write_bytes", "atomic_write_text", "json_value", "dumps_json", "write_json",
     "save_figure", "check_output_path", "check_output_paths", "FIGURE_SUFFIXES",
     # argument checks (shared by every package of the project)
-    "check_int", "check_real", "check_flag", "check_min_area",
+    "check_int", "check_real", "check_flag", "check_min_area", "check_points_in",
     # compiled kernels
     "njit_variant",
     # the vocabulary (one name per quantity) and the deprecated aliases of renamed names

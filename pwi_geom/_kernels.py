@@ -39,3 +39,24 @@ def forward_arrays(protocol):
     """(cut normals (2, 3), matrices (2, 2, 3, 3), identity flags (2,)) from :attr:`Protocol.packed`."""
     pk = protocol.packed
     return pk.cut_normal, pk.mats, pk.identity
+
+
+@lru_cache(maxsize=None)
+def make_first_outside_kernel():
+    """``first(a, tol)``: index of the first row of ``a`` (n, 3) that is not
+    finite or lies outside the lower half ball ``|p| <= 1 + tol``, ``y <= tol``;
+    -1 when there is none (one pass, no temporaries)."""
+    from .numba_cache import njit_variant
+
+    def first(a, tol):
+        lim = (1.0 + tol) ** 2
+        for i in range(a.shape[0]):
+            x = a[i, 0]
+            y = a[i, 1]
+            z = a[i, 2]
+            r2 = x * x + y * y + z * z
+            if not (r2 <= lim and y <= tol):  # also catches NaN
+                return i
+        return -1
+
+    return njit_variant(first, cache=True)

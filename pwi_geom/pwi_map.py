@@ -32,7 +32,7 @@ import numpy as np
 from .exact_linalg import matTvec, matvec
 from .vocabulary import renamed
 from .predicates import sign_dot
-from .validation import check_int
+from .validation import check_int, check_points_in
 
 __all__ = [
     "forward", "inverse", "half_map", "action_map", "action_inverse",
@@ -40,34 +40,16 @@ __all__ = [
     "exact_action_inverse", "itinerary", "validate_points", "forward_fast",
 ]
 
-_SPHERE_TOL = 1e-9
 
 
 def validate_points(points, name: str = "points") -> np.ndarray:
-    """Check a float array of points on the lower unit hemisphere.
+    """Deprecated name of ``check_points_in(points, "hemisphere", name)``
+    (:func:`pwi_geom.check_points_in`; renamed in tumbler 0.2)."""
+    import warnings
 
-    Accepts shape ``(3,)`` or ``(n, 3)``; returns a float64 ``(n, 3)`` array.
-    Raises ``ValueError`` naming the problem (shape, NaN, off the sphere,
-    above the free surface ``y = 0``).
-    """
-    a = np.asarray(points, dtype=float)
-    if a.ndim == 1:
-        a = a[None, :]
-    if a.ndim != 2 or a.shape[1] != 3:
-        raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
-    if not np.all(np.isfinite(a)):
-        raise ValueError(f"{name} contains NaN or infinite coordinates")
-    r = np.linalg.norm(a, axis=1)
-    bad = np.abs(r - 1) > _SPHERE_TOL
-    if np.any(bad):
-        i = int(np.argmax(bad))
-        raise ValueError(f"{name} must lie on the unit sphere (|p| = 1 within {_SPHERE_TOL}); "
-                         f"point {i} has |p| = {r[i]!r}")
-    if np.any(a[:, 1] > _SPHERE_TOL):
-        i = int(np.argmax(a[:, 1]))
-        raise ValueError(f"{name} must lie in the lower hemisphere y <= 0 (the bed); "
-                         f"point {i} has y = {a[i, 1]!r}")
-    return a
+    warnings.warn("validate_points is deprecated, use 'check_points_in' (check_points_in(points, 'hemisphere'); "
+                  "renamed in tumbler 0.2)", DeprecationWarning, stacklevel=2)
+    return check_points_in(points, "hemisphere", name)
 
 
 def _apply_action_float(act, pts):
@@ -96,14 +78,14 @@ def _apply_action_inverse_float(act, pts):
 def action_map(points, protocol, which: str = "U", *, validate: bool = True) -> np.ndarray:
     """Apply one action (``"U"`` or ``"W"``) to float points, shape ``(n, 3)``."""
     _check_protocol(protocol)
-    pts = validate_points(points) if validate else np.asarray(points, float)
+    pts = check_points_in(points, "hemisphere") if validate else np.asarray(points, float)
     return _apply_action_float(protocol.actions[_which(which)], pts)
 
 
 def action_inverse(points, protocol, which: str = "U", *, validate: bool = True) -> np.ndarray:
     """Inverse of one action on float points."""
     _check_protocol(protocol)
-    pts = validate_points(points) if validate else np.asarray(points, float)
+    pts = check_points_in(points, "hemisphere") if validate else np.asarray(points, float)
     return _apply_action_inverse_float(protocol.actions[_which(which)], pts)
 
 
@@ -133,7 +115,7 @@ def _float_input(points, protocol, n):
     """The checked ``(points, n)`` of a map on float points."""
     _check_protocol(protocol)
     n = _check_n(n)
-    return validate_points(points), n
+    return check_points_in(points, "hemisphere"), n
 
 
 @renamed(n="iterations")

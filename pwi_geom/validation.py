@@ -19,6 +19,12 @@ TypeError: n must be an integer >= 0, got 2.0
 Traceback (most recent call last):
 ...
 TypeError: phi must be True or False, got str 'no'
+>>> check_points_in([0.0, -1.0, 0.0], "hemisphere").tolist()
+[[0.0, -1.0, 0.0]]
+>>> check_points_in([[0.0, -0.5, 0.0], [0.0, 0.2, 0.0]], "half_ball", "seeds")
+Traceback (most recent call last):
+...
+ValueError: seeds must lie in the lower half ball |p| <= 1, y <= 0 (tolerance 1e-09); point 1 has y = 0.2
 """
 
 from __future__ import annotations
@@ -28,7 +34,16 @@ import numbers
 
 import numpy as np
 
-__all__ = ["check_int", "check_real", "check_flag", "check_min_area"]
+__all__ = ["check_int", "check_real", "check_flag", "check_min_area", "check_points_in", "POINT_DOMAINS",
+           "DOMAIN_TOL"]
+
+#: the domains of :func:`check_points_in`: the PWI's points (the lower unit
+#: hemisphere, the bed's surface) and the flowing layer's (the lower half ball)
+POINT_DOMAINS = ("hemisphere", "half_ball")
+#: how far outside its domain a point may be and still be accepted (rounding)
+DOMAIN_TOL = 1e-9
+#: at least this many points are checked in one compiled pass first (the messages follow otherwise)
+_FAST_CHECK_POINTS = 64
 
 
 def _int_range(lo, hi) -> str:
@@ -87,3 +102,76 @@ def check_min_area(min_area) -> float:
     """The completeness threshold of the cell search: steradians in ``[0, 2 pi)``."""
     return check_real(min_area, "min_area", 0.0, 2 * math.pi, lo_open=False, what="a number of steradians",
                       shown="[0, 2 pi)")
+
+
+def check_points_in(points, domain: str, name: str = "points") -> np.ndarray:
+    """``points`` as a C-contiguous float64 array of shape ``(n, 3)``, checked to lie in ``domain``.
+
+    Parameters
+    ----------
+    points : array_like, shape (3,) or (n, 3)
+        One point or ``n`` points; a single point gives shape ``(1, 3)``
+        (``np.ndim(points) == 1`` tells a caller that returns one point).
+    domain : {"hemisphere", "half_ball"}
+        ``"hemisphere"``: the lower unit hemisphere ``|p| = 1``, ``y <= 0``
+        (the piecewise isometry's points); ``"half_ball"``: the lower half
+        ball ``|p| <= 1``, ``y <= 0`` (the flowing layer's).  Both within
+        :data:`DOMAIN_TOL`.
+    name : str
+        The parameter as the caller knows it, in the messages.
+
+    Raises
+    ------
+    TypeError
+        Not real numbers (complex, text).
+    ValueError
+        A wrong shape, NaN or infinite coordinates, a point outside the
+        domain (the message names ``name``, the domain and the first such
+        point).  Nothing is clipped or projected.
+    """
+    if domain not in POINT_DOMAINS:
+        raise ValueError(f"domain must be one of {POINT_DOMAINS}, got {domain!r}")
+    if np.iscomplexobj(points):
+        raise TypeError(f"{name} must be real coordinates, got a complex array")
+    try:
+        a = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise TypeError(f"{name} must be an array of floats of shape (3,) or (n, 3)") from exc
+    if a.ndim == 1:
+        a = a[None, :]
+    if a.ndim != 2 or a.shape[1] != 3:
+        raise ValueError(f"{name} must have shape (3,) or (n, 3), got {np.shape(points)}")
+    a = np.ascontiguousarray(a)
+    ball = domain == "half_ball"
+    if ball and a.shape[0] >= _FAST_CHECK_POINTS:
+        from ._kernels import make_first_outside_kernel
+
+        if make_first_outside_kernel()(a, DOMAIN_TOL) < 0:
+            return a  # one compiled pass for large inputs; the messages below otherwise
+    finite = np.all(np.isfinite(a), axis=1)
+    if not np.all(finite):
+        i = int(np.argmin(finite))
+        raise ValueError(f"{name} contains NaN or infinite coordinates (point {i})")
+    if ball:
+        r2 = np.einsum("ij,ij->i", a, a)
+        bad = r2 > (1.0 + DOMAIN_TOL) ** 2
+        if np.any(bad):
+            i = int(np.argmax(bad))
+            raise ValueError(f"{name} must lie in the lower half ball |p| <= 1, y <= 0 "
+                             f"(tolerance {DOMAIN_TOL}); point {i} has |p| = {math.sqrt(r2[i])!r}")
+        if np.any(a[:, 1] > DOMAIN_TOL):
+            i = int(np.argmax(a[:, 1]))
+            raise ValueError(f"{name} must lie in the lower half ball |p| <= 1, y <= 0 "
+                             f"(tolerance {DOMAIN_TOL}); point {i} has y = {float(a[i, 1])!r}")
+        return a
+    r = np.linalg.norm(a, axis=1)
+    bad = np.abs(r - 1) > DOMAIN_TOL
+    if np.any(bad):
+        i = int(np.argmax(bad))
+        raise ValueError(f"{name} must lie on the unit sphere, in its lower hemisphere (|p| = 1, y <= 0 within "
+                         f"{DOMAIN_TOL}); point {i} has |p| = {float(r[i])!r}")
+    if np.any(a[:, 1] > DOMAIN_TOL):
+        i = int(np.argmax(a[:, 1]))
+        raise ValueError(f"{name} must lie in the lower hemisphere y <= 0 (the bed) of the unit sphere "
+                         f"(|p| = 1, y <= 0 within {DOMAIN_TOL}); point {i} has y = {float(a[i, 1])!r}")
+    return a

@@ -100,6 +100,9 @@ RENAMES = [
     ("pwi_geom: the dict of exceptional_set and exceptional_points", "n_iter", "iterations"),
     ("flowing_layer: TubeSection (property)", "area", "area_sr"),
     ("diffusion: DiscRegion (property)", "area", "area_sr"),
+    ("pwi_geom: function (check_points_in(points, 'hemisphere'))", "validate_points", "check_points_in"),
+    ("flowing_layer: function (pwi_geom.check_points_in(points, 'half_ball'), the array only, not "
+     "(array, was_1d))", "check_points", "check_points_in"),
     # the command line: a flag is the library's parameter with dashes (the old flag a hidden alias with a note)
     ("tumbler section, islands, residence, track (flag)", "--shell", "--radius"),
     ("tumbler coverage (flag; --eps is the layer thickness everywhere else)", "--eps", "--surface-distance"),
