@@ -168,10 +168,10 @@ def check_points_in(points, domain: str, name: str = "points") -> np.ndarray:
     bad = np.abs(r - 1) > DOMAIN_TOL
     if np.any(bad):
         i = int(np.argmax(bad))
-        raise ValueError(f"{name} must lie on the unit sphere, in its lower hemisphere (|p| = 1, y <= 0 within "
-                         f"{DOMAIN_TOL}); point {i} has |p| = {float(r[i])!r}")
+        raise ValueError(f"{name} must lie on the unit sphere (|p| = 1 within {DOMAIN_TOL}); "
+                         f"point {i} has |p| = {float(r[i])!r}")
     if np.any(a[:, 1] > DOMAIN_TOL):
         i = int(np.argmax(a[:, 1]))
-        raise ValueError(f"{name} must lie in the lower hemisphere y <= 0 (the bed) of the unit sphere "
-                         f"(|p| = 1, y <= 0 within {DOMAIN_TOL}); point {i} has y = {float(a[i, 1])!r}")
+        raise ValueError(f"{name} must lie in the lower hemisphere y <= 0 (the bed); "
+                         f"point {i} has y = {float(a[i, 1])!r}")
     return a

@@ -38,7 +38,8 @@ def test_one_point_and_many_points_give_an_n_by_3_array(domain):
 def test_the_half_ball_takes_the_inside_the_hemisphere_does_not():
     assert check_points_in(INSIDE, "half_ball").tolist() == [INSIDE]
     assert check_points_in([0.0, 0.0, 0.0], "half_ball").tolist() == [[0.0, 0.0, 0.0]]
-    with pytest.raises(ValueError, match=r"points must lie on the unit sphere.*lower hemisphere.*\|p\| = 0\.7"):
+    with pytest.raises(ValueError, match=r"points must lie on the unit sphere \(\|p\| = 1 within 1e-09\); point 0 "
+                                         r"has \|p\| = 0\.7"):
         check_points_in([0.0, -0.7, 0.0], "hemisphere")
 
 
