@@ -39,7 +39,7 @@ def test_atlas_json_equals_tumbler_cells_protocol_by_protocol(capsys):
             assert p["coverage_upper"] == c["coverage_upper"]
         assert p["n_cells"] == len(cells)
         assert p["n_orbits"] == len({x["orbit"] for x in cells})
-        lo, hi = p["cells_area_sr"]
+        lo, hi = p["cells_area_interval_sr"]
         assert lo <= math.fsum(x["area_interval_sr"][0] for x in cells) + 1e-15
         assert hi >= math.fsum(x["area_interval_sr"][1] for x in cells) - 1e-15
         assert hi - lo < 1e-12
@@ -62,7 +62,7 @@ def _same(a, b):
     for k in ("n_cells", "n_orbits", "periodic", "periodic_period"):
         assert a[k] == b[k], k
     assert math.isclose(a["coverage_upper"], b["coverage_upper"], rel_tol=1e-12, abs_tol=1e-14)
-    for x, y in zip(a["cells_area_sr"], b["cells_area_sr"]):
+    for x, y in zip(a["cells_area_interval_sr"], b["cells_area_interval_sr"]):
         assert math.isclose(x, y, rel_tol=1e-12, abs_tol=1e-14)
     if a["largest"] is None:
         assert b["largest"] is None
@@ -118,7 +118,7 @@ def test_certified_periodic_exact():
     # one axis turned by 45 degrees: f^4 is a half turn of the bed, the identity map
     s = protocol_summary(Protocol(0, 45), 4, 1e-4)
     assert s["periodic"] is True and s["periodic_period"] == 4
-    lo, hi = s["cells_area_sr"]
+    lo, hi = s["cells_area_interval_sr"]
     assert lo <= 2 * math.pi <= hi
     # ... and not before period 4
     assert protocol_summary(Protocol(0, 45), 3, 1e-4)["periodic"] is False
@@ -130,7 +130,20 @@ def test_phi_and_fl_in_atlas():
     from pwi_geom import backward_coverage
 
     assert float(ds.phi.squeeze()) == backward_coverage(Protocol(90, 90), 0.02, 6, 60)
-    assert "phi" in atlas_json(ds)["protocols"][0]
+    out = atlas_json(ds)
+    assert "phi" in out["protocols"][0]
+    # JSON speaks the library's names; the store's attribute keeps the key of atlas format 2
+    assert out["phi_settings"] == {"surface_distance": 0.02, "iterations": 6, "pixels": 60}
+    assert json.loads(ds.attrs["phi"]) == {"eps": 0.02, "iterations": 6, "pixels": 60}
+
+
+def test_the_cells_area_interval_is_named_as_an_interval():
+    ds = atlas([90], [90], [90], max_period=2, min_area=1e-3)
+    p = atlas_json(ds)["protocols"][0]
+    assert "cells_area_sr" not in p
+    lo, hi = p["cells_area_interval_sr"]
+    assert (lo, hi) == (float(ds.cells_area_lo_sr.squeeze()), float(ds.cells_area_hi_sr.squeeze()))
+    assert lo <= 2 * math.pi <= hi
 
 
 @pytest.mark.parametrize("rng, word", [

@@ -424,7 +424,7 @@ def test_atlas_phi_surface_distance_old_and_new_give_the_same_result(capsys):
     assert main(base + ["--phi-surface-distance", "0.02"]) == 0
     cap = capsys.readouterr()
     new = json.loads(cap.out)
-    assert "deprecated" not in cap.err
+    assert new["phi_settings"]["surface_distance"] == 0.02 and "deprecated" not in cap.err
     assert main(base + ["--phi-eps", "0.02"]) == 0
     cap = capsys.readouterr()
     assert json.loads(cap.out) == new and "note: --phi-eps is deprecated, use --phi-surface-distance" in cap.err

@@ -94,9 +94,9 @@ ATLAS_VARIABLES = {
     "coverage_upper": V("f8", np.nan, (), {"units": "1", "long_name": "certified upper bound on the mixing share "
                                           "(1 - area of the cells found / 2 pi)"}, "cells", ("coverage_upper",)),
     "cells_area_lo_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified lower bound"},
-                          "cells", ("cells_area_sr", 0)),
+                          "cells", ("cells_area_interval_sr", 0)),
     "cells_area_hi_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified upper bound"},
-                          "cells", ("cells_area_sr", 1)),
+                          "cells", ("cells_area_interval_sr", 1)),
     "n_cells": V("i4", -1, (), {"units": "1", "long_name": "number of cells (period <= max_period, "
                                 "area upper bound >= min_area)"}, "cells", ("n_cells",), witness=True),
     "n_orbits": V("i4", -1, (), {"units": "1", "long_name": "number of cell orbits"}, "cells", ("n_orbits",)),
@@ -775,7 +775,9 @@ def atlas_json(ds) -> dict:
     for k in ("sense", "max_period", "min_area_sr", "completeness"):
         out[k] = json_value(ds.attrs[k])
     if "phi" in ds:
-        out["phi_settings"] = json.loads(ds.attrs["phi"])
+        # the store's attribute keeps the key of atlas format 2 ("eps"); JSON speaks the library's name
+        out["phi_settings"] = {("surface_distance" if k == "eps" else k): v
+                               for k, v in json.loads(ds.attrs["phi"]).items()}
     if "fl_island_area_sr" in ds and ds.attrs.get("fl", "not computed") != "not computed":
         out["fl_settings"] = json.loads(ds.attrs["fl"])
     if "converged" in ds and "converged" in ds.attrs:

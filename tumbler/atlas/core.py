@@ -284,7 +284,7 @@ def _cells_summary(protocol, max_period: int, min_area: float) -> dict:
     return {
         # certified periodic: every point is periodic, the coverage is exactly 0
         "coverage_upper": 0.0 if period_n else coverage_upper(search.cells),
-        "cells_area_sr": [lo, hi],
+        "cells_area_interval_sr": [lo, hi],
         "n_cells": len(shown),
         "n_orbits": len({c.orbit for c in shown}),
         "periodic": bool(period_n),

@@ -25,7 +25,7 @@ def cells_numbers(ctx, tz, tx):
         c0 = seq[0]
         orbits.append({
             "label": letter, "period": c0.period, "n_cells": len(seq), "shape": c0.shape,
-            "area_sr_each": c0.area_sr, "area_sr_interval_each": list(c0.area_interval_sr),
+            "area_sr_each": c0.area_sr, "area_interval_sr_each": list(c0.area_interval_sr),
             "radius_deg": c0.radius_deg, "rotation_deg": c0.rotation_deg,
             "rotation_order": c0.rotation_order,
             "centers_bottom_view": [[round(float(v), 6) for v in bottom_view(c.center_float)[0]]

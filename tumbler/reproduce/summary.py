@@ -75,7 +75,8 @@ def summary_md(result) -> str:
               "|---|---|---|---|---|---|---|"]
         for o in nums["orbits"]:
             rad = "" if o["radius_deg"] is None else f"{o['radius_deg']:.4f}"
-            a_lo, a_hi = o["area_sr_interval_each"]
+            # results written by tumbler 0.1 name the interval area_sr_interval_each
+            a_lo, a_hi = o.get("area_interval_sr_each", o.get("area_sr_interval_each"))
             L.append(f"| {o['label']} | {o['period']} | {o['n_cells']} | {o['shape']} | "
                      f"[{a_lo:.10f}, {a_hi:.10f}] | {rad} | {o['rotation_deg']:.6f} |")
         if "sampled_coverage" in nums:
