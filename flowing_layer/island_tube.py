@@ -138,7 +138,7 @@ class IslandTube:
         return {"period": d["period"], "orbit": d["orbit"], "area_sr": d["area_sr"], "radius_deg": d["radius_deg"],
                 "island": d, "spacing": float(self.spacing),
                 "sections": [{"radius": float(r), "center": [float(v) for v in s.center], "area_sr": float(s.area_sr),
-                              "area_error_sr": float(s.area_error), "radius_deg": s.radius_deg,
+                              "area_error_sr": float(s.area_error_sr), "radius_deg": s.radius_deg,
                               "capped": bool(s.capped)}
                              for r, s in zip(self.radii, self.sections)]}
 
@@ -215,7 +215,7 @@ def island_tube(protocol, eps, island, *, radii=None, interface=None, n_rays=32,
             if kind != "elliptic" or not b["area"] > 0:
                 break
             found[k] = Island(period=p, orbit=island.orbit, member=island.member, center=xk, kind=kind, eps=eps,
-                              area_sr=b["area"], area_error=b["area_error"], radius_rad=b["radius"],
+                              area_sr=b["area"], area_error_sr=b["area_error"], radius_rad=b["radius"],
                               surface=b["surface"], boundary=b["boundary"], eigenvalues=lam, rotation_deg=rot,
                               resolution=b["resolution"], method=b["method"], capped=b["capped"],
                               interface=interface)

@@ -49,8 +49,8 @@ class Island:
     area_sr : float
         Solid angle (steradians) of the island's cross-section on
         ``surface``; 0 for hyperbolic orbits or when no boundary was computed.
-    area_error : float
-        Uncertainty of ``area_sr``: sampling error and resolution band (see :func:`island_boundary`).
+    area_error_sr : float
+        Uncertainty (steradians) of ``area_sr``: sampling error and resolution band (see :func:`island_boundary`).
     below_resolution : bool
         Elliptic, but no confined seed at the boundary resolution (``area_sr`` 0).
     radius_rad : float
@@ -78,7 +78,7 @@ class Island:
     kind: str
     eps: float
     area_sr: float = 0.0
-    area_error: float = 0.0
+    area_error_sr: float = 0.0
     below_resolution: bool = False
     radius_rad: float = 0.0
     surface: str = ""
@@ -128,6 +128,7 @@ class Island:
 
     area = deprecated_alias("area_sr", "area")
     radius = deprecated_alias("radius_rad", "radius")
+    area_error = deprecated_alias("area_error_sr", "area_error")
 
     @property
     def radius_deg(self) -> float | None:
@@ -154,7 +155,7 @@ class Island:
         return {
             "period": int(self.period), "orbit": int(self.orbit), "member": int(self.member),
             "center": [float(v) for v in self.center], "kind": self.kind,
-            "area_sr": float(self.area_sr), "area_error_sr": float(self.area_error),
+            "area_sr": float(self.area_sr), "area_error_sr": float(self.area_error_sr),
             "below_resolution": bool(self.below_resolution), "radius_deg": self.radius_deg,
             "surface": self.surface,
             "rotation_deg": None if self.rotation_deg is None else float(self.rotation_deg),
@@ -284,7 +285,7 @@ def find_islands(protocol, eps, *, max_period=4, radius=0.9, interface="paper", 
                 dm = _member_cap(pts[k], np.delete(pts, k, axis=0), d_max)
                 b = island_boundary(protocol, eps, pts[k], p, interface=interface, n_rays=n_rays,
                                     n_dist=n_dist, d_max=dm, iterations=iterations, refine=refine)
-                isl.update(area_sr=b["area"], area_error=b["area_error"], below_resolution=b["below_resolution"],
+                isl.update(area_sr=b["area"], area_error_sr=b["area_error"], below_resolution=b["below_resolution"],
                            radius_rad=b["radius"], surface=b["surface"], boundary=b["boundary"],
                            resolution=b["resolution"], method=b["method"], capped=b["capped"])
             out.append(Island(**isl))

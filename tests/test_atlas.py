@@ -220,7 +220,7 @@ def test_fl_total_island_area_is_the_union_not_the_sum():
            if i.kind == "elliptic"]
     assert len(isl) >= 3
     tot = math.fsum(i.area_sr for i in isl)
-    err = math.fsum(i.area_error for i in isl) + 0.01
+    err = math.fsum(i.area_error_sr for i in isl) + 0.01
     assert union_area_sr(isl) == pytest.approx(tot, abs=err)
 
 

@@ -83,10 +83,10 @@ def test_area_error_covers_the_exact_eps0_cells():
     cells = [c for c in find_cells(P, max_period=3, min_area=1e-3) if c.period == 3]
     exact = cells[0].area_sr
     for i in [j for j in fl.find_islands(P, 0.0, max_period=3, grid=4000) if j.kind == "elliptic"]:
-        assert 0 < i.area_error < 0.01 * i.area_sr and not i.below_resolution
-        assert abs(i.area_sr - exact) <= 3 * i.area_error
+        assert 0 < i.area_error_sr < 0.01 * i.area_sr and not i.below_resolution
+        assert abs(i.area_sr - exact) <= 3 * i.area_error_sr
     for i in [j for j in fl.find_islands(Protocol(90, 90), 0.0, max_period=2, grid=3000) if j.kind == "elliptic"]:
-        assert abs(i.area_sr - math.pi / 2) <= 3 * i.area_error
+        assert abs(i.area_sr - math.pi / 2) <= 3 * i.area_error_sr
 
 
 def test_below_resolution_is_flagged():

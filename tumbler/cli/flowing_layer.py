@@ -150,7 +150,7 @@ def run_islands(args) -> int:
     print(f"{'period':>6} {'orbit':>5} {'kind':>10} {'area_sr':>9} {'+-':>7} {'radius_deg':>10}  center  [surface]")
     for i in isl:
         c = ", ".join(f"{v:+.4f}" for v in i.center)
-        err = f"{i.area_error:>7.4f}" if i.kind == "elliptic" else f"{'':>7}"
+        err = f"{i.area_error_sr:>7.4f}" if i.kind == "elliptic" else f"{'':>7}"
         rd = "" if i.radius_deg is None else f"{i.radius_deg:.4f}"
         print(f"{i.period:>6} {i.orbit:>5} {i.kind:>10} {i.area_sr:>9.4f} {err} {rd:>10}  ({c})  "
               f"[{i.surface}]" + ("  (below resolution)" if i.below_resolution else ""))

@@ -339,8 +339,8 @@ def make_document(doc, *, stores, runner, defaults=None):
         rows = res["islands"]
         fl_table_src.data = {"period": [r["period"] for r in rows], "orbit": [r["orbit"] for r in rows],
                              "kind": [r["kind"] for r in rows],
-                             "area": [_fmt(r["area_sr"], 5) + ("" if r["area_error"] is None else
-                                                              f" +- {r['area_error']:.2g}") for r in rows],
+                             "area": [_fmt(r["area_sr"], 5) + ("" if r["area_error_sr"] is None else
+                                                              f" +- {r['area_error_sr']:.2g}") for r in rows],
                              "radius_deg": [_fmt(r["radius_deg"], 5) for r in rows],
                              "center": ["(" + ", ".join(f"{v:+.4f}" for v in r["center"]) + ")" for r in rows]}
         fl_table.visible = True

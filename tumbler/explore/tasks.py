@@ -146,7 +146,7 @@ def islands_task(params: dict, report) -> dict:
                            interface=interface)
     png = _png(lambda path: plot_section_figure(sec, path, islands=[i for i in isl if i.kind == "elliptic"]))
     rows = [{"period": i.period, "orbit": i.orbit, "kind": i.kind, "area_sr": i.area_sr,
-             "area_error": i.area_error if i.kind == "elliptic" else None, "radius_deg": i.radius_deg,
+             "area_error_sr": i.area_error_sr if i.kind == "elliptic" else None, "radius_deg": i.radius_deg,
              "center": [float(v) for v in i.center], "surface": i.surface} for i in isl]
     return {"label": params["label"], "notes": params["notes"], "params": _public(params), "islands": rows,
             "json": dumps_json(islands_json(proto, eps, interface, r, P, isl), indent=1) + "\n", "png": png,
