@@ -10,10 +10,10 @@ case-insensitive; others are ignored):
   (``units="mm"``, with the tumbler radius ``radius_mm``, default 70) or in
   units of R (``units="R"``).
 
-A bottom-view point is lifted onto the tracer's shell of radius ``shell``
-(default 0.9, where the paper's tracer rides): ``y = -sqrt(shell^2 - x^2 -
-z^2)``.  Points whose horizontal radius exceeds ``shell`` are an error (they
-are not silently moved); pass a larger ``shell``, 3-D positions, or
+A bottom-view point is lifted onto the tracer's sphere of radius ``radius``
+(default 0.9, where the paper's tracer rides): ``y = -sqrt(radius^2 - x^2 -
+z^2)``.  Points whose horizontal radius exceeds ``radius`` are an error (they
+are not silently moved); pass a larger ``radius``, 3-D positions, or
 ``beyond_shell="rim"`` to place them on the free surface (``y = 0``) at their
 measured horizontal position -- the number so placed is reported
 (``Track.n_on_rim``).
@@ -23,8 +23,8 @@ Examples
 >>> import io
 >>> from diffusion.tracks import read_track
 >>> tr = read_track(io.StringIO("iteration,x,z\\n0,0,0\\n1,10,5\\n"), units="mm")
->>> tr.iterations.tolist(), tr.positions.shape
-([0, 1], (2, 3))
+>>> tr.iteration.tolist(), tr.iterations, tr.positions.shape
+([0, 1], 1, (2, 3))
 >>> read_track(io.StringIO("iteration,x\\n0,1\\n"))
 Traceback (most recent call last):
 ...
@@ -40,7 +40,7 @@ import os
 from dataclasses import dataclass
 
 import numpy as np
-from pwi_geom import check_real, renamed
+from pwi_geom import check_real, deprecated_alias, renamed
 
 __all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
 
@@ -49,18 +49,36 @@ _TOL = 1e-6
 
 @dataclass
 class Track:
-    """A validated track: ``iterations`` (n,), ``positions`` (n, 3) in units of R,
-    ``view`` ("3d" or "bottom"), ``source`` (file name)."""
+    """A validated track of ``n`` rows.
 
-    iterations: np.ndarray
+    Attributes
+    ----------
+    iteration : ndarray (n,) of int64
+        The iteration number of each row (the CSV column ``iteration``),
+        consecutive and increasing.
+    positions : ndarray (n, 3)
+        In units of R.
+    view : {"3d", "bottom"}
+    source : str
+        The file name.
+    n_on_rim : int
+        Bottom-view points placed on the rim (``beyond_shell="rim"``).
+    iterations : int
+        The number of iterations the track spans, ``n - 1`` (a property).
+    """
+
+    iteration: np.ndarray
     positions: np.ndarray
     view: str
     source: str
     n_on_rim: int = 0
 
     @property
-    def n_iter(self) -> int:
-        return int(len(self.iterations) - 1)
+    def iterations(self) -> int:
+        """The number of iterations the track spans (rows - 1)."""
+        return int(len(self.iteration) - 1)
+
+    n_iter = deprecated_alias("iterations", "n_iter")
 
 
 def _num(x, name):
@@ -97,11 +115,12 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
     units : {"mm", "R"}
     radius_mm : float
         Tumbler radius in mm (``units="mm"``), > 0.
-    shell : float
-        Radius (units of R) of the shell a bottom-view point is lifted onto, in (0, 1].
+    radius : float
+        Radius (units of R) of the sphere a bottom-view point is lifted onto, in (0, 1]
+        (``shell``: its deprecated name).
     beyond_shell : {"error", "rim"}
         Bottom view: what to do with a point whose horizontal radius exceeds
-        ``shell`` (but not 1): raise, or place it on the rim ``y = 0``.
+        ``radius`` (but not 1): raise, or place it on the rim ``y = 0``.
 
     Raises
     ------
@@ -114,7 +133,6 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
         tumbler (or the shell, for the bottom view), iterations not
         consecutive increasing integers, fewer than one row.
     """
-    shell = radius
     if beyond_shell not in ("error", "rim"):
         raise ValueError(f"beyond_shell must be 'error' or 'rim', got {beyond_shell!r}")
     if units not in ("mm", "R"):
@@ -122,9 +140,9 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
     radius_mm = _num(radius_mm, "radius_mm")
     if radius_mm <= 0:
         raise ValueError(f"radius_mm must be > 0, got {radius_mm!r}")
-    shell = _num(shell, "radius")
-    if not 0 < shell <= 1:
-        raise ValueError(f"radius must be in (0, 1] (units of R), got {shell!r}")
+    radius = _num(radius, "radius")
+    if not 0 < radius <= 1:
+        raise ValueError(f"radius must be in (0, 1] (units of R), got {radius!r}")
     if isinstance(source, (str, os.PathLike)):
         name = os.fspath(source)
         if not name:
@@ -221,13 +239,13 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
             i = int(np.argmax(rho > 1 + _TOL))
             raise ValueError(f"{where}, line {lines[i]}: position outside the tumbler (horizontal radius "
                              f"{rho[i]:.4g} R > 1)")
-        beyond = rho > shell + _TOL
+        beyond = rho > radius + _TOL
         if np.any(beyond) and beyond_shell == "error":
             i = int(np.argmax(beyond))
             raise ValueError(f"{where}, line {lines[i]}: horizontal radius {rho[i]:.4g} R exceeds the "
-                             f"tracer shell {shell} R; pass a larger shell, 3-D positions or "
+                             f"tracer shell of radius {radius} R; pass a larger radius, 3-D positions or "
                              "beyond_shell='rim'")
-        y = -np.sqrt(np.maximum(shell * shell - rho * rho, 0.0))
+        y = -np.sqrt(np.maximum(radius * radius - rho * rho, 0.0))
         y[beyond] = 0.0
         pos = np.column_stack([a[:, 0], y, a[:, 1]])
         if np.any(np.linalg.norm(pos, axis=1) == 0):

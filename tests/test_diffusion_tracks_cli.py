@@ -42,7 +42,7 @@ def test_read_track_bottom_view_and_3d(tmp_path):
     pos = _cell_track()
     rows = "\n".join(f"{i},{70 * p[0]:.6f},{70 * p[2]:.6f}" for i, p in enumerate(pos))
     tr = read_track(_write(tmp_path, "iteration,x,z\n" + rows + "\n"))
-    assert tr.view == "bottom" and tr.n_iter == len(pos) - 1
+    assert tr.view == "bottom" and tr.iterations == len(pos) - 1
     assert np.allclose(tr.positions, pos, atol=1e-6)
     rows3 = "\n".join(f"{i},{p[0]},{p[1]},{p[2]},extra" for i, p in enumerate(pos))
     tr3 = read_track(_write(tmp_path, "Iteration, X, Y, Z, note\n" + rows3, "b.csv"), units="R")
@@ -100,7 +100,7 @@ def test_comparison_table():
     tr = read_track(io.StringIO("iteration,x,y,z\n" + "\n".join(
         f"{i},{p[0]},{p[1]},{p[2]}" for i, p in enumerate(pos))), units="R")
     stats, labels, rs = track_statistics(tr, P, 0.0)
-    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, iterations=tr.n_iter, start=pos[0], seed=0,
+    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, iterations=tr.iterations, start=pos[0], seed=0,
                             executor=SequentialExecutor(), progress=False)
     rows = comparison_table(stats, ve)
     q = {r["quantity"]: r for r in rows}
