@@ -9,7 +9,9 @@ state and continues from there, so an interruption (Ctrl-C, a killed
 worker) loses at most the blocks in flight (one per worker), and the result
 is identical to an uninterrupted run (each tracer's numbers depend only on
 the seed, its index and its counter).  A directory written for different
-parameters is refused.
+parameters is refused; one whose manifest names a parameter by its old name
+(``old_keys``) is read under the new name, so a checkpoint written before a
+rename resumes.
 
 Examples
 --------
@@ -52,9 +54,14 @@ class Checkpoint:
         Created if missing.
     manifest : dict
         JSON-able description of the run; must equal the stored one.
+    old_keys : dict, optional
+        ``{old: new}``: keys of the manifest renamed since a checkpoint may
+        have been written; a stored manifest with an old key (and not the new
+        one) is compared under the new key and, when it matches, rewritten
+        with the new keys.
     """
 
-    def __init__(self, directory, manifest: dict):
+    def __init__(self, directory, manifest: dict, *, old_keys: dict | None = None):
         self.directory = os.fspath(directory)
         if os.path.exists(self.directory) and not os.path.isdir(self.directory):
             raise ValueError(f"checkpoint path {self.directory!r} exists and is not a directory")
@@ -67,7 +74,15 @@ class Checkpoint:
                     old = json.load(f)
             except (OSError, json.JSONDecodeError) as exc:
                 raise ValueError(f"checkpoint manifest {mpath!r} is unreadable: {exc}") from exc
-            if old != self.manifest:
+            renamed = False
+            if isinstance(old, dict):
+                for k_old, k_new in (old_keys or {}).items():
+                    if k_old in old and k_new not in old:
+                        old[k_new] = old.pop(k_old)
+                        renamed = True
+            if renamed and old == self.manifest:  # written before the rename: the same run, in the new names
+                atomic_write_text(mpath, dumps_json(self.manifest, sort_keys=True, indent=1))
+            elif old != self.manifest:
                 derived = ("chunk_size", "iter_block", "positions_sum")  # follow from the others
                 diff = sorted((k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k)),
                               key=lambda k: (k in derived, k))

@@ -181,7 +181,7 @@ class StudyResult:
         "initial" when tracers were seeded in the islands, else "all"."""
         if kind is None:
             kind = "initial" if self.params.get("where") == "islands" else "all"
-        out = self.stats.summary(kind, radius=self.params.get("shell", 1.0))
+        out = self.stats.summary(kind, radius=self.params.get("radius", 1.0))
         dia = self.params["diameter"]
         for d, desc in zip(out, self.regions.describe()):
             d["orbit"] = desc["orbit"]
@@ -201,9 +201,9 @@ class StudyResult:
 
         p = self.params
         return json_value({"protocol": p["protocol_dict"], "eps": p["eps"], "diameter": p["diameter"],
-                           "seed": p["seed"], "n_tracers": p["n_tracers"], "n_iter": p["n_iter"],
-                           "radial": p["radial"], "shell": p["shell"], "where": p["where"],
-                           "passes_per_iteration": float(self.passes.mean() / max(p["n_iter"], 1)),
+                           "seed": p["seed"], "tracers": p["tracers"], "iterations": p["iterations"],
+                           "radial": p["radial"], "radius": p["radius"], "where": p["where"],
+                           "passes_per_iteration": float(self.passes.mean() / max(p["iterations"], 1)),
                            "islands": self.summary()})
 
 
@@ -397,12 +397,16 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
     positions = seed_positions(regions, n_tracers, seed, where=where, radius=shell)
     check_positions(positions)
     params = {"protocol": repr(protocol), "protocol_dict": protocol.to_dict(), "eps": eps,
-              "diameter": diameter, "seed": seed, "n_tracers": n_tracers, "n_iter": n_iter,
-              "where": where if isinstance(where, str) else "positions", "shell": shell,
+              "diameter": diameter, "seed": seed, "tracers": n_tracers, "iterations": n_iter,
+              "where": where if isinstance(where, str) else "positions", "radius": shell,
               "radial": model.radial, "substeps": substeps, "interface": interface,
               "regions": regions.describe(), "record": bool(record)}
     return _Plan(protocol, model_kw, regions, positions, chunks, chunk_size, iter_block, n_iter, seed,
                  bool(record), params)
+
+
+#: keys of a checkpoint's manifest renamed in tumbler 0.2 (old: new); an older checkpoint resumes
+MANIFEST_RENAMES = {"n_tracers": "tracers", "n_iter": "iterations", "shell": "radius"}
 
 
 def _open_checkpoint(plan, checkpoint):
@@ -414,7 +418,7 @@ def _open_checkpoint(plan, checkpoint):
     man["chunk_size"] = plan.chunk_size
     man["iter_block"] = plan.iter_block
     man["positions_sum"] = repr(float(np.sum(plan.positions)))
-    ck = Checkpoint(checkpoint, man)
+    ck = Checkpoint(checkpoint, man, old_keys=MANIFEST_RENAMES)
     return ck, {c: ck.load(*c) for c in plan.chunks if ck.has(*c)}
 
 
@@ -529,7 +533,7 @@ def run_study(protocol, eps: float = 0.0, regions=None, *, diameter: float = DEF
     ck, state = _open_checkpoint(plan, checkpoint)
     done = sum((b - a) * int(state[(a, b)]["iteration"]) for a, b in state)
     with Runner(executor, workers, max_tasks=len(plan.chunks), progress=progress,
-                total=plan.params["n_tracers"] * plan.n_iter, initial=done, unit="tr-it",
+                total=plan.params["tracers"] * plan.n_iter, initial=done, unit="tr-it",
                 desc="residence") as runner:
         _execute(plan, state, ck, runner)
     return _merge(plan, state)

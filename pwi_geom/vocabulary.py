@@ -38,6 +38,8 @@ __all__ = ["VOCABULARY", "RENAMES", "rejected_names", "renamed", "deprecated_ali
 VOCABULARY = [
     {"quantity": "number of iterations of the map (or of one action)", "name": "iterations",
      "unit": "iterations", "rejected": ["n", "n_iter", "niter", "n_iterations", "steps"]},
+    {"quantity": "iteration number (of a tracer's state, or of each row of a track)", "name": "iteration",
+     "unit": "iterations", "rejected": []},
     {"quantity": "number of tracers (particles) of a study", "name": "tracers", "unit": "1",
      "rejected": ["n_tracers", "ntracers", "n_particles"]},
     {"quantity": "radius of the sub-shell (sphere) of a section or a study, a length", "name": "radius",
@@ -50,6 +52,8 @@ VOCABULARY = [
      "rejected": ["area_float"]},
     {"quantity": "certified area interval [lo, hi] of a cell", "name": "area_interval_sr", "unit": "sr",
      "rejected": ["area_interval", "area_sr_interval"]},
+    {"quantity": "uncertainty of an island's area (sampling and resolution band)", "name": "area_error_sr",
+     "unit": "sr", "rejected": ["area_error"]},
     {"quantity": "angular diameter of a region (the disc of the same area)", "name": "region_diameter_rad",
      "unit": "rad", "rejected": ["region_size"]},
     {"quantity": "flowing-layer thickness", "name": "eps", "unit": "R", "rejected": []},
@@ -103,6 +107,18 @@ RENAMES = [
     ("pwi_geom: function (check_points_in(points, 'hemisphere'))", "validate_points", "check_points_in"),
     ("flowing_layer: function (pwi_geom.check_points_in(points, 'half_ball'), the array only, not "
      "(array, was_1d))", "check_points", "check_points_in"),
+    ("flowing_layer: Island (attribute)", "area_error", "area_error_sr"),
+    ("diffusion: Track (property)", "n_iter", "iterations"),
+    ("diffusion: Track (field: the iteration number of each row, as the CSV column; Track.iterations is now "
+     "their count, so the array has no alias)", "iterations", "iteration"),
+    ("diffusion: the keys of a checkpoint's manifest and of StudyResult.to_dict (tumbler residence --json); "
+     "a checkpoint written under the old keys resumes", "n_tracers, n_iter, shell", "tracers, iterations, radius"),
+    ("tumbler track --json (key)", "n_iter", "iterations"),
+    ("tumbler.atlas: the JSON of a protocol (tumbler atlas --json)", "cells_area_sr", "cells_area_interval_sr"),
+    ("tumbler.atlas: the JSON's phi_settings (the store's attribute keeps eps, atlas format 2)", "eps",
+     "surface_distance"),
+    ("tumbler.reproduce: the numbers of a PWI panel (results of 0.1 still read)", "area_sr_interval_each",
+     "area_interval_sr_each"),
     # the command line: a flag is the library's parameter with dashes (the old flag a hidden alias with a note)
     ("tumbler section, islands, residence, track (flag)", "--shell", "--radius"),
     ("tumbler coverage (flag; --eps is the layer thickness everywhere else)", "--eps", "--surface-distance"),

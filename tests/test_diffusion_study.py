@@ -121,6 +121,49 @@ def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
         run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **{**kw, "seed": 6})
 
 
+def test_a_checkpoint_of_tumbler_0_1_resumes(tmp_path, reference):
+    """A manifest written before the renames (n_tracers, n_iter, shell) is read under
+    the new names (tracers, iterations, radius): the run resumes, identically, and the
+    manifest is rewritten in the new names; a different run is still refused."""
+    kw = dict(tracers=60, iterations=80, seed=5, chunk_size=10, progress=False, record=True)
+    with pytest.raises(KeyboardInterrupt):
+        run_study(P, 0.0, executor=_Failing(4, KeyboardInterrupt()), checkpoint=tmp_path, **kw)
+    mpath = tmp_path / "manifest.json"
+    man = json.loads(mpath.read_text())
+    assert {"tracers", "iterations", "radius"} <= set(man) and not {"n_tracers", "n_iter", "shell"} & set(man)
+    for new, old in (("tracers", "n_tracers"), ("iterations", "n_iter"), ("radius", "shell")):
+        man[old] = man.pop(new)  # the manifest as tumbler 0.1 wrote it
+    mpath.write_text(json.dumps(man, sort_keys=True, indent=1))
+    done = list(tmp_path.glob("chunk-*.npz"))
+    assert 2 <= len(done) < 6
+    calls = []
+
+    class Counting(SequentialExecutor):
+        def submit(self, fn, *a):
+            calls.append(a[0][3])
+            return super().submit(fn, *a)
+
+    r = run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+    assert len(calls) == 6 - len(done)  # resumed, not recomputed
+    _same(reference, r)
+    assert np.array_equal(reference.labels, r.labels)
+    now = json.loads(mpath.read_text())
+    assert now["tracers"] == 60 and now["iterations"] == 80 and now["radius"] == 0.9 and "n_iter" not in now
+    # an old manifest of another run is refused, naming the parameter by its new name
+    for new, old in (("tracers", "n_tracers"), ("iterations", "n_iter"), ("radius", "shell")):
+        now[old] = now.pop(new)
+    now["n_iter"] = 81
+    mpath.write_text(json.dumps(now, sort_keys=True, indent=1))
+    with pytest.raises(ValueError, match=r"different parameters \(iterations: 81 != 80\)"):
+        run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+
+
+def test_the_result_json_speaks_the_new_names(reference):
+    d = reference.to_dict()
+    assert (d["tracers"], d["iterations"], d["radius"]) == (60, 80, 0.9)
+    assert not {"n_tracers", "n_iter", "shell"} & set(d)
+
+
 def test_resume_inside_long_chunks(tmp_path, reference):
     """Chunks run as chains of iteration blocks; an interruption in the middle
     of a chunk resumes from its last block, identically."""
@@ -305,7 +348,7 @@ def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
     with cf.ThreadPoolExecutor(2) as ex:
         r2 = run_study(P, 0.0, executor=ex, workers=2, checkpoint=tmp_path, **kw)
     _same(reference, r2)
-    with pytest.raises(ValueError, match="n_tracers"):  # the parameter that changed is named
+    with pytest.raises(ValueError, match="tracers: 60 != 61"):  # the parameter that changed is named
         run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path,
                   **{**kw, "tracers": 61})
     chunk = sorted(tmp_path.glob("chunk-*.npz"))[0]

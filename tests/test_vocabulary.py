@@ -134,3 +134,19 @@ def test_the_conventions_page_has_the_table():
     assert "Vocabulary" in text
     for row in VOCABULARY:
         assert f"``{row['name']}``" in text and row["quantity"] in text, row["name"]
+
+
+def test_island_area_error_and_track_iterations_old_names():
+    import io
+
+    from diffusion import read_track
+    from flowing_layer import Island
+
+    isl = Island(1, 0, 0, np.array([0.0, -0.9, 0.0]), "elliptic", 0.1, area_sr=0.5, area_error_sr=0.01)
+    with _warns_new("area_error_sr"):
+        assert isl.area_error == isl.area_error_sr == 0.01
+    assert isl.to_dict()["area_error_sr"] == 0.01
+    tr = read_track(io.StringIO("iteration,x,z\n3,0,0\n4,10,5\n5,0,0\n"), units="mm")
+    assert tr.iterations == 2 and tr.iteration.tolist() == [3, 4, 5]
+    with _warns_new("iterations"):
+        assert tr.n_iter == 2

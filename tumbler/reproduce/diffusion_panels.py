@@ -197,7 +197,7 @@ def residence_panel(name, caption):
                     continue
                 ctx.progress(f"virtual experiment '{key}', eps = {eps:g}: {s.virtual_repeats} repeats")
                 sim = D.virtual_experiment(p, eps, regions,
-                                           n_repeats=s.virtual_repeats, iterations=exp["n_iter"],
+                                           n_repeats=s.virtual_repeats, iterations=exp["iterations"],
                                            seed=s.seed + 1, executor=D.SequentialExecutor(),
                                            progress=False)
                 names = list(sim["names"])

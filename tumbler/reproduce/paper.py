@@ -40,9 +40,9 @@ PAPER_ESTIMATE_5757 = 350.0
 """The paper's diffusive estimate of the mean residence time in the (57, 57) islands."""
 
 PAPER_EXPERIMENTS = {
-    "57,57 run 1": {"protocol": (57, 57), "n_iter": 500, "in": {"A": 500, "B": 0}, "outside": 0},
-    "57,57 run 2": {"protocol": (57, 57), "n_iter": 500, "in": {"A": 326, "B": 101}, "outside": 73},
-    "90,90": {"protocol": (90, 90), "n_iter": 500, "in": {"A": 263, "B": 46},
+    "57,57 run 1": {"protocol": (57, 57), "iterations": 500, "in": {"A": 500, "B": 0}, "outside": 0},
+    "57,57 run 2": {"protocol": (57, 57), "iterations": 500, "in": {"A": 326, "B": 101}, "outside": 73},
+    "90,90": {"protocol": (90, 90), "iterations": 500, "in": {"A": 263, "B": 46},
               "mean_per_visit": {"A": 37.6, "B": 11.5}},
 }
 """Experimental bookkeeping of the paper (Figs. 1b and 2a), 500 iterations each."""
@@ -51,7 +51,7 @@ PAPER_EXPERIMENTS = {
 def _statements():
     r1, r2, r3 = (PAPER_EXPERIMENTS[k] for k in ("57,57 run 1", "57,57 run 2", "90,90"))
     return {
-        (57, 57, 1): f"Fig. 1a (experiment): {r1['in']['A']} of {r1['n_iter']} iterations in A1-A3",
+        (57, 57, 1): f"Fig. 1a (experiment): {r1['in']['A']} of {r1['iterations']} iterations in A1-A3",
         (57, 57, 2): f"Fig. 1b (experiment): {r2['in']['A']} iterations in A, {r2['in']['B']} in B, "
                      f"{r2['outside']} outside",
         (90, 90, 1): f"Fig. 2a (experiment): {r3['in']['A']} iterations in A1-A2 "
