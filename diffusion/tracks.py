@@ -23,7 +23,7 @@ Examples
 >>> import io
 >>> from diffusion.tracks import read_track
 >>> tr = read_track(io.StringIO("iteration,x,z\\n0,0,0\\n1,10,5\\n"), units="mm")
->>> tr.iteration.tolist(), tr.iterations, tr.positions.shape
+>>> tr.iteration.tolist(), tr.n_iter, tr.positions.shape
 ([0, 1], 1, (2, 3))
 >>> read_track(io.StringIO("iteration,x\\n0,1\\n"))
 Traceback (most recent call last):
@@ -34,13 +34,15 @@ ValueError: track <stream>: missing position columns: need x, y, z (3-D) or x, z
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
-from pwi_geom import check_real, deprecated_alias, renamed
+from pwi_geom import check_real, renamed
 
 __all__ = ["Track", "read_track", "classify_track", "track_statistics", "comparison_table"]
 
@@ -63,8 +65,20 @@ class Track:
         The file name.
     n_on_rim : int
         Bottom-view points placed on the rim (``beyond_shell="rim"``).
-    iterations : int
+    n_iter : int
         The number of iterations the track spans, ``n - 1`` (a property).
+
+    Notes
+    -----
+    The rename of 0.2 takes two releases, because the new name of the count
+    is the old name of the array:
+
+    * 0.2: the array is :attr:`iteration`; ``iterations`` (attribute, and the
+      keyword of the constructor) is its deprecated alias, with a
+      :class:`DeprecationWarning`; the count is :attr:`n_iter`, without a
+      warning.
+    * the next release: ``iterations`` is the count and ``n_iter`` its
+      deprecated alias.
     """
 
     iteration: np.ndarray
@@ -74,11 +88,48 @@ class Track:
     n_on_rim: int = 0
 
     @property
-    def iterations(self) -> int:
-        """The number of iterations the track spans (rows - 1)."""
+    def n_iter(self) -> int:
+        """The number of iterations the track spans (rows - 1).
+
+        Not deprecated in 0.2: its new name ``iterations`` is still the
+        deprecated alias of :attr:`iteration`.  In the next release the count
+        is ``Track.iterations`` and ``n_iter`` its deprecated alias."""
         return int(len(self.iteration) - 1)
 
-    n_iter = deprecated_alias("iterations", "n_iter")
+    @property
+    def iterations(self) -> np.ndarray:
+        """Deprecated alias of :attr:`iteration`, the array (renamed in tumbler 0.2).
+
+        In the next release ``Track.iterations`` is the number of iterations,
+        today :attr:`n_iter`."""
+        warnings.warn(_ITERATIONS_RENAMED, DeprecationWarning, stacklevel=2)
+        return self.iteration
+
+    iterations.fget.__deprecated_alias__ = "iteration"
+
+
+_ITERATIONS_RENAMED = ("Track.iterations (the array of iteration numbers) is renamed Track.iteration; in the next "
+                       "release Track.iterations will be the number of iterations, today Track.n_iter")
+
+
+def _accept_iterations_keyword(init):
+    """The constructor's keyword ``iterations`` (the array, 0.2: ``iteration``)
+    with a DeprecationWarning; the signature shown is the new one."""
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        if "iterations" in kwargs:
+            if args or "iteration" in kwargs:
+                raise TypeError("Track() got both 'iterations' (deprecated) and 'iteration'")
+            warnings.warn("Track(): the parameter 'iterations' is deprecated, use 'iteration' (the array of "
+                          "iteration numbers; renamed in tumbler 0.2)", DeprecationWarning, stacklevel=2)
+            kwargs["iteration"] = kwargs.pop("iterations")
+        init(self, *args, **kwargs)
+
+    __init__.__renamed__ = {"iterations": "iteration"}
+    return __init__
+
+
+Track.__init__ = _accept_iterations_keyword(Track.__init__)
 
 
 def _num(x, name):

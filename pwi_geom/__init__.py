@@ -18,7 +18,7 @@ from .plotting import figure_cells, figure_exceptional, plot_cells, plot_excepti
 from .io import (FIGURE_SUFFIXES, atomic_write, atomic_write_bytes, atomic_write_text, check_output_path,
                  check_output_paths, dumps_json, json_value, save_figure, write_json)
 from .numba_cache import njit_variant
-from .vocabulary import RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
+from .vocabulary import PENDING_RENAMES, RENAMES, VOCABULARY, deprecated_alias, rejected_names, renamed
 from .validation import check_flag, check_int, check_min_area, check_points_in, check_real
 from .backward_coverage import BackwardSampler, backward_coverage, backward_hits, inside_cells, lambert_pixels, sampled_coverage
 from .periodic import Periodicity, Tile, certified_periodic, periodicity, root_of_unity_order
@@ -55,7 +55,7 @@ __all__ = [
     # compiled kernels
     "njit_variant",
     # the vocabulary (one name per quantity) and the deprecated aliases of renamed names
-    "VOCABULARY", "RENAMES", "rejected_names", "renamed", "deprecated_alias",
+    "VOCABULARY", "RENAMES", "PENDING_RENAMES", "rejected_names", "renamed", "deprecated_alias",
     # sampled coverage of the backward pixel method
     "backward_coverage", "backward_hits", "lambert_pixels", "BackwardSampler",
     # the sampled coverage outside the certified cells, and both sides pinned together

@@ -9,7 +9,11 @@ documentation's table (Geometry and conventions) is made from it.
 Names renamed in 0.2 keep working for one release: :func:`renamed` maps a
 deprecated keyword argument onto its new name with a
 :class:`DeprecationWarning` that names the new one, and
-:func:`deprecated_alias` does the same for an attribute.
+:func:`deprecated_alias` does the same for an attribute.  A rename whose new
+name is still the deprecated alias of another is made in two releases
+(:data:`PENDING_RENAMES`): ``Track.n_iter`` (the count) keeps working without
+a warning in 0.2 because ``Track.iterations`` is the deprecated alias of the
+array ``Track.iteration`` until the next release.
 
 Examples
 --------
@@ -32,10 +36,12 @@ from __future__ import annotations
 import functools
 import warnings
 
-__all__ = ["VOCABULARY", "RENAMES", "rejected_names", "renamed", "deprecated_alias"]
+__all__ = ["VOCABULARY", "RENAMES", "PENDING_RENAMES", "rejected_names", "renamed", "deprecated_alias"]
 
 #: quantity -> name, unit, where it appears, rejected synonyms
 VOCABULARY = [
+    # one exception to "rejected": Track.n_iter (the count) in 0.2, not deprecated until Track.iterations
+    # is free (PENDING_RENAMES; tests/test_vocabulary.py ALLOWED_ATTRIBUTES)
     {"quantity": "number of iterations of the map (or of one action)", "name": "iterations",
      "unit": "iterations", "rejected": ["n", "n_iter", "niter", "n_iterations", "steps"]},
     {"quantity": "iteration number (of a tracer's state, or of each row of a track)", "name": "iteration",
@@ -108,9 +114,9 @@ RENAMES = [
     ("flowing_layer: function (pwi_geom.check_points_in(points, 'half_ball'), the array only, not "
      "(array, was_1d))", "check_points", "check_points_in"),
     ("flowing_layer: Island (attribute)", "area_error", "area_error_sr"),
-    ("diffusion: Track (property)", "n_iter", "iterations"),
-    ("diffusion: Track (field: the iteration number of each row, as the CSV column; Track.iterations is now "
-     "their count, so the array has no alias)", "iterations", "iteration"),
+    ("diffusion: Track (field, and the constructor's keyword: the iteration number of each row, as the CSV "
+     "column; Track.iterations stays the array in 0.2, a deprecated alias, and becomes the count in the next "
+     "release, see PENDING_RENAMES)", "iterations", "iteration"),
     ("diffusion: the keys of a checkpoint's manifest and of StudyResult.to_dict (tumbler residence --json); "
      "a checkpoint written under the old keys resumes", "n_tracers, n_iter, shell", "tracers, iterations, radius"),
     ("tumbler track --json (key)", "n_iter", "iterations"),
@@ -123,6 +129,15 @@ RENAMES = [
     ("tumbler section, islands, residence, track (flag)", "--shell", "--radius"),
     ("tumbler coverage (flag; --eps is the layer thickness everywhere else)", "--eps", "--surface-distance"),
     ("tumbler atlas (flag)", "--phi-eps", "--phi-surface-distance"),
+]
+
+#: renames announced for the next release, not made in 0.2: the new name is still the deprecated alias
+#: of another rename of 0.2, so the old name keeps working without a warning in 0.2 (the first step)
+#: and becomes a deprecated alias of the new one in the next release (the second step).  CHANGELOG.md
+#: lists the same.
+PENDING_RENAMES = [
+    ("diffusion: Track (property: the number of iterations the track spans, rows - 1; in 0.2 "
+     "Track.iterations is the deprecated alias of the array Track.iteration)", "n_iter", "iterations"),
 ]
 
 

@@ -186,7 +186,7 @@ def test_binary_and_utf16_tracks_name_the_file(tmp_path):
             read_track(str(f))
     ok = tmp_path / "ok.csv"
     ok.write_text("\ufeffiteration,x,z\n0,0,0\n1,10,5\n", encoding="utf-8")
-    assert read_track(str(ok)).iterations == 1
+    assert read_track(str(ok)).n_iter == 1
 
 
 # -- strict JSON -------------------------------------------------------------------------------------

@@ -4,6 +4,7 @@ import doctest
 import importlib
 import io
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -42,7 +43,7 @@ def test_read_track_bottom_view_and_3d(tmp_path):
     pos = _cell_track()
     rows = "\n".join(f"{i},{70 * p[0]:.6f},{70 * p[2]:.6f}" for i, p in enumerate(pos))
     tr = read_track(_write(tmp_path, "iteration,x,z\n" + rows + "\n"))
-    assert tr.view == "bottom" and tr.iterations == len(pos) - 1
+    assert tr.view == "bottom" and tr.n_iter == len(pos) - 1
     assert np.allclose(tr.positions, pos, atol=1e-6)
     rows3 = "\n".join(f"{i},{p[0]},{p[1]},{p[2]},extra" for i, p in enumerate(pos))
     tr3 = read_track(_write(tmp_path, "Iteration, X, Y, Z, note\n" + rows3, "b.csv"), units="R")
@@ -100,7 +101,7 @@ def test_comparison_table():
     tr = read_track(io.StringIO("iteration,x,y,z\n" + "\n".join(
         f"{i},{p[0]},{p[1]},{p[2]}" for i, p in enumerate(pos))), units="R")
     stats, labels, rs = track_statistics(tr, P, 0.0)
-    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, iterations=tr.iterations, start=pos[0], seed=0,
+    ve = virtual_experiment(P, 0.0, rs, n_repeats=30, iterations=tr.n_iter, start=pos[0], seed=0,
                             executor=SequentialExecutor(), progress=False)
     rows = comparison_table(stats, ve)
     q = {r["quantity"]: r for r in rows}
@@ -146,9 +147,12 @@ def test_cli_track(capsys, tmp_path):
     pos = _cell_track()
     f = _write(tmp_path, "iteration,x,z\n" + "\n".join(
         f"{i},{70 * p[0]:.6f},{70 * p[2]:.6f}" for i, p in enumerate(pos)))
-    assert main(["track", str(f), "57", "57", "--eps", "0", "--json", "--plot", str(tmp_path / "i.png"),
-                 "--compare", "10", "--workers", "1"]) == 0
+    with warnings.catch_warnings():  # the command uses the names of 0.2, not the deprecated Track.iterations
+        warnings.filterwarnings("error", message=r"Track[.(]", category=DeprecationWarning)
+        assert main(["track", str(f), "57", "57", "--eps", "0", "--json", "--plot", str(tmp_path / "i.png"),
+                     "--compare", "10", "--workers", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
+    assert out["iterations"] == len(pos) - 1 and out["first_iteration"] == 0
     assert out["islands"][0]["time_in"] == len(pos) - 6 and out["outside"] == 5
     assert len(out["comparison"]) == 5
     assert (tmp_path / "i.png").exists()

@@ -9,7 +9,7 @@ import warnings
 import numpy as np
 import pytest
 
-from pwi_geom import RENAMES, VOCABULARY, Protocol, rejected_names
+from pwi_geom import PENDING_RENAMES, RENAMES, VOCABULARY, Protocol, rejected_names
 
 PACKAGES = ("pwi_geom", "flowing_layer", "diffusion", "tumbler.atlas")
 
@@ -51,7 +51,15 @@ def test_no_public_parameter_uses_a_rejected_name():
     assert not found, "\n".join(found)
 
 
-RESULT_CLASSES = [("pwi_geom", "Cell"), ("flowing_layer", "Island"), ("diffusion", "DiscRegion")]
+RESULT_CLASSES = [("pwi_geom", "Cell"), ("flowing_layer", "Island"), ("diffusion", "DiscRegion"),
+                  ("diffusion", "Track")]
+
+#: attributes of the result classes under a rejected name that are not (yet) deprecated, with the reason
+ALLOWED_ATTRIBUTES = {
+    ("diffusion", "Track", "n_iter"): "the number of iterations; its new name 'iterations' is the deprecated "
+                                      "alias of the array Track.iteration in 0.2, so n_iter is deprecated only "
+                                      "in the next release (CHANGELOG: the two-step rename of Track.iterations)",
+}
 
 
 @pytest.mark.parametrize("pkg, cls", RESULT_CLASSES)
@@ -63,7 +71,7 @@ def test_result_objects_name_their_floats_with_units(pkg, cls):
     assert not [f for f in fields if f in bad and fields[f]._field_type is not getattr(
         __import__("dataclasses"), "_FIELD_INITVAR")]
     for k, v in vars(C).items():
-        if k in bad:
+        if k in bad and (pkg, cls, k) not in ALLOWED_ATTRIBUTES:
             assert isinstance(v, property) and getattr(v.fget, "__deprecated_alias__", None), (cls, k)
 
 
@@ -72,7 +80,7 @@ def test_the_table_is_consistent():
     assert len(names) == len(set(names))
     rej = rejected_names()
     assert not set(rej) & set(names) - {"n"}, "a name is also rejected"
-    for where, old, new in RENAMES:
+    for where, old, new in RENAMES + PENDING_RENAMES:
         assert old != new and where
 
 
@@ -80,7 +88,7 @@ def test_changelog_lists_every_rename():
     import pathlib
 
     text = (pathlib.Path(__file__).resolve().parents[1] / "CHANGELOG.md").read_text()
-    for where, old, new in RENAMES:
+    for where, old, new in RENAMES + PENDING_RENAMES:
         for name in (old + ", " + new).split(", "):
             assert f"`{name.strip()}`" in text, (where, name)
 
@@ -136,7 +144,7 @@ def test_the_conventions_page_has_the_table():
         assert f"``{row['name']}``" in text and row["quantity"] in text, row["name"]
 
 
-def test_island_area_error_and_track_iterations_old_names():
+def test_island_area_error_old_name():
     import io
 
     from diffusion import read_track
@@ -146,7 +154,34 @@ def test_island_area_error_and_track_iterations_old_names():
     with _warns_new("area_error_sr"):
         assert isl.area_error == isl.area_error_sr == 0.01
     assert isl.to_dict()["area_error_sr"] == 0.01
+
+
+def test_track_iterations_two_step_rename():
+    """0.2: Track.iteration is the array and Track.iterations its deprecated alias
+    (the array still, with a warning); the count is Track.n_iter, without one.
+    The next release: Track.iterations the count, Track.n_iter its alias."""
+    import io
+
+    from diffusion import Track, read_track
+
     tr = read_track(io.StringIO("iteration,x,z\n3,0,0\n4,10,5\n5,0,0\n"), units="mm")
-    assert tr.iterations == 2 and tr.iteration.tolist() == [3, 4, 5]
-    with _warns_new("iterations"):
-        assert tr.n_iter == 2
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert tr.iteration.tolist() == [3, 4, 5]
+        assert tr.n_iter == len(tr.iteration) - 1 == 2
+    with pytest.warns(DeprecationWarning, match=r"Track\.iterations \(the array of iteration numbers\) is renamed "
+                      r"Track\.iteration; in the next release Track\.iterations will be the number of iterations, "
+                      r"today Track\.n_iter"):
+        old = tr.iterations
+    assert isinstance(old, np.ndarray) and np.array_equal(old, tr.iteration)
+    # the constructor's old keyword for the array
+    pos = np.array([[0.0, -1.0, 0.0]] * 2)
+    with _warns_new("iteration"):
+        t2 = Track(iterations=np.array([0, 1]), positions=pos, view="3d", source="s")
+    assert t2.iteration.tolist() == [0, 1] and t2.n_iter == 1
+    assert "iterations" not in inspect.signature(Track).parameters
+    with pytest.raises(TypeError, match="got both 'iterations' \\(deprecated\\) and 'iteration'"):
+        Track(np.array([0, 1]), pos, "3d", "s", iterations=np.array([0, 1]))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert Track(iteration=np.array([0, 1]), positions=pos, view="3d", source="s").n_iter == 1

@@ -196,19 +196,19 @@ def run_track(args) -> int:
     tr = read_track(args.file, units=args.units, radius_mm=radius_mm, radius=radius,
                     beyond_shell=args.beyond_shell)
     if n_compare:
-        _check_run(f"--compare {args.compare} on a track of {tr.iterations} iterations", eps, n_compare,
-                   tr.iterations, workers, args.yes)
+        _check_run(f"--compare {args.compare} on a track of {tr.n_iter} iterations", eps, n_compare,
+                   tr.n_iter, workers, args.yes)
     stats, labels, rs = track_statistics(tr, prot, eps, max_period=P, min_area=A)
     summ = stats.summary("all")
     out = {"file": args.file, "protocol": prot.to_dict(), "eps": eps, "view": tr.view,
-           "iterations": tr.iterations, "first_iteration": int(tr.iteration[0]), "n_on_rim": tr.n_on_rim,
+           "iterations": tr.n_iter, "first_iteration": int(tr.iteration[0]), "n_on_rim": tr.n_on_rim,
            "outside": int(stats.outside_time()[0]),
            "islands": [{**s, "orbit": d["orbit"], "members": d["members"], "size_R": d["size_R"]}
                        for s, d in zip(summ, rs.describe(radius=radius))],
            "labels": [int(x) for x in labels]}
     if n_compare:
         d = DEFAULT_DIAMETER if d is None else d
-        ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, iterations=tr.iterations,
+        ve = virtual_experiment(prot, eps, rs, n_repeats=n_compare, iterations=tr.n_iter,
                                 start=tr.positions[0], radius=float(np.linalg.norm(tr.positions[0])),
                                 seed=seed, diameter=d, workers=workers, progress=progress_from_args(args),
                                 interface=args.interface, confirm=args.yes)
@@ -220,7 +220,7 @@ def run_track(args) -> int:
     if args.json:
         print(dumps_json(out, indent=1))
         return 0
-    print(f"{args.file}: {tr.view} track, {tr.iterations} iterations, {args.protocol_label}, eps = {eps:g}"
+    print(f"{args.file}: {tr.view} track, {tr.n_iter} iterations, {args.protocol_label}, eps = {eps:g}"
           + (f" ({tr.n_on_rim} points beyond the shell placed on the rim)" if tr.n_on_rim else ""))
     for s in out["islands"]:
         print(f"  {s['name']} (period {s['period']}): {s['time_in']} iterations in {s['visits']} visits "
