@@ -50,6 +50,9 @@ CAPS = ("max_period_limit", "min_area_limit", "max_iterations", "time_budget")
 #: (its last doubling of ``N`` gained less than ``stall_gain``) with the caps
 #: of the certified side reached.
 STOP_REASONS = CAPS + ("sampled_stalled",)
+#: The period limit of the first round when ``start_period`` is not given
+#: (capped at ``max_period_limit``).
+DEFAULT_START_PERIOD = 10
 
 
 # lower bounds of the cost (measured on the 2-core machine, rounded up in speed): the cell search of
@@ -86,7 +89,7 @@ def _check(name, v, lo, hi, integer=False, lo_open=False):
 @renamed(eps="surface_distance")
 def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int = 40, *,
                        min_area: float = 1e-4, min_area_limit: float | None = None, surface_distance: float = 1e-3,
-                       pixels: int = 400, max_iterations: int = 100000, start_period: int = 10,
+                       pixels: int = 400, max_iterations: int = 100000, start_period: int | None = None,
                        period_step: int = 5, start_iterations: int = 1000, time_budget: float | None = None,
                        stall_gain: float | None = None,
                        method: str = "numba", parallel: bool = False, progress=None) -> dict:
@@ -108,8 +111,11 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     surface_distance, pixels : as :func:`pwi_geom.backward_coverage` (not raised).
     max_iterations : int
         Cap on the iterations ``N`` of the sampled estimate.
-    start_period, period_step : int
-        ``P`` starts at ``start_period`` and grows by ``period_step`` a round.
+    start_period : int, optional
+        ``P`` starts here, at most ``max_period_limit``.  Default:
+        ``min(10, max_period_limit)`` (a limit below 10 is the start).
+    period_step : int
+        ``P`` grows by this much a round.
     start_iterations : int
         ``N`` starts here and doubles every round.
     stall_gain : float, optional
@@ -149,7 +155,8 @@ def converged_coverage(protocol, tolerance: float = 0.02, max_period_limit: int 
     check_protocol(protocol)
     tolerance = _check("tolerance", tolerance, 0.0, 1.0, lo_open=True)
     Pmax = _check("max_period_limit", max_period_limit, 1, 100000, integer=True)
-    P0 = _check("start_period", start_period, 1, 100000, integer=True)
+    P0 = min(DEFAULT_START_PERIOD, Pmax) if start_period is None else _check("start_period", start_period, 1,
+                                                                              100000, integer=True)
     step = _check("period_step", period_step, 1, 100000, integer=True)
     A = _check("min_area", min_area, 0.0, 2 * math.pi)
     Amin = A if min_area_limit is None else _check("min_area_limit", min_area_limit, 0.0, 2 * math.pi)

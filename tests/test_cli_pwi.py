@@ -117,6 +117,16 @@ def test_coverage_json_small_case(capsys):
     assert d["converged"] or d["stopped_by"]
 
 
+def test_coverage_max_period_limit_below_the_default_start_period(capsys):
+    """--max-period-limit below the first round's period (10) starts there, as the atlas does."""
+    argv = ["coverage", "45", "90", "--max-period-limit", "4", "--tolerance", "0.3", "--pixels", "30",
+            "--max-iterations", "50", "--json", "--no-progress"]
+    assert main(argv) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["caps"]["max_period_limit"] == 4
+    assert d["history"][0]["max_period"] == 4 and d["max_period"] == 4
+
+
 @pytest.mark.parametrize("argv, needle", [
     (["coverage", "57", "57", "--tolerance", "2"], "--tolerance"),
     (["coverage", "57", "57", "--max-period-limit", "0"], "--max-period-limit"),

@@ -203,6 +203,17 @@ def test_converged_coverage_bad_arguments(kw, word):
         converged_coverage(Protocol(57, 57), **kw)
 
 
+def test_converged_coverage_starts_at_a_max_period_limit_below_the_default_start():
+    p = Protocol(45, 90)
+    kw = dict(tolerance=0.3, pixels=30, max_iterations=50)
+    r = converged_coverage(p, max_period_limit=4, **kw)  # the default start (10) capped at the limit
+    assert r["history"][0]["max_period"] == 4 and r["max_period"] == 4
+    assert converged_coverage(p, max_period_limit=4, start_period=3, **kw)["history"][0]["max_period"] == 3
+    # a start given above the limit is still an error
+    with pytest.raises(ValueError, match=r"start_period must be at most max_period_limit \(4\), got 5"):
+        converged_coverage(p, max_period_limit=4, start_period=5, **kw)
+
+
 @pytest.mark.slow
 def test_5757_converges_within_002_below_046():
     r = converged_coverage(Protocol(57, 57), tolerance=0.02)

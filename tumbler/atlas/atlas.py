@@ -387,6 +387,7 @@ def _check_eps(eps) -> tuple[float, ...]:
 def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_iterations, eps, pixels) -> dict:
     """The keyword arguments of :func:`pwi_geom.converged_coverage` for the atlas, validated."""
     from pwi_geom.backward_coverage import check_settings
+    from pwi_geom.converged import DEFAULT_START_PERIOD
     from pwi_geom import check_int, check_real
 
     tolerance = check_real(tolerance, "tolerance", 0.0, 1.0, hi_open=False, what="a number")
@@ -402,7 +403,7 @@ def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_
         raise ValueError(f"coverage_pixels must be an integer in [2, 20000], got {pixels!r}")
     e, _, m = check_settings(eps, 1, pixels)
     return {"tolerance": tolerance, "max_period_limit": P, "min_area": A, "min_area_limit": Amin, "surface_distance": e,
-            "pixels": m, "max_iterations": N, "start_period": min(10, P)}
+            "pixels": m, "max_iterations": N, "start_period": min(DEFAULT_START_PERIOD, P)}
 
 
 #: keyword arguments of find_islands the atlas sets itself
