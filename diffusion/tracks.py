@@ -10,10 +10,10 @@ case-insensitive; others are ignored):
   (``units="mm"``, with the tumbler radius ``radius_mm``, default 70) or in
   units of R (``units="R"``).
 
-A bottom-view point is lifted onto the tracer's shell of radius ``shell``
-(default 0.9, where the paper's tracer rides): ``y = -sqrt(shell^2 - x^2 -
-z^2)``.  Points whose horizontal radius exceeds ``shell`` are an error (they
-are not silently moved); pass a larger ``shell``, 3-D positions, or
+A bottom-view point is lifted onto the tracer's sphere of radius ``radius``
+(default 0.9, where the paper's tracer rides): ``y = -sqrt(radius^2 - x^2 -
+z^2)``.  Points whose horizontal radius exceeds ``radius`` are an error (they
+are not silently moved); pass a larger ``radius``, 3-D positions, or
 ``beyond_shell="rim"`` to place them on the free surface (``y = 0``) at their
 measured horizontal position -- the number so placed is reported
 (``Track.n_on_rim``).
@@ -23,8 +23,8 @@ Examples
 >>> import io
 >>> from diffusion.tracks import read_track
 >>> tr = read_track(io.StringIO("iteration,x,z\\n0,0,0\\n1,10,5\\n"), units="mm")
->>> tr.iterations.tolist(), tr.positions.shape
-([0, 1], (2, 3))
+>>> tr.iteration.tolist(), tr.n_iter, tr.positions.shape
+([0, 1], 1, (2, 3))
 >>> read_track(io.StringIO("iteration,x\\n0,1\\n"))
 Traceback (most recent call last):
 ...
@@ -34,9 +34,11 @@ ValueError: track <stream>: missing position columns: need x, y, z (3-D) or x, z
 from __future__ import annotations
 
 import csv
+import functools
 import io
 import math
 import os
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,10 +51,37 @@ _TOL = 1e-6
 
 @dataclass
 class Track:
-    """A validated track: ``iterations`` (n,), ``positions`` (n, 3) in units of R,
-    ``view`` ("3d" or "bottom"), ``source`` (file name)."""
+    """A validated track of ``n`` rows.
 
-    iterations: np.ndarray
+    Attributes
+    ----------
+    iteration : ndarray (n,) of int64
+        The iteration number of each row (the CSV column ``iteration``),
+        consecutive and increasing.
+    positions : ndarray (n, 3)
+        In units of R.
+    view : {"3d", "bottom"}
+    source : str
+        The file name.
+    n_on_rim : int
+        Bottom-view points placed on the rim (``beyond_shell="rim"``).
+    n_iter : int
+        The number of iterations the track spans, ``n - 1`` (a property).
+
+    Notes
+    -----
+    The rename of 0.2 takes two releases, because the new name of the count
+    is the old name of the array:
+
+    * 0.2: the array is :attr:`iteration`; ``iterations`` (attribute, and the
+      keyword of the constructor) is its deprecated alias, with a
+      :class:`DeprecationWarning`; the count is :attr:`n_iter`, without a
+      warning.
+    * the next release: ``iterations`` is the count and ``n_iter`` its
+      deprecated alias.
+    """
+
+    iteration: np.ndarray
     positions: np.ndarray
     view: str
     source: str
@@ -60,7 +89,47 @@ class Track:
 
     @property
     def n_iter(self) -> int:
-        return int(len(self.iterations) - 1)
+        """The number of iterations the track spans (rows - 1).
+
+        Not deprecated in 0.2: its new name ``iterations`` is still the
+        deprecated alias of :attr:`iteration`.  In the next release the count
+        is ``Track.iterations`` and ``n_iter`` its deprecated alias."""
+        return int(len(self.iteration) - 1)
+
+    @property
+    def iterations(self) -> np.ndarray:
+        """Deprecated alias of :attr:`iteration`, the array (renamed in tumbler 0.2).
+
+        In the next release ``Track.iterations`` is the number of iterations,
+        today :attr:`n_iter`."""
+        warnings.warn(_ITERATIONS_RENAMED, DeprecationWarning, stacklevel=2)
+        return self.iteration
+
+    iterations.fget.__deprecated_alias__ = "iteration"
+
+
+_ITERATIONS_RENAMED = ("Track.iterations (the array of iteration numbers) is renamed Track.iteration; in the next "
+                       "release Track.iterations will be the number of iterations, today Track.n_iter")
+
+
+def _accept_iterations_keyword(init):
+    """The constructor's keyword ``iterations`` (the array, 0.2: ``iteration``)
+    with a DeprecationWarning; the signature shown is the new one."""
+    @functools.wraps(init)
+    def __init__(self, *args, **kwargs):
+        if "iterations" in kwargs:
+            if args or "iteration" in kwargs:
+                raise TypeError("Track() got both 'iterations' (deprecated) and 'iteration'")
+            warnings.warn("Track(): the parameter 'iterations' is deprecated, use 'iteration' (the array of "
+                          "iteration numbers; renamed in tumbler 0.2)", DeprecationWarning, stacklevel=2)
+            kwargs["iteration"] = kwargs.pop("iterations")
+        init(self, *args, **kwargs)
+
+    __init__.__renamed__ = {"iterations": "iteration"}
+    return __init__
+
+
+Track.__init__ = _accept_iterations_keyword(Track.__init__)
 
 
 def _num(x, name):
@@ -97,11 +166,12 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
     units : {"mm", "R"}
     radius_mm : float
         Tumbler radius in mm (``units="mm"``), > 0.
-    shell : float
-        Radius (units of R) of the shell a bottom-view point is lifted onto, in (0, 1].
+    radius : float
+        Radius (units of R) of the sphere a bottom-view point is lifted onto, in (0, 1]
+        (``shell``: its deprecated name).
     beyond_shell : {"error", "rim"}
         Bottom view: what to do with a point whose horizontal radius exceeds
-        ``shell`` (but not 1): raise, or place it on the rim ``y = 0``.
+        ``radius`` (but not 1): raise, or place it on the rim ``y = 0``.
 
     Raises
     ------
@@ -114,7 +184,6 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
         tumbler (or the shell, for the bottom view), iterations not
         consecutive increasing integers, fewer than one row.
     """
-    shell = radius
     if beyond_shell not in ("error", "rim"):
         raise ValueError(f"beyond_shell must be 'error' or 'rim', got {beyond_shell!r}")
     if units not in ("mm", "R"):
@@ -122,9 +191,9 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
     radius_mm = _num(radius_mm, "radius_mm")
     if radius_mm <= 0:
         raise ValueError(f"radius_mm must be > 0, got {radius_mm!r}")
-    shell = _num(shell, "radius")
-    if not 0 < shell <= 1:
-        raise ValueError(f"radius must be in (0, 1] (units of R), got {shell!r}")
+    radius = _num(radius, "radius")
+    if not 0 < radius <= 1:
+        raise ValueError(f"radius must be in (0, 1] (units of R), got {radius!r}")
     if isinstance(source, (str, os.PathLike)):
         name = os.fspath(source)
         if not name:
@@ -221,13 +290,13 @@ def read_track(source, *, units: str = "mm", radius_mm: float = 70.0, radius: fl
             i = int(np.argmax(rho > 1 + _TOL))
             raise ValueError(f"{where}, line {lines[i]}: position outside the tumbler (horizontal radius "
                              f"{rho[i]:.4g} R > 1)")
-        beyond = rho > shell + _TOL
+        beyond = rho > radius + _TOL
         if np.any(beyond) and beyond_shell == "error":
             i = int(np.argmax(beyond))
             raise ValueError(f"{where}, line {lines[i]}: horizontal radius {rho[i]:.4g} R exceeds the "
-                             f"tracer shell {shell} R; pass a larger shell, 3-D positions or "
+                             f"tracer shell of radius {radius} R; pass a larger radius, 3-D positions or "
                              "beyond_shell='rim'")
-        y = -np.sqrt(np.maximum(shell * shell - rho * rho, 0.0))
+        y = -np.sqrt(np.maximum(radius * radius - rho * rho, 0.0))
         y[beyond] = 0.0
         pos = np.column_stack([a[:, 0], y, a[:, 1]])
         if np.any(np.linalg.norm(pos, axis=1) == 0):

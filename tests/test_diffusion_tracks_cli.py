@@ -4,6 +4,7 @@ import doctest
 import importlib
 import io
 import json
+import warnings
 
 import numpy as np
 import pytest
@@ -146,9 +147,12 @@ def test_cli_track(capsys, tmp_path):
     pos = _cell_track()
     f = _write(tmp_path, "iteration,x,z\n" + "\n".join(
         f"{i},{70 * p[0]:.6f},{70 * p[2]:.6f}" for i, p in enumerate(pos)))
-    assert main(["track", str(f), "57", "57", "--eps", "0", "--json", "--plot", str(tmp_path / "i.png"),
-                 "--compare", "10", "--workers", "1"]) == 0
+    with warnings.catch_warnings():  # the command uses the names of 0.2, not the deprecated Track.iterations
+        warnings.filterwarnings("error", message=r"Track[.(]", category=DeprecationWarning)
+        assert main(["track", str(f), "57", "57", "--eps", "0", "--json", "--plot", str(tmp_path / "i.png"),
+                     "--compare", "10", "--workers", "1"]) == 0
     out = json.loads(capsys.readouterr().out)
+    assert out["iterations"] == len(pos) - 1 and out["first_iteration"] == 0
     assert out["islands"][0]["time_in"] == len(pos) - 6 and out["outside"] == 5
     assert len(out["comparison"]) == 5
     assert (tmp_path / "i.png").exists()

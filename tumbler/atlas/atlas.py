@@ -94,9 +94,9 @@ ATLAS_VARIABLES = {
     "coverage_upper": V("f8", np.nan, (), {"units": "1", "long_name": "certified upper bound on the mixing share "
                                           "(1 - area of the cells found / 2 pi)"}, "cells", ("coverage_upper",)),
     "cells_area_lo_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified lower bound"},
-                          "cells", ("cells_area_sr", 0)),
+                          "cells", ("cells_area_interval_sr", 0)),
     "cells_area_hi_sr": V("f8", np.nan, (), {"units": "sr", "long_name": "total cell area, certified upper bound"},
-                          "cells", ("cells_area_sr", 1)),
+                          "cells", ("cells_area_interval_sr", 1)),
     "n_cells": V("i4", -1, (), {"units": "1", "long_name": "number of cells (period <= max_period, "
                                 "area upper bound >= min_area)"}, "cells", ("n_cells",), witness=True),
     "n_orbits": V("i4", -1, (), {"units": "1", "long_name": "number of cell orbits"}, "cells", ("n_orbits",)),
@@ -387,6 +387,7 @@ def _check_eps(eps) -> tuple[float, ...]:
 def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_iterations, eps, pixels) -> dict:
     """The keyword arguments of :func:`pwi_geom.converged_coverage` for the atlas, validated."""
     from pwi_geom.backward_coverage import check_settings
+    from pwi_geom.converged import DEFAULT_START_PERIOD
     from pwi_geom import check_int, check_real
 
     tolerance = check_real(tolerance, "tolerance", 0.0, 1.0, hi_open=False, what="a number")
@@ -402,7 +403,7 @@ def _check_converged(tolerance, max_period_limit, min_area, min_area_limit, max_
         raise ValueError(f"coverage_pixels must be an integer in [2, 20000], got {pixels!r}")
     e, _, m = check_settings(eps, 1, pixels)
     return {"tolerance": tolerance, "max_period_limit": P, "min_area": A, "min_area_limit": Amin, "surface_distance": e,
-            "pixels": m, "max_iterations": N, "start_period": min(10, P)}
+            "pixels": m, "max_iterations": N, "start_period": min(DEFAULT_START_PERIOD, P)}
 
 
 #: keyword arguments of find_islands the atlas sets itself
@@ -775,7 +776,9 @@ def atlas_json(ds) -> dict:
     for k in ("sense", "max_period", "min_area_sr", "completeness"):
         out[k] = json_value(ds.attrs[k])
     if "phi" in ds:
-        out["phi_settings"] = json.loads(ds.attrs["phi"])
+        # the store's attribute keeps the key of atlas format 2 ("eps"); JSON speaks the library's name
+        out["phi_settings"] = {("surface_distance" if k == "eps" else k): v
+                               for k, v in json.loads(ds.attrs["phi"]).items()}
     if "fl_island_area_sr" in ds and ds.attrs.get("fl", "not computed") != "not computed":
         out["fl_settings"] = json.loads(ds.attrs["fl"])
     if "converged" in ds and "converged" in ds.attrs:
