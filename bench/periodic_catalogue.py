@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -30,6 +31,11 @@ def main(argv=None):
     dens = tuple(int(x) for x in a.denominators.split(","))
     senses = tuple(a.senses.split(","))
     cands = plane_candidates(dens, senses)
+    # cheapest fields first (by the lcm of the two denominators), so that a run stopped early
+    # has decided whole classes of denominators rather than a prefix in alpha
+    from math import lcm
+
+    cands.sort(key=lambda c: (lcm(c.alpha.denominator, c.beta.denominator), c.sense, c.alpha, c.beta))
     rows, counts, t0 = [], {}, time.monotonic()
     for i, c in enumerate(cands):
         r = decide_candidate(c, a.max_period, a.max_atoms)
@@ -44,8 +50,6 @@ def main(argv=None):
                "seconds": round(time.monotonic() - t0, 1), "candidates": rows}
         with open(a.out + ".tmp", "w") as fh:
             fh.write(dumps_json(out, indent=1) + "\n")
-        import os
-
         os.replace(a.out + ".tmp", a.out)
 
 
