@@ -166,6 +166,38 @@ def test_runner_one_at_a_time_cancel_kills_the_worker():
     assert all(p is None or not os.path.exists(f"/proc/{p}") for p in pids)
 
 
+def _proc_state(pid):
+    """The state letter of /proc/PID/stat (R running, S sleeping, T stopped), None when gone."""
+    try:
+        with open(f"/proc/{pid}/stat") as f:
+            return f.read().rsplit(")", 1)[1].split()[0]
+    except (FileNotFoundError, ProcessLookupError):
+        return None
+
+
+def test_runner_state_and_the_spare_is_paused_while_a_computation_runs():
+    from tumbler.explore import Runner
+
+    runner = Runner(warm=False)
+    try:
+        assert _wait(lambda: runner.spare_pid is not None)               # started while nothing runs
+        spare = runner.spare_pid
+        assert runner.state() == {"running": None, "pid": runner.worker_pid, "waiting": 0}
+        a = runner.submit("tab A", "cells", cells_request("57", "57", "90", "paper", "30", "0", "40"))
+        b = runner.submit("tab B", "cells", cells_request("90", "90", "90", "paper", "2", "1e-4", "1"))
+        assert _wait(lambda: a.state == "running")
+        assert runner.state() == {"running": a.id, "pid": a.pid, "waiting": 1} and a.pid != spare
+        assert _wait(lambda: _proc_state(spare) == "T")                   # the spare does not compute meanwhile
+        assert runner.spare_pid == spare
+        runner.cancel(a)
+        assert _wait(lambda: b.state == "done"), runner.snapshot(b)
+        assert b.pid == spare and _proc_state(spare) in ("R", "S")        # it took over, running again
+        assert _proc_state(a.pid) is None
+        assert _wait(lambda: runner.state() == {"running": None, "pid": spare, "waiting": 0})
+    finally:
+        runner.shutdown()
+
+
 def test_runner_reports_task_errors_as_one_line():
     from tumbler.explore import Runner
 

@@ -4,7 +4,9 @@ The explorer's server owns one :class:`Runner`.  Every computation asked by
 any page (any tab, any session) goes through it: one runs at a time in a
 single worker process, the others wait in a short queue (a full queue refuses
 a new one, with a message shown in the page).  A new request from the same
-page replaces that page's waiting or running one.  Cancelling a running
+page replaces that page's waiting or running one.  Every page shows the
+server's state (:meth:`Runner.state`: the computation running, how many
+wait), so a tab sees that another tab's computation runs before its own.  Cancelling a running
 computation kills its worker process (``SIGKILL``; the exact searches cannot
 be interrupted otherwise) and starts a fresh one, so nothing of it keeps
 running.  The worker calls :func:`diffusion.executor.die_with_parent`, so it
@@ -105,7 +107,10 @@ class Runner:
 
     A second, idle worker is kept started so that a cancelled computation's
     replacement is ready at once; it only computes after the first one was
-    stopped, so one computation at a time still holds.
+    stopped, so one computation at a time still holds.  It is started (and
+    warms up) only while nothing runs, and is paused (``SIGSTOP``) whenever a
+    computation starts, until the server is idle again or it replaces the
+    worker (``SIGCONT``): no two processes of the server compute at once.
 
     Parameters
     ----------
@@ -122,6 +127,7 @@ class Runner:
         self._proc = None
         self._conn = None
         self._spare = None  # a started (warm) worker that replaces a killed one at once
+        self._spare_paused = False  # the spare is stopped (SIGSTOP) while a computation runs
         self._ready = False  # the worker has warmed up (the spare starts only then, when idle)
         self._stopped = False
         self._ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
@@ -135,6 +141,12 @@ class Runner:
     def worker_pid(self) -> int | None:
         p = self._proc
         return None if p is None else p.pid
+
+    @property
+    def spare_pid(self) -> int | None:
+        """The spare worker's process id (None while there is none)."""
+        sp = self._spare
+        return None if sp is None else sp[0].pid
 
     def submit(self, owner, kind: str, params: dict) -> Job:
         """Queue a computation; the owner's earlier one is cancelled.  A full
@@ -171,6 +183,16 @@ class Runner:
             elif job is self._current and not job.finished:
                 job.cancel_requested = True
                 self._lock.notify_all()
+
+    def state(self) -> dict:
+        """The server-wide state every page shows: ``running`` (the id of the
+        computation running, or None), ``pid`` (the worker process running it,
+        or the idle worker's), ``waiting`` (how many wait behind it)."""
+        with self._lock:
+            cur = self._current
+            busy = cur is not None and not cur.finished
+            return {"running": cur.id if busy else None, "pid": cur.pid if busy else self.worker_pid,
+                    "waiting": len(self._queue)}
 
     def position(self, job: Job) -> int:
         """How many computations run or wait before ``job`` (0: it runs)."""
@@ -226,12 +248,28 @@ class Runner:
         """The spare worker becomes the worker (a new one if it died), and a new spare starts."""
         spare, self._spare = self._spare, None
         if spare is not None and spare[0].is_alive():
+            self._resume_spare(spare)
             self._proc, self._conn = spare
         else:
             if spare is not None:
                 self._end(*spare)
+                self._spare_paused = False
             self._proc, self._conn = self._spawn()
         self._ready = False
+
+    def _pause_spare(self):
+        """Stop the spare (a computation starts): it neither warms up nor runs meanwhile."""
+        if self._spare is not None and not self._spare_paused:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self._spare[0].pid, signal.SIGSTOP)
+            self._spare_paused = True
+
+    def _resume_spare(self, spare=None):
+        spare = self._spare if spare is None else spare
+        if spare is not None and self._spare_paused:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(spare[0].pid, signal.SIGCONT)
+        self._spare_paused = False
 
     def _end(self, proc, conn):
         if proc.is_alive():
@@ -243,8 +281,8 @@ class Runner:
 
     def _kill_worker(self, spare: bool = False):
         if spare and self._spare is not None:
-            self._end(*self._spare)
-            self._spare = None
+            self._end(*self._spare)  # SIGKILL ends a paused process too
+            self._spare, self._spare_paused = None, False
         proc, conn = self._proc, self._conn
         self._proc = self._conn = None
         if proc is not None:
@@ -262,6 +300,7 @@ class Runner:
                 if self._proc is None or not self._proc.is_alive():
                     self._kill_worker()
                     self._start_worker()
+                self._pause_spare()
                 self._current = job
                 job.state, job.text, job.t_start, job.pid = "running", "starting", time.monotonic(), self._proc.pid
                 conn = self._conn
@@ -273,7 +312,9 @@ class Runner:
                     self._current = None
 
     def _idle(self):
-        """While nothing runs: note when the worker is warm, then start the spare."""
+        """While nothing runs: the spare goes on (if paused); note when the
+        worker is warm, then start the spare."""
+        self._resume_spare()
         conn = self._conn
         if not self._ready and conn is not None:
             try:
