@@ -7,7 +7,14 @@ marked).  Right, the picked or typed protocol: its exact cells in the bottom
 view coloured by orbit with the exceptional set as exact arcs, the table of
 cells, the certified bound, and on request the flowing-layer islands.  Every
 computation goes to the server's :class:`tumbler.explore.jobs.Runner`; the
-page polls it (a periodic callback), so it never waits on a computation.
+page polls it (a periodic callback), so it never waits on a computation, and
+shows the server's state (the computation running, from whichever tab, and
+how many wait) as well as its own computation's (queued behind others,
+running, done, cancelled, refused).  The status's ``tags`` name the state and
+the computation (``queued:ID:AHEAD``, ``running:ID:PID``, ``done:ID``,
+``cancelled:ID:PID``, ``error:ID``, ``refused:ID``; ``invalid`` for a bad
+input), those of the server's line ``running:ID:PID`` or ``idle:PID`` and
+``waiting:N``, for scripts and tests.
 Exports: the PNG and the JSON of the command line for the same protocol, and
 the command line itself.
 
@@ -57,6 +64,18 @@ def _fmt(v, digits=6):
     if isinstance(v, float) and not math.isfinite(v):
         return ""
     return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
+
+
+def _verdict(v: dict) -> str:
+    """One line of the periodicity verdict of ``tumbler cells --json`` (its ``periodicity``)."""
+    if v["verdict"] == "periodic":
+        L = v["periodic_period"]
+        return f"certified periodic at level {L}: every atom of f^{L} maps onto itself, coverage 0 exactly"
+    if v["verdict"] == "non-periodic":
+        w = v.get("witness") or {}
+        return (f"certified non-periodic: a period-{w.get('period', '?')} {w.get('shape', 'cell')} whose "
+                "rotation has infinite order")
+    return f"periodicity undecided up to period {v['searched_period']}"
 
 
 def _grid_data(ds, choice, G):
@@ -330,7 +349,8 @@ def make_document(doc, *, stores, runner, defaults=None):
         summary.text = (f"<b>{html.escape(res['label'])}</b>: <span class='ncells'>{len(rows)}</span> cells "
                         f"(periods {', '.join(map(str, periods)) or 'none'}), complete for period &le; "
                         f"{p['max_period']} and area &ge; {p['min_area']:g} sr; certified mixing bound "
-                        f"<b>coverage &le; <span class='coverage'>{res['coverage_upper']:.6f}</span></b>")
+                        f"<b>coverage &le; <span class='coverage'>{res['coverage_upper']:.6f}</span></b><br>"
+                        f"<span class='verdict'>{html.escape(_verdict(res['periodicity']))}</span>")
         fcells.title.text = f"exact cells of {res['label']} (bottom view, colour: orbit)"
         json_src.data = {"text": [res["json"]], "name": ["cells.json"]}
         json_btn.disabled = False
@@ -353,15 +373,30 @@ def make_document(doc, *, stores, runner, defaults=None):
         png_src.data = {"text": [b64], "name": ["islands.png"]}
         json_btn.disabled = png_btn.disabled = False
 
+    def show_server():
+        """The server-wide line: what runs (from any tab) and how many wait."""
+        st = runner.state()
+        if st["running"] is None:
+            worker.text = (f"one computation at a time on this server (all tabs): idle; worker process "
+                           f"{st['pid']}")
+            worker.tags = [f"idle:{st['pid']}", f"waiting:{st['waiting']}"]
+        else:
+            job = state["job"]
+            mine = job is not None and job.id == st["running"]
+            worker.text = (f"one computation at a time on this server (all tabs): computation {st['running']} "
+                           f"({'this tab' if mine else 'another tab'}) runs in worker process {st['pid']}, "
+                           f"{st['waiting']} waiting")
+            worker.tags = [f"running:{st['running']}:{st['pid']}", f"waiting:{st['waiting']}"]
+
     def poll():
+        show_server()
         job = state["job"]
-        pid = runner.worker_pid
-        worker.text = f"one computation at a time on this server; worker process {pid}"
         if job is None:
             cancel.disabled = True
             return
         snap = runner.snapshot(job)
-        key = (snap["state"], round(snap["progress"], 3), snap["text"], tuple(sorted(snap["partial"])))
+        key = (snap["state"], round(snap["progress"], 3), snap["text"], tuple(sorted(snap["partial"])),
+               snap["ahead"])
         if key == state["seen"]:
             return
         state["seen"] = key
@@ -370,9 +405,11 @@ def make_document(doc, *, stores, runner, defaults=None):
         bar = (f'<progress max="1" value="{snap["progress"]:.3f}" style="width:300px"></progress> '
                f'<span class="progress_text">{html.escape(snap["text"])}</span>')
         if st == "queued":
-            progress.text = f"waiting: {snap['ahead']} computation(s) of this server before it " \
-                            "(one runs at a time)"
-            show_message(f"{job.params['label']}: queued", "busy")
+            progress.text = (f"waiting: {snap['ahead']} computation(s) of this server (any tab) run or wait "
+                             "before it; one runs at a time")
+            show_message(f"{job.params['label']}: queued (computation {job.id}): the server is computing "
+                         "another request", "busy")
+            status.tags = [f"queued:{job.id}:{snap['ahead']}"]
         elif st == "running":
             progress.text = bar
             part = snap["partial"]
@@ -383,6 +420,7 @@ def make_document(doc, *, stores, runner, defaults=None):
                     arcs_src[c].data = part["arcs"][c]
             show_message(f"{job.params['label']}: computing (computation {job.id}, worker process {snap['pid']})",
                          "busy")
+            status.tags = [f"running:{job.id}:{snap['pid']}"]
         elif st == "done":
             res = snap["result"]
             progress.text = ""

@@ -89,8 +89,12 @@ def _closed_forms(cells, rows, budget: float):
 
 
 def cells_task(params: dict, report) -> dict:
-    """Exact cells, exceptional set, closed forms, the CLI's JSON and figure."""
-    from pwi_geom import CellSearch, coverage_upper, dumps_json, exceptional_set, figure_cells
+    """Exact cells, exceptional set, closed forms, the CLI's JSON and figure.
+
+    The bound and the periodicity verdict are those of the CLI's JSON
+    (:func:`tumbler.cli.pwi.cells_json`): a certified periodic protocol has
+    ``coverage_upper`` exactly 0, as ``tumbler cells`` prints it."""
+    from pwi_geom import CellSearch, dumps_json, exceptional_set, figure_cells
     from pwi_geom import reset_predicate_stats
     from pwi_geom.plotting import project
 
@@ -105,12 +109,12 @@ def cells_task(params: dict, report) -> dict:
         report(0.6 * (p - 1) / P, f"exact cells: period {p} of {P}")
         search.max_period = p
         search.run()
-    cells = search.sorted_cells()
     shown = search.sorted_cells(above_min_area=True)
+    cli = cells_json(proto, search, shown, P, A)  # the object tumbler cells --json prints
     out = {"label": params["label"], "notes": params["notes"], "params": _public(params),
-           "cells": _cell_rows(shown, project), "coverage_upper": coverage_upper(cells),
-           "seconds_cells": time.monotonic() - t0}
-    out["json"] = dumps_json(cells_json(proto, search, shown, P, A), indent=1) + "\n"
+           "cells": _cell_rows(shown, project), "coverage_upper": cli["coverage_upper"],
+           "periodicity": cli["periodicity"], "seconds_cells": time.monotonic() - t0}
+    out["json"] = dumps_json(cli, indent=1) + "\n"
     report(0.6, f"exceptional set: {N} iterations", {"cells": out})
     ex = exceptional_set(proto, N)
     arcs = {}
