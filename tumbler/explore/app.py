@@ -10,11 +10,12 @@ computation goes to the server's :class:`tumbler.explore.jobs.Runner`; the
 page polls it (a periodic callback), so it never waits on a computation, and
 shows the server's state (the computation running, from whichever tab, and
 how many wait) as well as its own computation's (queued behind others,
-running, done, cancelled, refused).  The status's ``tags`` name the state and
-the computation (``queued:ID:AHEAD``, ``running:ID:PID``, ``done:ID``,
-``cancelled:ID:PID``, ``error:ID``, ``refused:ID``; ``invalid`` for a bad
-input), those of the server's line ``running:ID:PID`` or ``idle:PID`` and
-``waiting:N``, for scripts and tests.
+running, done, cancelled, refused).  For scripts and tests, the status's
+``tags`` name the state and the computation (``submitted:ID``, ``queued:ID:AHEAD``,
+``running:ID:PID``, ``done:ID``, ``cancelled:ID:PID``, ``error:ID``,
+``refused:ID``, the finished ones followed by ``interval:START:END``, when it
+ran by the server's monotonic clock; ``invalid`` for a bad input), and those
+of the server's line ``running:ID:PID`` or ``idle:PID``, then ``waiting:N``.
 Exports: the PNG and the JSON of the command line for the same protocol, and
 the command line itself.
 
@@ -351,7 +352,8 @@ def make_document(doc, *, stores, runner, defaults=None):
                         f"{p['max_period']} and area &ge; {p['min_area']:g} sr; certified mixing bound "
                         f"<b>coverage &le; <span class='coverage'>{res['coverage_upper']:.6f}</span></b><br>"
                         f"<span class='verdict'>{html.escape(_verdict(res['periodicity']))}</span>")
-        fcells.title.text = f"exact cells of {res['label']} (bottom view, colour: orbit)"
+        fcells.title.text = (f"exact cells of {res['label']} (bottom view, colour: orbit)" if len(res["label"]) <= 24
+                             else "exact cells (bottom view, colour: orbit)")  # a long label: in the summary
         json_src.data = {"text": [res["json"]], "name": ["cells.json"]}
         json_btn.disabled = False
 
@@ -402,6 +404,7 @@ def make_document(doc, *, stores, runner, defaults=None):
         state["seen"] = key
         st = snap["state"]
         cancel.disabled = st not in ("queued", "running")
+        interval = f"interval:{snap['t_start']!r}:{snap['t_end']!r}"  # server clock (time.monotonic)
         bar = (f'<progress max="1" value="{snap["progress"]:.3f}" style="width:300px"></progress> '
                f'<span class="progress_text">{html.escape(snap["text"])}</span>')
         if st == "queued":
@@ -435,15 +438,15 @@ def make_document(doc, *, stores, runner, defaults=None):
             else:
                 show_fl(res)
                 show_message(f"{res['label']}: flowing-layer islands done in {snap['seconds']:.2f} s", "info")
-            status.tags = [f"done:{job.id}"]
+            status.tags = [f"done:{job.id}", interval]
         elif st == "cancelled":
             progress.text = ""
             show_message(f"{job.params['label']}: {snap['text']}", "info")
-            status.tags = [f"cancelled:{job.id}:{snap['pid']}"]
+            status.tags = [f"cancelled:{job.id}:{snap['pid']}", interval]
         else:  # error, refused
             progress.text = ""
             show_message(f"{job.params['label']}: {snap['text']}")
-            status.tags = [f"{st}:{job.id}"]
+            status.tags = [f"{st}:{job.id}", interval]
 
     def on_session_destroyed(session_context):
         job = state["job"]
@@ -464,8 +467,8 @@ def make_document(doc, *, stores, runner, defaults=None):
     left = column(Div(text="<h2 style='margin:4px 0'>tumbler explore</h2>"), row(store_sel),
                   row(quantity, gsel), fmap, store_info)
     right = column(row(tz_in, tx_in, g_in, sense), row(mp_in, ma_in, it_in), row(go, cancel), row(eps_in, flp_in, flg_in, fl_go),
-                   status, progress, summary, row(fcells), table, fl_view, fl_table,
-                   row(Div(text="export:", width=50), png_btn, json_btn), command, worker)
+                   status, progress, worker, summary, row(fcells), table, fl_view, fl_table,
+                   row(Div(text="export:", width=50), png_btn, json_btn), command)
     doc.add_root(row(left, right, name="explore_root"))
     doc.title = "tumbler explore"
     doc.add_periodic_callback(poll, POLL_MS)

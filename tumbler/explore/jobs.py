@@ -209,7 +209,8 @@ class Runner:
             return {"id": job.id, "kind": job.kind, "state": job.state, "progress": job.progress,
                     "text": job.text, "partial": dict(job.partial), "result": job.result, "error": job.error,
                     "pid": job.pid, "ahead": self.position(job) if job.state == "queued" else 0,
-                    "seconds": (None if job.t_start is None else (job.t_end or time.monotonic()) - job.t_start)}
+                    "seconds": (None if job.t_start is None else (job.t_end or time.monotonic()) - job.t_start),
+                    "t_start": job.t_start, "t_end": job.t_end}
 
     def shutdown(self) -> None:
         """Cancel everything and end the worker (idempotent)."""
