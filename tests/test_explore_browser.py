@@ -367,6 +367,32 @@ def test_click_57_57_shows_the_cells_of_tumbler_cells(page, artefacts):
     assert page.console_errors == []
 
 
+@pytest.mark.slow  # 5-60 s of flowing-layer computation
+def test_flowing_layer_islands_on_request(page, artefacts):
+    # (57, 57) at eps = 0.15 has six elliptic islands of period 3 at this grid (flowing_layer.find_islands)
+    _protocol(page, "57", "57")
+    _set(page, "eps", "0.15")
+    _set(page, "fl_max_period", "3")
+    _set(page, "fl_grid", "2000")
+    jid = _submit(page, _click(page, "Flowing-layer islands"))
+    _wait_job(page, jid, "done", timeout=FL_MS)
+    rows = _data(page, "fl_table_source")
+    cmd = _model(page, "command", "value")
+    assert cmd == ("tumbler islands 57 57 --eps 0.15 --max-period 3 --grid 2000 --interface paper --json "
+                   "--plot islands.png")
+    cli = _cli(*[a for a in shlex.split(cmd)[1:] if a not in ("--plot", "islands.png")])["islands"]
+    assert rows["kind"] == [i["kind"] for i in cli] and rows["period"] == [i["period"] for i in cli]
+    assert sum(k == "elliptic" and p == 3 for k, p in zip(rows["kind"], rows["period"])) == 6
+    assert rows["area"] == [f"{i['area_sr']:.5g}" + (f" +- {i['area_error_sr']:.2g}" if i["kind"] == "elliptic"
+                                                     else "") for i in cli]     # to the printed digits
+    assert "data:image/png;base64," in _model(page, "fl_view", "text")
+    assert json.loads(_data(page, "json_export")["text"][0])["islands"] == cli
+    summary = _model(page, "summary", "text")                       # no cells of another protocol beside them
+    assert summary == "" or summary.startswith("<b>Protocol(57, 57)</b>")
+    page.screenshot(path=str(artefacts / "islands_57_57.png"), full_page=True)
+    assert page.console_errors == []
+
+
 ACOS = "acos(1/3)"  # theta_z = theta_x = acos(1/3), G = 60, sense right: certified periodic, tiles of area 2 pi
 
 
@@ -391,6 +417,8 @@ def test_an_algebraic_angle_shows_the_cells_of_tumbler_cells(page, artefacts):
     summary = _model(page, "summary", "text")
     label = "Protocol(acos(1/3), acos(1/3), axis_angle=60, sense='right')"
     assert html.escape(label) in summary and "<span class='ncells'>7</span>" in summary
+    fl = _model(page, "fl_view", "text")                            # no islands of another protocol beside them
+    assert fl == "" or fl.startswith(f"<b>{html.escape(label)}, eps")
     assert f"<span class='coverage'>{cli['coverage_upper']:.6f}</span>" in summary
     assert (f"certified periodic at level {cli['periodic_period']}: every atom of f^{cli['periodic_period']} "
             "maps onto itself, coverage 0 exactly") in summary
@@ -430,30 +458,6 @@ def test_a_bad_algebraic_angle_shows_a_message_and_the_page_keeps_working(page, 
     _wait_job(page, jid, "done")
     assert len(_data(page, "cells_table_source")["period"]) == 7
     assert "certified periodic at level 6" in _model(page, "summary", "text")
-    assert page.console_errors == []
-
-
-@pytest.mark.slow  # 5-60 s of flowing-layer computation
-def test_flowing_layer_islands_on_request(page, artefacts):
-    # (57, 57) at eps = 0.15 has six elliptic islands of period 3 at this grid (flowing_layer.find_islands)
-    _protocol(page, "57", "57")
-    _set(page, "eps", "0.15")
-    _set(page, "fl_max_period", "3")
-    _set(page, "fl_grid", "2000")
-    jid = _submit(page, _click(page, "Flowing-layer islands"))
-    _wait_job(page, jid, "done", timeout=FL_MS)
-    rows = _data(page, "fl_table_source")
-    cmd = _model(page, "command", "value")
-    assert cmd == ("tumbler islands 57 57 --eps 0.15 --max-period 3 --grid 2000 --interface paper --json "
-                   "--plot islands.png")
-    cli = _cli(*[a for a in shlex.split(cmd)[1:] if a not in ("--plot", "islands.png")])["islands"]
-    assert rows["kind"] == [i["kind"] for i in cli] and rows["period"] == [i["period"] for i in cli]
-    assert sum(k == "elliptic" and p == 3 for k, p in zip(rows["kind"], rows["period"])) == 6
-    assert rows["area"] == [f"{i['area_sr']:.5g}" + (f" +- {i['area_error_sr']:.2g}" if i["kind"] == "elliptic"
-                                                     else "") for i in cli]     # to the printed digits
-    assert "data:image/png;base64," in _model(page, "fl_view", "text")
-    assert json.loads(_data(page, "json_export")["text"][0])["islands"] == cli
-    page.screenshot(path=str(artefacts / "islands_57_57.png"), full_page=True)
     assert page.console_errors == []
 
 

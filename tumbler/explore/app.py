@@ -128,7 +128,7 @@ def make_document(doc, *, stores, runner, defaults=None):
     d = {"max_period": "12", "min_area": "1e-4", "iterations": "40", "eps": "0.15"}
     d.update(defaults or {})
     owner = object()
-    state = {"job": None, "seen": None, "view": None}
+    state = {"job": None, "seen": None, "view": None, "cells_of": None, "islands_of": None}
 
     # ---------------------------------------------------------------- left: the map
     store_sel = Select(title="store", options=[(str(i), lab) for i, (lab, _) in enumerate(stores)], value="0",
@@ -280,6 +280,21 @@ def make_document(doc, *, stores, runner, defaults=None):
         json_src.data = {"text": [""], "name": [json_src.data["name"][0]]}
         png_btn.disabled = json_btn.disabled = True
 
+    def clear_cells():
+        cells_src.data = {k: [] for k in cells_src.data}
+        for s in arcs_src.values():
+            s.data = {"x": [], "z": []}
+        table_src.data = {k: [] for k in table_src.data}
+        summary.text = ""
+        fcells.title.text = "exact cells (bottom view)"
+        state["cells_of"] = None
+
+    def clear_islands():
+        fl_view.text = ""
+        fl_table_src.data = {k: [] for k in fl_table_src.data}
+        fl_table.visible = False
+        state["islands_of"] = None
+
     def submit(kind):
         try:
             if kind == "cells":
@@ -296,17 +311,12 @@ def make_document(doc, *, stores, runner, defaults=None):
         state["job"], state["seen"], state["view"] = job, None, kind
         status.tags = [f"submitted:{job.id}"]
         clear_exports()
-        if kind == "cells":
-            cells_src.data = {k: [] for k in cells_src.data}
-            for s in arcs_src.values():
-                s.data = {"x": [], "z": []}
-            table_src.data = {k: [] for k in table_src.data}
-            summary.text = ""
-            command.value = cells_command(params)
-        else:
-            fl_view.text = ""
-            fl_table_src.data = {k: [] for k in fl_table_src.data}
-            command.value = islands_command(params)
+        if kind == "cells" or state["cells_of"] != params["label"]:  # the right side shows one protocol
+            clear_cells()
+        if kind == "islands" or state["islands_of"] != params["label"]:
+            clear_islands()
+        state["cells_of" if kind == "cells" else "islands_of"] = params["label"]
+        command.value = cells_command(params) if kind == "cells" else islands_command(params)
         notes = "; ".join(params["notes"])
         show_message(f"{params['label']}: {'exact cells' if kind == 'cells' else 'flowing-layer islands'} "
                      f"requested" + (f" (note: {notes})" if notes else ""), "info")
