@@ -46,6 +46,11 @@ def server_side(points):
         runner.shutdown()
 
 
+#: the id of the page's latest computation, from the status tags (``state:ID...``; 0 before any)
+_LAST_ID = ("() => { const t = Bokeh.documents[0].get_model_by_name('status').tags; "
+            "const p = t.length ? t[0].split(':') : []; return p.length > 1 ? Number(p[1]) : 0; }")
+
+
 def browser_click():
     import os
     import re
@@ -73,13 +78,17 @@ def browser_click():
                                    "'atlas_map'); const r = v.canvas_view.el.getBoundingClientRect(); return "
                                    "[r.left + v.frame.x_scale.compute(x), r.top + v.frame.y_scale.compute(y)]; }",
                                    [tz, tx])
+                old = page.evaluate(_LAST_ID)
                 t = time.monotonic()
                 page.mouse.click(*xy)
+                # this click's computation (a newer id in the status tags): an earlier summary never counts
+                page.wait_for_function(f"(old) => ({_LAST_ID})() > old", arg=old, timeout=120000)
                 page.wait_for_function(f"() => Bokeh.documents[0].get_model_by_name('summary').text.includes("
                                        f"'Protocol({tz}, {tx})')", timeout=120000)
                 out.append(time.monotonic() - t)
-                page.wait_for_function("() => { const t = Bokeh.documents[0].get_model_by_name('status').tags; "
-                                       "return t.length && t[0].startsWith('done'); }", timeout=120000)
+                page.wait_for_function(f"(old) => ({_LAST_ID})() > old && Bokeh.documents[0]"
+                                       ".get_model_by_name('status').tags[0].startsWith('done:')", arg=old,
+                                       timeout=120000)
             b.close()
         return out
     finally:
