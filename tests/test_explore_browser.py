@@ -284,6 +284,22 @@ class _Computing:
         if self.prev is None or now - self.prev[0] >= 0.1:
             self.prev = (now, cpu)
 
+    def wait_quiet(self, quiet=1.0, timeout=120.0):
+        """Wait until none of them computes for ``quiet`` seconds (a new spare
+        worker has warmed up), then forget the samples."""
+        deadline, since = time.monotonic() + timeout, None
+        while time.monotonic() < deadline:
+            self.sample()
+            if self.samples and not self.samples[-1]:
+                since = since or time.monotonic()
+                if time.monotonic() - since >= quiet:
+                    self.samples.clear()
+                    return
+            elif self.samples:
+                since = None
+            time.sleep(0.15)
+        raise AssertionError(f"the server's processes never went quiet: {self.samples[-10:]}")
+
     def most_at_once(self):
         return max((len(s) for s in self.samples), default=0)
 
@@ -477,6 +493,7 @@ def _watch(tabs, computing, until, timeout):
 
 def test_two_tabs_one_computation_at_a_time(page, tab2, server, artefacts):
     computing = _Computing(server["proc"].pid)
+    computing.wait_quiet()                                          # the spare worker is warm: nothing runs
     # 1. tab 1 computes, tab 2 asks: queued, shown in tab 2; it runs when tab 1's computation is done
     _protocol(page, "57", "57", max_period="20")                   # seconds, more on a loaded machine
     _protocol(tab2, "90", "90", max_period="4")
