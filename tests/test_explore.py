@@ -175,6 +175,25 @@ def _proc_state(pid):
         return None
 
 
+def _cpu_seconds(pid):
+    with open(f"/proc/{pid}/stat") as f:
+        rest = f.read().rsplit(")", 1)[1].split()
+    return (int(rest[11]) + int(rest[12])) / os.sysconf("SC_CLK_TCK")
+
+
+def _quiet(pid, seconds=0.5, timeout=120.0):
+    """Wait until process ``pid`` uses no CPU for ``seconds`` (a spare worker that has warmed up)."""
+    t0, last, since = time.monotonic(), _cpu_seconds(pid), time.monotonic()
+    while time.monotonic() - t0 < timeout:
+        time.sleep(0.1)
+        now = _cpu_seconds(pid)
+        if now != last:
+            last, since = now, time.monotonic()
+        elif time.monotonic() - since >= seconds:
+            return True
+    return False
+
+
 def test_runner_state_and_the_spare_is_paused_while_a_computation_runs():
     from tumbler.explore import Runner
 
@@ -182,6 +201,7 @@ def test_runner_state_and_the_spare_is_paused_while_a_computation_runs():
     try:
         assert _wait(lambda: runner.spare_pid is not None)               # started while nothing runs
         spare = runner.spare_pid
+        assert _quiet(spare)                                             # and warmed up
         assert runner.state() == {"running": None, "pid": runner.worker_pid, "waiting": 0}
         a = runner.submit("tab A", "cells", cells_request("57", "57", "90", "paper", "30", "0", "40"))
         b = runner.submit("tab B", "cells", cells_request("90", "90", "90", "paper", "2", "1e-4", "1"))
@@ -196,6 +216,46 @@ def test_runner_state_and_the_spare_is_paused_while_a_computation_runs():
         assert _wait(lambda: runner.state() == {"running": None, "pid": spare, "waiting": 0})
     finally:
         runner.shutdown()
+
+
+def test_a_server_killed_hard_leaves_no_worker_even_a_paused_spare():
+    import subprocess
+    import sys
+    import textwrap
+    from pathlib import Path
+
+    code = textwrap.dedent("""
+        import time
+        from tumbler.explore import Runner, cells_request
+
+        r = Runner(warm=False)
+        t = time.monotonic()
+        while r.spare_pid is None and time.monotonic() - t < 120:
+            time.sleep(0.05)
+        print(r.spare_pid, flush=True)
+        input()                                     # the test says when the spare has warmed up
+        a = r.submit("tab", "cells", cells_request("57", "57", "90", "paper", "30", "0", "40"))
+        while a.state != "running" and time.monotonic() - t < 120:
+            time.sleep(0.05)
+        print(r.worker_pid, r.spare_pid, flush=True)
+        time.sleep(600)
+    """)
+    root = str(Path(__file__).resolve().parents[1])
+    proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+                            cwd=root, env=dict(os.environ, PYTHONPATH=root))
+    try:
+        assert _quiet(int(proc.stdout.readline()))
+        proc.stdin.write("\n")
+        proc.stdin.flush()
+        worker, spare = map(int, proc.stdout.readline().split())
+        assert _wait(lambda: _proc_state(spare) == "T") and _proc_state(worker) in ("R", "S")
+    finally:
+        proc.kill()                                                     # SIGKILL: no shutdown runs
+        proc.wait(30)
+        proc.stdout.close()
+        proc.stdin.close()
+    assert _wait(lambda: _proc_state(worker) is None and _proc_state(spare) is None, timeout=15), \
+        (_proc_state(worker), _proc_state(spare))
 
 
 def test_runner_reports_task_errors_as_one_line():

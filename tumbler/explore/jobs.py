@@ -6,11 +6,12 @@ single worker process, the others wait in a short queue (a full queue refuses
 a new one, with a message shown in the page).  A new request from the same
 page replaces that page's waiting or running one.  Every page shows the
 server's state (:meth:`Runner.state`: the computation running, how many
-wait), so a tab sees that another tab's computation runs before its own.  Cancelling a running
-computation kills its worker process (``SIGKILL``; the exact searches cannot
+wait), so a tab sees that another tab's computation runs before its own.
+Cancelling a running computation kills its worker process (``SIGKILL``; the exact searches cannot
 be interrupted otherwise) and starts a fresh one, so nothing of it keeps
 running.  The worker calls :func:`diffusion.executor.die_with_parent`, so it
-never outlives the server, and ignores Ctrl-C, which the server handles.
+never outlives the server (even one killed hard, even while paused), and
+ignores Ctrl-C, which the server handles.
 
 The tasks (:data:`tumbler.explore.tasks.TASKS`) receive only validated plain
 values (angle texts, integers, floats, choices) and report progress and
@@ -65,11 +66,22 @@ class Job:
 
 
 def _worker_main(conn, parent_pid: int, warm: bool) -> None:
-    """The worker process: run tasks sent on ``conn`` one after the other."""
+    """The worker process: run tasks sent on ``conn`` one after the other.
+
+    It first makes sure it ends with the server and says so (``armed``: from
+    then on it may be paused), then waits for ``go`` before its imports and
+    warm-up (a spare gets it only while nothing runs), says ``ready``, and
+    serves."""
     from diffusion.executor import die_with_parent
 
     die_with_parent(parent_pid)
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group; the server ends us
+    conn.send(("armed",))
+    try:
+        if conn.recv() != "go":
+            return
+    except (EOFError, OSError):
+        return
     import matplotlib
 
     matplotlib.use("Agg")
@@ -107,10 +119,12 @@ class Runner:
 
     A second, idle worker is kept started so that a cancelled computation's
     replacement is ready at once; it only computes after the first one was
-    stopped, so one computation at a time still holds.  It is started (and
-    warms up) only while nothing runs, and is paused (``SIGSTOP``) whenever a
-    computation starts, until the server is idle again or it replaces the
-    worker (``SIGCONT``): no two processes of the server compute at once.
+    stopped, so one computation at a time still holds.  It is started, and
+    told to warm up, only while nothing runs, and is paused (``SIGSTOP``)
+    whenever a computation starts, until the server is idle again or it
+    replaces the worker (``SIGCONT``): no two processes of the server compute
+    at once (but for a new spare's interpreter start, which is not paused: it
+    has not yet armed its end with the server).
 
     Parameters
     ----------
@@ -127,10 +141,16 @@ class Runner:
         self._proc = None
         self._conn = None
         self._spare = None  # a started (warm) worker that replaces a killed one at once
+        self._spare_armed = False  # the spare said it ends with the server (it may be paused from then on)
+        self._spare_go = False  # the spare was told to import and warm up
         self._spare_paused = False  # the spare is stopped (SIGSTOP) while a computation runs
         self._ready = False  # the worker has warmed up (the spare starts only then, when idle)
         self._stopped = False
-        self._ctx = mp.get_context("forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn")
+        # spawn (a clean interpreter, safe beside the server's threads), not forkserver: each worker is the
+        # server's own child, so the kernel's parent-death signal (SIGKILL, die_with_parent) ends it when
+        # the server is killed hard, even a spare paused by SIGSTOP, whose watchdog thread cannot run (a
+        # forkserver outlives the server while it has a child, and so would a paused spare)
+        self._ctx = mp.get_context("spawn")
         self.killed_pids: list[int] = []
         self._start_worker()
         self._thread = threading.Thread(target=self._loop, name="tumbler-explore-runner", daemon=True)
@@ -245,22 +265,46 @@ class Runner:
         child.close()
         return proc, parent
 
+    def _new_spare(self):
+        self._spare = self._spawn()
+        self._spare_armed = self._spare_go = self._spare_paused = False
+
     def _start_worker(self):
-        """The spare worker becomes the worker (a new one if it died), and a new spare starts."""
+        """The spare worker becomes the worker (a new one if it died); a new
+        spare starts later, once the worker is warm and nothing runs."""
         spare, self._spare = self._spare, None
         if spare is not None and spare[0].is_alive():
             self._resume_spare(spare)
             self._proc, self._conn = spare
+            go = not self._spare_go
         else:
             if spare is not None:
                 self._end(*spare)
-                self._spare_paused = False
             self._proc, self._conn = self._spawn()
+            go = True
+        self._spare_armed = self._spare_go = self._spare_paused = False
         self._ready = False
+        if go:
+            with contextlib.suppress(OSError):
+                self._conn.send("go")
+
+    def _spare_says_armed(self) -> bool:
+        """Whether the spare has armed its end with the server (read without waiting)."""
+        if self._spare is not None and not self._spare_armed:
+            conn = self._spare[1]
+            try:
+                while conn.poll(0):
+                    if conn.recv() == ("armed",):
+                        self._spare_armed = True
+            except (OSError, EOFError):
+                pass
+        return self._spare_armed
 
     def _pause_spare(self):
-        """Stop the spare (a computation starts): it neither warms up nor runs meanwhile."""
-        if self._spare is not None and not self._spare_paused:
+        """Stop the spare (a computation starts): it neither warms up nor runs
+        meanwhile.  One that has not armed its end with the server yet is left
+        to start (it then waits for ``go``, which comes only while nothing runs)."""
+        if self._spare is not None and not self._spare_paused and self._spare_says_armed():
             with contextlib.suppress(ProcessLookupError):
                 os.kill(self._spare[0].pid, signal.SIGSTOP)
             self._spare_paused = True
@@ -314,7 +358,8 @@ class Runner:
 
     def _idle(self):
         """While nothing runs: the spare goes on (if paused); note when the
-        worker is warm, then start the spare."""
+        worker is warm, then start the spare, and once it has armed its end
+        with the server, tell it to warm up."""
         self._resume_spare()
         conn = self._conn
         if not self._ready and conn is not None:
@@ -325,7 +370,11 @@ class Runner:
             except (OSError, EOFError):
                 return
         if self._ready and self._spare is None and not self._stopped:
-            self._spare = self._spawn()
+            self._new_spare()
+        if self._spare is not None and not self._spare_go and self._spare_says_armed():
+            with contextlib.suppress(OSError):
+                self._spare[1].send("go")
+            self._spare_go = True
 
     def _follow(self, job, conn):
         while True:
