@@ -11,11 +11,12 @@ page polls it (a periodic callback), so it never waits on a computation, and
 shows the server's state (the computation running, from whichever tab, and
 how many wait) as well as its own computation's (queued behind others,
 running, done, cancelled, refused).  For scripts and tests, the status's
-``tags`` name the state and the computation (``submitted:ID``, ``queued:ID:AHEAD``,
-``running:ID:PID``, ``done:ID``, ``cancelled:ID:PID``, ``error:ID``,
-``refused:ID``, the finished ones followed by ``interval:START:END``, when it
-ran by the server's monotonic clock; ``invalid`` for a bad input), and those
-of the server's line ``running:ID:PID`` or ``idle:PID``, then ``waiting:N``.
+``tags`` name the state and the computation (``submitted:ID``,
+``queued:ID:AHEAD``, ``running:ID:PID``, ``done:ID``, ``cancelled:ID:PID``,
+``error:ID``, ``refused:ID``, the finished ones followed by
+``interval:START:END``, when it ran by the server's monotonic clock;
+``invalid`` for a bad input), and those of the server's line
+``running:ID:PID`` or ``idle:PID``, then ``waiting:N``.
 Exports: the PNG and the JSON of the command line for the same protocol, and
 the command line itself.
 
