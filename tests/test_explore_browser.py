@@ -123,7 +123,7 @@ def tab2(browser, server, page):
     """A second tab on the same server."""
     pg = _open_tab(browser, server["url"])
     yield pg
-    _leave_idle(server, [pg, page])
+    _leave_idle([pg, page])
     pg.context.close()
 
 
@@ -133,10 +133,10 @@ def leaves_the_server_idle(server):
     runs nothing and nothing waits, and until the killed worker is gone."""
     yield
     if server["proc"].poll() is None and server["tabs"]:
-        _leave_idle(server, server["tabs"])
+        _leave_idle(server["tabs"])
 
 
-def _leave_idle(server, pages):
+def _leave_idle(pages):
     killed = []
     for pg in pages:
         if pg.is_closed():
@@ -144,7 +144,12 @@ def _leave_idle(server, pages):
         tag = _tag(pg)
         if tag.split(":")[0] in ("submitted", "queued", "running"):
             jid = int(tag.split(":")[1])
-            pg.get_by_role("button", name="Cancel").click(timeout=JOB_MS)
+            from playwright.sync_api import TimeoutError as PlaywrightTimeout
+
+            try:
+                pg.get_by_role("button", name="Cancel").click(timeout=10000)
+            except PlaywrightTimeout:  # it finished meanwhile: the button is disabled again
+                pass
             state, tag = _wait_job(pg, jid, TERMINAL)
             if state == "cancelled" and tag.split(":")[2] != "None":
                 killed.append(int(tag.split(":")[2]))
