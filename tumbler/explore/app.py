@@ -7,7 +7,16 @@ marked).  Right, the picked or typed protocol: its exact cells in the bottom
 view coloured by orbit with the exceptional set as exact arcs, the table of
 cells, the certified bound, and on request the flowing-layer islands.  Every
 computation goes to the server's :class:`tumbler.explore.jobs.Runner`; the
-page polls it (a periodic callback), so it never waits on a computation.
+page polls it (a periodic callback), so it never waits on a computation, and
+shows the server's state (the computation running, from whichever tab, and
+how many wait) as well as its own computation's (queued behind others,
+running, done, cancelled, refused).  For scripts and tests, the status's
+``tags`` name the state and the computation (``submitted:ID``,
+``queued:ID:AHEAD``, ``running:ID:PID``, ``done:ID``, ``cancelled:ID:PID``,
+``error:ID``, ``refused:ID``, the finished ones followed by
+``interval:START:END``, when it ran by the server's monotonic clock;
+``invalid`` for a bad input), and those of the server's line
+``running:ID:PID`` or ``idle:PID``, then ``waiting:N``.
 Exports: the PNG and the JSON of the command line for the same protocol, and
 the command line itself.
 
@@ -59,6 +68,18 @@ def _fmt(v, digits=6):
     return f"{v:.{digits}g}" if isinstance(v, float) else str(v)
 
 
+def _verdict(v: dict) -> str:
+    """One line of the periodicity verdict of ``tumbler cells --json`` (its ``periodicity``)."""
+    if v["verdict"] == "periodic":
+        L = v["periodic_period"]
+        return f"certified periodic at level {L}: every atom of f^{L} maps onto itself, coverage 0 exactly"
+    if v["verdict"] == "non-periodic":
+        w = v.get("witness") or {}
+        return (f"certified non-periodic: a period-{w.get('period', '?')} {w.get('shape', 'cell')} whose "
+                "rotation has infinite order")
+    return f"periodicity undecided up to period {v['searched_period']}"
+
+
 def _grid_data(ds, choice, G):
     """The map's rectangles at axis angle ``G``: one row per protocol, every
     store value shown on hover (taken from the store as they are)."""
@@ -108,7 +129,7 @@ def make_document(doc, *, stores, runner, defaults=None):
     d = {"max_period": "12", "min_area": "1e-4", "iterations": "40", "eps": "0.15"}
     d.update(defaults or {})
     owner = object()
-    state = {"job": None, "seen": None, "view": None}
+    state = {"job": None, "seen": None, "view": None, "cells_of": None, "islands_of": None}
 
     # ---------------------------------------------------------------- left: the map
     store_sel = Select(title="store", options=[(str(i), lab) for i, (lab, _) in enumerate(stores)], value="0",
@@ -260,6 +281,21 @@ def make_document(doc, *, stores, runner, defaults=None):
         json_src.data = {"text": [""], "name": [json_src.data["name"][0]]}
         png_btn.disabled = json_btn.disabled = True
 
+    def clear_cells():
+        cells_src.data = {k: [] for k in cells_src.data}
+        for s in arcs_src.values():
+            s.data = {"x": [], "z": []}
+        table_src.data = {k: [] for k in table_src.data}
+        summary.text = ""
+        fcells.title.text = "exact cells (bottom view)"
+        state["cells_of"] = None
+
+    def clear_islands():
+        fl_view.text = ""
+        fl_table_src.data = {k: [] for k in fl_table_src.data}
+        fl_table.visible = False
+        state["islands_of"] = None
+
     def submit(kind):
         try:
             if kind == "cells":
@@ -276,17 +312,12 @@ def make_document(doc, *, stores, runner, defaults=None):
         state["job"], state["seen"], state["view"] = job, None, kind
         status.tags = [f"submitted:{job.id}"]
         clear_exports()
-        if kind == "cells":
-            cells_src.data = {k: [] for k in cells_src.data}
-            for s in arcs_src.values():
-                s.data = {"x": [], "z": []}
-            table_src.data = {k: [] for k in table_src.data}
-            summary.text = ""
-            command.value = cells_command(params)
-        else:
-            fl_view.text = ""
-            fl_table_src.data = {k: [] for k in fl_table_src.data}
-            command.value = islands_command(params)
+        if kind == "cells" or state["cells_of"] != params["label"]:  # the right side shows one protocol
+            clear_cells()
+        if kind == "islands" or state["islands_of"] != params["label"]:
+            clear_islands()
+        state["cells_of" if kind == "cells" else "islands_of"] = params["label"]
+        command.value = cells_command(params) if kind == "cells" else islands_command(params)
         notes = "; ".join(params["notes"])
         show_message(f"{params['label']}: {'exact cells' if kind == 'cells' else 'flowing-layer islands'} "
                      f"requested" + (f" (note: {notes})" if notes else ""), "info")
@@ -330,8 +361,10 @@ def make_document(doc, *, stores, runner, defaults=None):
         summary.text = (f"<b>{html.escape(res['label'])}</b>: <span class='ncells'>{len(rows)}</span> cells "
                         f"(periods {', '.join(map(str, periods)) or 'none'}), complete for period &le; "
                         f"{p['max_period']} and area &ge; {p['min_area']:g} sr; certified mixing bound "
-                        f"<b>coverage &le; <span class='coverage'>{res['coverage_upper']:.6f}</span></b>")
-        fcells.title.text = f"exact cells of {res['label']} (bottom view, colour: orbit)"
+                        f"<b>coverage &le; <span class='coverage'>{res['coverage_upper']:.6f}</span></b><br>"
+                        f"<span class='verdict'>{html.escape(_verdict(res['periodicity']))}</span>")
+        fcells.title.text = (f"exact cells of {res['label']} (bottom view, colour: orbit)" if len(res["label"]) <= 24
+                             else "exact cells (bottom view, colour: orbit)")  # a long label: in the summary
         json_src.data = {"text": [res["json"]], "name": ["cells.json"]}
         json_btn.disabled = False
 
@@ -353,26 +386,44 @@ def make_document(doc, *, stores, runner, defaults=None):
         png_src.data = {"text": [b64], "name": ["islands.png"]}
         json_btn.disabled = png_btn.disabled = False
 
+    def show_server():
+        """The server-wide line: what runs (from any tab) and how many wait."""
+        st = runner.state()
+        if st["running"] is None:
+            worker.text = (f"one computation at a time on this server (all tabs): idle; worker process "
+                           f"{st['pid']}")
+            worker.tags = [f"idle:{st['pid']}", f"waiting:{st['waiting']}"]
+        else:
+            job = state["job"]
+            mine = job is not None and job.id == st["running"]
+            worker.text = (f"one computation at a time on this server (all tabs): computation {st['running']} "
+                           f"({'this tab' if mine else 'another tab'}) runs in worker process {st['pid']}, "
+                           f"{st['waiting']} waiting")
+            worker.tags = [f"running:{st['running']}:{st['pid']}", f"waiting:{st['waiting']}"]
+
     def poll():
+        show_server()
         job = state["job"]
-        pid = runner.worker_pid
-        worker.text = f"one computation at a time on this server; worker process {pid}"
         if job is None:
             cancel.disabled = True
             return
         snap = runner.snapshot(job)
-        key = (snap["state"], round(snap["progress"], 3), snap["text"], tuple(sorted(snap["partial"])))
+        key = (snap["state"], round(snap["progress"], 3), snap["text"], tuple(sorted(snap["partial"])),
+               snap["ahead"])
         if key == state["seen"]:
             return
         state["seen"] = key
         st = snap["state"]
         cancel.disabled = st not in ("queued", "running")
+        interval = f"interval:{snap['t_start']!r}:{snap['t_end']!r}"  # server clock (time.monotonic)
         bar = (f'<progress max="1" value="{snap["progress"]:.3f}" style="width:300px"></progress> '
                f'<span class="progress_text">{html.escape(snap["text"])}</span>')
         if st == "queued":
-            progress.text = f"waiting: {snap['ahead']} computation(s) of this server before it " \
-                            "(one runs at a time)"
-            show_message(f"{job.params['label']}: queued", "busy")
+            progress.text = (f"waiting: {snap['ahead']} computation(s) of this server (any tab) run or wait "
+                             "before it; one runs at a time")
+            show_message(f"{job.params['label']}: queued (computation {job.id}): the server is computing "
+                         "another request", "busy")
+            status.tags = [f"queued:{job.id}:{snap['ahead']}"]
         elif st == "running":
             progress.text = bar
             part = snap["partial"]
@@ -383,6 +434,7 @@ def make_document(doc, *, stores, runner, defaults=None):
                     arcs_src[c].data = part["arcs"][c]
             show_message(f"{job.params['label']}: computing (computation {job.id}, worker process {snap['pid']})",
                          "busy")
+            status.tags = [f"running:{job.id}:{snap['pid']}"]
         elif st == "done":
             res = snap["result"]
             progress.text = ""
@@ -397,15 +449,15 @@ def make_document(doc, *, stores, runner, defaults=None):
             else:
                 show_fl(res)
                 show_message(f"{res['label']}: flowing-layer islands done in {snap['seconds']:.2f} s", "info")
-            status.tags = [f"done:{job.id}"]
+            status.tags = [f"done:{job.id}", interval]
         elif st == "cancelled":
             progress.text = ""
             show_message(f"{job.params['label']}: {snap['text']}", "info")
-            status.tags = [f"cancelled:{job.id}:{snap['pid']}"]
+            status.tags = [f"cancelled:{job.id}:{snap['pid']}", interval]
         else:  # error, refused
             progress.text = ""
             show_message(f"{job.params['label']}: {snap['text']}")
-            status.tags = [f"{st}:{job.id}"]
+            status.tags = [f"{st}:{job.id}", interval]
 
     def on_session_destroyed(session_context):
         job = state["job"]
@@ -426,8 +478,8 @@ def make_document(doc, *, stores, runner, defaults=None):
     left = column(Div(text="<h2 style='margin:4px 0'>tumbler explore</h2>"), row(store_sel),
                   row(quantity, gsel), fmap, store_info)
     right = column(row(tz_in, tx_in, g_in, sense), row(mp_in, ma_in, it_in), row(go, cancel), row(eps_in, flp_in, flg_in, fl_go),
-                   status, progress, summary, row(fcells), table, fl_view, fl_table,
-                   row(Div(text="export:", width=50), png_btn, json_btn), command, worker)
+                   status, progress, worker, summary, row(fcells), table, fl_view, fl_table,
+                   row(Div(text="export:", width=50), png_btn, json_btn), command)
     doc.add_root(row(left, right, name="explore_root"))
     doc.title = "tumbler explore"
     doc.add_periodic_callback(poll, POLL_MS)
