@@ -1,4 +1,4 @@
-"""The catalogue of periodic protocols on the plane theta_z = theta_x (issue 17 section 3).
+"""The catalogue of periodic protocols on the plane theta_z = theta_x.
 
     python bench/periodic_catalogue.py OUT.json [--denominators 2,3,4,5,6,8,10,12] [--senses right,paper]
         [--max-period 24]

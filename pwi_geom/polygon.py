@@ -233,7 +233,7 @@ class SphericalPolygon:
         """Deprecated: the property :attr:`area_sr` (renamed in tumbler 0.2)."""
         import warnings
 
-        warnings.warn("SphericalPolygon.area_sr is deprecated, use the property 'area_sr' "
+        warnings.warn("SphericalPolygon.area_float() is deprecated, use the property 'area_sr' "
                       "(renamed in tumbler 0.2)", DeprecationWarning, stacklevel=2)
         return self.area_sr
 

@@ -1,4 +1,4 @@
-"""The exact periodicity verdict (issue 17, section 3): certified periodic with
+"""The exact periodicity verdict: certified periodic with
 its tiles, certified non-periodic with a witness of infinite order, undecided."""
 
 import json

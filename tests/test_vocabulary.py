@@ -114,6 +114,8 @@ def test_old_names_still_work():
         assert c.area_float == c.area_sr
     with _warns_new("area_interval_sr"):
         assert c.area_interval == c.area_interval_sr
+    with pytest.warns(DeprecationWarning, match=r"area_float\(\) is deprecated, use the property 'area_sr'"):
+        assert c.polygon.area_float() == c.polygon.area_sr
     with _warns_new("radius_rad"):
         d = DiscRegion([0, -1, 0], angular_radius=0.2)
     assert d.radius_rad == 0.2
