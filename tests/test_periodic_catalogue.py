@@ -117,3 +117,27 @@ def test_cli_periodic_json_and_errors(capsys):
         assert main(["periodic", *args]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and word in err[0], err
+
+
+def test_a_periodic_protocol_of_denominator_five():
+    """alpha = pi/5, beta = 3 pi/5: (acos(sqrt(5)/3), acos(sqrt(5)/3), G = 60), sense
+    right, is certified periodic at level 30 (past the default limit of 24), with
+    31 tiles: 5 hexagons of period 5, 20 triangles of period 10, 6 pentagons of
+    period 15; pointwise period 30.  Float iteration of random points agrees."""
+    c = [c for c in plane_candidates((5,), ("right",)) if (str(c.alpha), str(c.beta)) == ("1/5", "3/5")][0]
+    assert c.theta == "acos(sqrt(5)/3)" and c.axis_angle_deg == pytest.approx(60)
+    p = c.protocol()
+    assert periodicity(p, 24).verdict == "undecided"
+    v = periodicity(p, 40)
+    assert (v.verdict, v.level, v.pointwise_period, len(v.tiles)) == ("periodic", 30, 30, 31)
+    tiles = v.to_dict(tiles=True)["tiles"]
+    kinds = sorted({(t["period"], t["shape"], sum(u["period"] == t["period"] for u in tiles)) for t in tiles})
+    assert kinds == [(5, "6-gon", 5), (10, "3-gon", 20), (15, "5-gon", 6)]
+    assert math.fsum(t["area_sr"] for t in tiles) == pytest.approx(2 * math.pi, abs=1e-12)
+    q = _bed()
+    assert _returns(p, q, 30).all()
+    for d in (1, 2, 3, 5, 6, 10, 15):
+        assert not _returns(p, q, d).all()
+    for per in (5, 10, 15):
+        share = sum(t["area_sr"] for t in tiles if per % t["period"] == 0) / (2 * math.pi)
+        assert np.mean(_returns(p, q, per)) == pytest.approx(share, abs=0.03)
