@@ -1,7 +1,7 @@
 """The catalogue of periodic protocols on the plane theta_z = theta_x.
 
     python bench/periodic_catalogue.py OUT.json [--denominators 2,3,4,5,6,8,10,12] [--senses right,paper]
-        [--max-period 24]
+        [--max-period 60]
 
 Writes the JSON of :func:`tumbler.periodic.periodic_catalogue` (rewritten after
 every candidate, so an interrupted run keeps what it decided).  The docs page
@@ -25,7 +25,7 @@ def main(argv=None):
     ap.add_argument("out")
     ap.add_argument("--denominators", default="2,3,4,5,6,8,10,12")
     ap.add_argument("--senses", default="right")
-    ap.add_argument("--max-period", type=int, default=24)
+    ap.add_argument("--max-period", type=int, default=60)
     ap.add_argument("--max-atoms", type=int, default=4000)
     a = ap.parse_args(argv)
     dens = tuple(int(x) for x in a.denominators.split(","))

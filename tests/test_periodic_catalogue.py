@@ -119,13 +119,18 @@ def test_cli_periodic_json_and_errors(capsys):
         assert len(err) == 1 and word in err[0], err
 
 
-def test_a_periodic_protocol_of_denominator_five():
-    """alpha = pi/5, beta = 3 pi/5: (acos(sqrt(5)/3), acos(sqrt(5)/3), G = 60), sense
-    right, is certified periodic at level 30 (past the default limit of 24), with
-    31 tiles: 5 hexagons of period 5, 20 triangles of period 10, 6 pentagons of
-    period 15; pointwise period 30.  Float iteration of random points agrees."""
-    c = [c for c in plane_candidates((5,), ("right",)) if (str(c.alpha), str(c.beta)) == ("1/5", "3/5")][0]
-    assert c.theta == "acos(sqrt(5)/3)" and c.axis_angle_deg == pytest.approx(60)
+@pytest.mark.parametrize("alpha, beta, theta, G", [("1/5", "3/5", "acos(sqrt(5)/3)", 60.0),
+                                                     ("1/5", "1/2", None, 78.98979)])
+def test_periodic_protocols_of_denominator_five(alpha, beta, theta, G):
+    """alpha = pi/5 with beta = 3 pi/5 ((acos(sqrt(5)/3), acos(sqrt(5)/3), G = 60)) or
+    beta = pi/2 (t = 47.21, G = 78.99), sense right: certified periodic at level 30
+    (past a limit of 24), with 31 tiles: 5 hexagons of period 5, 20 triangles of
+    period 10, 6 pentagons of period 15; pointwise period 30.  Float iteration of
+    random points agrees."""
+    c = [c for c in plane_candidates((2, 5, 10), ("right",)) if (str(c.alpha), str(c.beta)) == (alpha, beta)][0]
+    if theta is not None:
+        assert c.theta == theta
+    assert c.axis_angle_deg == pytest.approx(G, abs=1e-4)
     p = c.protocol()
     assert periodicity(p, 24).verdict == "undecided"
     v = periodicity(p, 40)

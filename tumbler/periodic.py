@@ -141,7 +141,7 @@ def rotoreflection_cosines(protocol):
     return (np.trace(W.rotation @ M) + 1) / 2, (np.trace(W.flipped @ M) + 1) / 2, M
 
 
-def decide_candidate(cand: PlaneCandidate, max_period: int = 24, max_atoms: int = 4000) -> dict:
+def decide_candidate(cand: PlaneCandidate, max_period: int = 60, max_atoms: int = 4000) -> dict:
     """The exact verdict of one candidate (a dict, also stored in ``cand.result``).
 
     The search runs level by level with no area limit (a search that drops
@@ -170,7 +170,7 @@ def decide_candidate(cand: PlaneCandidate, max_period: int = 24, max_atoms: int 
     return out
 
 
-def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int = 24, max_atoms: int = 4000,
+def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int = 60, max_atoms: int = 4000,
                        progress: bool = False) -> dict:
     """Enumerate :func:`plane_candidates` and decide each
     (:func:`decide_candidate`): the catalogue as a JSON-friendly dict."""

@@ -24,8 +24,8 @@ def register(sub):
                         "(default 2,3,4,6; 5, 8, 10, 12 add angles whose cosines need square roots)")
     p.add_argument("--sense", choices=("right", "paper", "both"), default="both",
                    help="rotation senses enumerated (default both)")
-    p.add_argument("--max-period", default="24", metavar="P",
-                   help="largest level searched per candidate, 1 <= P <= 200 (default 24)")
+    p.add_argument("--max-period", default="60", metavar="P",
+                   help="largest level searched per candidate, 1 <= P <= 200 (default 60; the pi/5, 3 pi/5 candidate is periodic at level 30)")
     p.add_argument("--max-atoms", default="4000", metavar="N",
                    help="a candidate whose partition exceeds N atoms is undecided at that level (default 4000)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
