@@ -1,7 +1,7 @@
 """The catalogue of periodic protocols on the plane theta_z = theta_x.
 
     python bench/periodic_catalogue.py OUT.json [--denominators 2,3,4,5,6,8,10,12] [--senses right,paper]
-        [--max-period 60]
+        [--max-period 60] [--resume]
 
 Writes the JSON of :func:`tumbler.periodic.periodic_catalogue` (rewritten after
 every candidate, so an interrupted run keeps what it decided).  The docs page
@@ -27,6 +27,7 @@ def main(argv=None):
     ap.add_argument("--senses", default="right")
     ap.add_argument("--max-period", type=int, default=60)
     ap.add_argument("--max-atoms", type=int, default=4000)
+    ap.add_argument("--resume", action="store_true", help="keep the candidates OUT already holds")
     a = ap.parse_args(argv)
     dens = tuple(int(x) for x in a.denominators.split(","))
     senses = tuple(a.senses.split(","))
@@ -37,7 +38,20 @@ def main(argv=None):
 
     cands.sort(key=lambda c: (lcm(c.alpha.denominator, c.beta.denominator), c.sense, c.alpha, c.beta))
     rows, counts, t0 = [], {}, time.monotonic()
+    done = {}
+    if a.resume and os.path.exists(a.out):  # candidates an earlier run of the same settings decided
+        with open(a.out) as fh:
+            old = json.load(fh)
+        if (old["denominators"], old["senses"], old["max_period"], old["max_atoms"]) != (
+                list(dens), list(senses), a.max_period, a.max_atoms):
+            raise SystemExit(f"{a.out} was made with other settings; not resumed")
+        done = {(r["sense"], r["alpha"], r["beta"]): r for r in old["candidates"]}
     for i, c in enumerate(cands):
+        key = (c.sense, str(c.alpha), str(c.beta))
+        if key in done:
+            rows.append(done[key])
+            counts[done[key]["verdict"]] = counts.get(done[key]["verdict"], 0) + 1
+            continue
         r = decide_candidate(c, a.max_period, a.max_atoms)
         r.pop("tiles", None) if r.get("verdict") != "periodic" else None
         rows.append({"sense": c.sense, "alpha": str(c.alpha), "beta": str(c.beta), "theta": c.theta,

@@ -153,6 +153,7 @@ def decide_candidate(cand: PlaneCandidate, max_period: int = 60, max_atoms: int 
     t0 = time.monotonic()
     try:
         proto = cand.protocol()
+        proto.field  # built here, so that a field over the degree limit is reported, not raised
     except ValueError as exc:  # the grammar's limits (length, sqrt count) or the field's degree
         cand.result = {"verdict": "not expressible", "reason": str(exc).splitlines()[0][:300]}
         return cand.result
