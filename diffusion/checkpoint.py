@@ -59,9 +59,15 @@ class Checkpoint:
         have been written; a stored manifest with an old key (and not the new
         one) is compared under the new key and, when it matches, rewritten
         with the new keys.
+    compare_as : callable, optional
+        Maps a manifest (a dict as read from JSON) to the form in which the
+        stored and the new manifests are compared, for values equal by
+        meaning although written differently (:func:`diffusion.run_study`
+        compares the protocol by exact value: a run of ``acos(1/2)`` resumes
+        as the run of ``60``).  Default: the manifest itself.
     """
 
-    def __init__(self, directory, manifest: dict, *, old_keys: dict | None = None):
+    def __init__(self, directory, manifest: dict, *, old_keys: dict | None = None, compare_as=None):
         self.directory = os.fspath(directory)
         if os.path.exists(self.directory) and not os.path.isdir(self.directory):
             raise ValueError(f"checkpoint path {self.directory!r} exists and is not a directory")
@@ -80,15 +86,19 @@ class Checkpoint:
                     if k_old in old and k_new not in old:
                         old[k_new] = old.pop(k_old)
                         renamed = True
-            if renamed and old == self.manifest:  # written before the rename: the same run, in the new names
+            a, b = old, self.manifest
+            if compare_as is not None and isinstance(old, dict):
+                a, b = compare_as(old), compare_as(self.manifest)
+            if renamed and a == b:  # written before the rename: the same run, in the new names
                 atomic_write_text(mpath, dumps_json(self.manifest, sort_keys=True, indent=1))
-            elif old != self.manifest:
+            elif a != b:
+                a = a if isinstance(a, dict) else {}
                 derived = ("chunk_size", "iter_block", "positions_sum")  # follow from the others
-                diff = sorted((k for k in set(old) | set(self.manifest) if old.get(k) != self.manifest.get(k)),
+                diff = sorted((k for k in set(a) | set(b) if a.get(k) != b.get(k)),
                               key=lambda k: (k in derived, k))
                 k = diff[0] if diff else "?"
                 raise ValueError(f"checkpoint directory {self.directory!r} was written for different "
-                                 f"parameters ({k}: {old.get(k)} != {self.manifest.get(k)}); use another "
+                                 f"parameters ({k}: {a.get(k)} != {b.get(k)}); use another "
                                  "directory or delete it")
         else:
             atomic_write_text(mpath, dumps_json(self.manifest, sort_keys=True, indent=1))

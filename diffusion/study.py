@@ -409,6 +409,23 @@ def _plan(protocol, eps, regions, *, diameter, n_tracers, n_iter, seed, where, s
 MANIFEST_RENAMES = {"n_tracers": "tracers", "n_iter": "iterations", "shell": "radius"}
 
 
+def _manifest_by_value(manifest: dict) -> dict:
+    """A checkpoint manifest as compared with another: the protocol by exact value
+    (a :class:`pwi_geom.Protocol` from ``protocol_dict``, in place of its text), so
+    that a run of ``acos(1/2)`` (or ``acos(2/6)``) resumes as the run of ``60``
+    (``acos(1/3)``), as ``57.0`` does as ``57``."""
+    from pwi_geom import Protocol
+
+    pd = manifest.get("protocol_dict")
+    try:
+        prot = Protocol(pd["theta_z"], pd["theta_x"], pd["axis_angle"], pd["sense"])
+    except (KeyError, TypeError, ValueError, ArithmeticError):
+        return manifest  # not a protocol this version reads: compared as written
+    out = {k: v for k, v in manifest.items() if k != "protocol_dict"}
+    out["protocol"] = prot
+    return out
+
+
 def _open_checkpoint(plan, checkpoint):
     from .checkpoint import Checkpoint
 
@@ -418,7 +435,7 @@ def _open_checkpoint(plan, checkpoint):
     man["chunk_size"] = plan.chunk_size
     man["iter_block"] = plan.iter_block
     man["positions_sum"] = repr(float(np.sum(plan.positions)))
-    ck = Checkpoint(checkpoint, man, old_keys=MANIFEST_RENAMES)
+    ck = Checkpoint(checkpoint, man, old_keys=MANIFEST_RENAMES, compare_as=_manifest_by_value)
     return ck, {c: ck.load(*c) for c in plan.chunks if ck.has(*c)}
 
 
