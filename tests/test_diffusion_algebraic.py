@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import flowing_layer as fl
-from diffusion import (Checkpoint, SequentialExecutor, StochasticModel, TracerState, run_study,
+from diffusion import (SequentialExecutor, StochasticModel, TracerState, run_study,
                        seed_positions)
 from pwi_geom import Protocol, forward
 
@@ -160,7 +160,7 @@ def test_checkpoint_resumes_the_same_protocol_written_another_way(tmp_path, firs
         run_study(p1, 0.0, executor=_Interrupting(3), **kw)
     man = json.loads((tmp_path / "manifest.json").read_text())
     assert man["protocol_dict"]["theta_z"] == first[0]
-    done = Checkpoint.stored_manifest(tmp_path) and len(list(tmp_path.glob("chunk-*.npz")))
+    done = len(list(tmp_path.glob("chunk-*.npz")))
     assert 1 <= done < 4
     calls = []
 
