@@ -170,7 +170,11 @@ def test_cli_errors_one_line(capsys):
 def test_atlas_certifies_periodicity_at_algebraic_angles(G, periodic, capsys):
     assert main(["atlas", "--theta-z", "acos(1/3)", "--theta-x", "acos(1/3)", "--axis-angle", G, "--sense",
                  "right", "--max-period", "12", "--json", "--no-progress"]) == 0
-    (row,) = json.loads(capsys.readouterr().out)["protocols"]
+    out = json.loads(capsys.readouterr().out)
+    (row,) = out["protocols"]
+    # the exact angles as typed beside their floats in degrees
+    assert out["grid_exact"] == {"theta_z": ["acos(1/3)"], "theta_x": ["acos(1/3)"], "axis_angle": [G]}
+    assert out["grid"]["theta_z"] == [pytest.approx(math.degrees(math.acos(1 / 3)), abs=1e-12)]
     assert row["periodic"] is periodic
     if periodic:
         assert row["periodic_period"] == 6 and row["coverage_upper"] == 0.0

@@ -768,11 +768,16 @@ def _place(obj, path, value):
 
 def atlas_json(ds) -> dict:
     """The ``tumbler atlas --json`` object of an atlas dataset: ``grid`` (the
-    three axes) and ``protocols`` (one entry per grid point, grid order),
+    three axes, floats in degrees), ``grid_exact`` (the same angles as exact
+    texts, ``"57"``, ``"115/2"``, ``"acos(1/3)"``) and ``protocols`` (one entry per grid point, grid order),
     each protocol's entries as the table :data:`ATLAS_VARIABLES` says."""
     from pwi_geom import json_value
 
     out = {"grid": {d: [float(x) for x in ds[d].values] for d in DIMS}, "protocols": []}
+    params = json.loads(ds.attrs.get("atlas_parameters", "{}"))
+    if all(d in params and len(params[d]) == ds.sizes[d] for d in DIMS):
+        # the exact angles as written (degrees, or acos(1/3) and the like): the grid's floats are their values
+        out["grid_exact"] = {d: params[d] for d in DIMS}
     for k in ("sense", "max_period", "min_area_sr", "completeness"):
         out[k] = json_value(ds.attrs[k])
     if "phi" in ds:
