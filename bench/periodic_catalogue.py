@@ -5,7 +5,7 @@
 
 Writes the JSON of :func:`tumbler.periodic.periodic_catalogue` (rewritten after
 every candidate, so an interrupted run keeps what it decided).  The docs page
-``docs/periodic.md`` quotes the run recorded in ``docs/periodic_catalogue.json``.
+``docs/periodic.md`` quotes the run recorded in ``docs/periodic_catalogue.json`` (denominators up to 12, levels up to 60, stopped after 76 of 132 candidates).
 """
 
 from __future__ import annotations
