@@ -146,3 +146,25 @@ def test_periodic_protocols_of_denominator_five(alpha, beta, theta, G):
     for per in (5, 10, 15):
         share = sum(t["area_sr"] for t in tiles if per % t["period"] == 0) / (2 * math.pi)
         assert np.mean(_returns(p, q, per)) == pytest.approx(share, abs=0.03)
+
+
+def _record_periodic():
+    import pathlib
+
+    rec = json.loads((pathlib.Path(__file__).parent.parent / "docs" / "periodic_catalogue.json").read_text())
+    return [r for r in rec["candidates"] if r["verdict"] == "periodic"]
+
+
+@pytest.mark.parametrize("row", [pytest.param(r, id=f"{r['alpha']}-{r['beta']}",
+                                              marks=[pytest.mark.slow] if r["field_degree"] > 8 else [])
+                                 for r in _record_periodic()])
+def test_recorded_periodic_protocols_return_by_float_iteration(row):
+    """Every periodic protocol of the recorded catalogue (docs/periodic_catalogue.json):
+    float iteration returns every random point after the recorded pointwise period,
+    not all after a proper divisor, and the tiles' recorded areas add up to 2 pi."""
+    p = Protocol(row["theta"], row["theta"], row["axis_angle"], row["sense"])
+    N = row["pointwise_period"]
+    q = _bed()
+    assert _returns(p, q, N).all()
+    assert not any(_returns(p, q, d).all() for d in range(1, N) if N % d == 0)
+    assert math.fsum(t["area_sr"] for t in row["tiles"]) == pytest.approx(2 * math.pi, abs=1e-9)
