@@ -15,6 +15,7 @@ on a developer's machine; under CI (``CI`` set) a missing browser fails.
 
 from __future__ import annotations
 
+import contextlib
 import html
 import json
 import math
@@ -146,10 +147,8 @@ def _leave_idle(pages):
             jid = int(tag.split(":")[1])
             from playwright.sync_api import TimeoutError as PlaywrightTimeout
 
-            try:
+            with contextlib.suppress(PlaywrightTimeout):  # it finished meanwhile: the button is disabled
                 pg.get_by_role("button", name="Cancel").click(timeout=10000)
-            except PlaywrightTimeout:  # it finished meanwhile: the button is disabled again
-                pass
             state, tag = _wait_job(pg, jid, TERMINAL)
             if state == "cancelled" and tag.split(":")[2] != "None":
                 killed.append(int(tag.split(":")[2]))

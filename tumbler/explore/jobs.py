@@ -292,12 +292,10 @@ class Runner:
         """Whether the spare has armed its end with the server (read without waiting)."""
         if self._spare is not None and not self._spare_armed:
             conn = self._spare[1]
-            try:
+            with contextlib.suppress(OSError, EOFError):  # a dead spare is replaced later
                 while conn.poll(0):
                     if conn.recv() == ("armed",):
                         self._spare_armed = True
-            except (OSError, EOFError):
-                pass
         return self._spare_armed
 
     def _pause_spare(self):
