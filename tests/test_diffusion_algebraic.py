@@ -20,14 +20,6 @@ RIGHT60 = ("acos(1/3)", "acos(1/3)", 60, "right")
 KW = dict(tracers=40, iterations=40, seed=5, executor=SequentialExecutor(), progress=False)
 
 
-def _same(r1, r2):
-    assert np.array_equal(r1.positions, r2.positions)
-    assert np.array_equal(r1.passes, r2.passes)
-    for name in ("time_in", "visits", "hist", "sums", "hist_censored", "sums_censored", "hops",
-                 "transitions"):
-        assert np.array_equal(getattr(r1.stats, name), getattr(r2.stats, name)), name
-
-
 def _fresh_models():
     """Forget the cached flowing-layer models (equal protocols share one), so that
     each run below builds its model from its own protocol."""
@@ -41,7 +33,7 @@ def _islands(p, eps):
 
 
 @pytest.mark.parametrize("eps", [0.0, 0.1])
-def test_rational_valued_text_is_the_rational_study_bit_for_bit(eps):
+def test_rational_valued_text_is_the_rational_study_bit_for_bit(eps, same_study):
     pa, pr = Protocol("acos(1/2)", 57), Protocol(60, 57)
     out, regs = [], []
     for p in (pa, pr):
@@ -53,7 +45,7 @@ def test_rational_valued_text_is_the_rational_study_bit_for_bit(eps):
         assert len(regs[0]) == len(regs[1]) > 0
         for a, b in zip(*regs):
             assert np.array_equal(a.center, b.center) and a.area_sr == b.area_sr
-    _same(ra, rr)
+    same_study(ra, rr)
     assert np.array_equal(ra.labels, rr.labels) and ra.summary() == rr.summary()
     assert ra.stats.time_in.sum() > 0
     da, dr = ra.to_dict(), rr.to_dict()
@@ -88,11 +80,11 @@ def test_stochastic_model_accepts_the_spec_example():
     assert np.abs(runs[0] - fl.fl_map(0.9 * u, p, 0.1, 3)).max() > 1e-3
 
 
-def test_seeded_study_at_acos_one_third_is_reproducible():
+def test_seeded_study_at_acos_one_third_is_reproducible(same_study):
     p = Protocol(*RIGHT60)
     r1 = run_study(p, 0.0, record=True, chunk_size=40, **KW)
     r2 = run_study(p, 0.0, record=True, chunk_size=7, **KW)
-    _same(r1, r2)
+    same_study(r1, r2)
     assert np.array_equal(r1.labels, r2.labels)
     s = r1.summary()
     assert [d["period"] for d in s] == [2, 2, 3]  # the spec example's cells of period <= 4 and area >= 0.01 sr
@@ -116,22 +108,22 @@ class _Pickling(SequentialExecutor):
         return super().submit(lambda *b: pickle.loads(pickle.dumps(fn(*b))), *pickle.loads(pickle.dumps(a)))
 
 
-def test_tasks_through_pickle_give_the_same_numbers():
+def test_tasks_through_pickle_give_the_same_numbers(same_study):
     """The protocol travels to worker processes by its text (parsed there again)
     and the exact cells by their field elements."""
     p = Protocol(*RIGHT60)
     q = pickle.loads(pickle.dumps(p))
     assert q == p and repr(q) == repr(p) and np.array_equal(q.packed.mats, p.packed.mats)
     ref = run_study(p, 0.0, chunk_size=10, **KW)
-    _same(ref, run_study(p, 0.0, chunk_size=10, **{**KW, "executor": _Pickling()}))
+    same_study(ref, run_study(p, 0.0, chunk_size=10, **{**KW, "executor": _Pickling()}))
 
 
 @pytest.mark.slow
-def test_worker_processes_give_the_same_numbers():
+def test_worker_processes_give_the_same_numbers(same_study):
     p = Protocol(*RIGHT60)
     kw = {**KW, "executor": None}
     ref = run_study(p, 0.0, chunk_size=10, workers=1, **kw)
-    _same(ref, run_study(p, 0.0, chunk_size=10, workers=2, **kw))
+    same_study(ref, run_study(p, 0.0, chunk_size=10, workers=2, **kw))
 
 
 class _Interrupting(SequentialExecutor):
@@ -149,7 +141,7 @@ class _Interrupting(SequentialExecutor):
 
 @pytest.mark.parametrize("first, again", [(("acos(2/6)", "acos(1/3)", 60, "right"), RIGHT60),
                                           (("acos(1/2)", 57), (60, 57))])
-def test_checkpoint_resumes_the_same_protocol_written_another_way(tmp_path, first, again):
+def test_checkpoint_resumes_the_same_protocol_written_another_way(tmp_path, first, again, same_study):
     """A checkpoint written for 'acos(2/6)' resumes for 'acos(1/3)' (equal by exact value, as
     '57.0' and '57' are); another protocol is still refused."""
     kw = {**KW, "chunk_size": 10, "record": True, "checkpoint": tmp_path}
@@ -172,7 +164,7 @@ def test_checkpoint_resumes_the_same_protocol_written_another_way(tmp_path, firs
     r = run_study(p2, 0.0, executor=Counting(), **kw)
     assert len(calls) == 4 - done  # resumed, not recomputed
     ref = run_study(p2, 0.0, executor=SequentialExecutor(), **{**kw, "checkpoint": None})
-    _same(ref, r)
+    same_study(ref, r)
     assert np.array_equal(ref.labels, r.labels)
     assert r.to_dict()["protocol"]["theta_z"] == str(again[0])  # the result speaks as this run was written
     with pytest.raises(ValueError, match=r"different parameters \(protocol: "):

@@ -15,12 +15,15 @@ from diffusion import (Checkpoint, DiscRegion, RegionSet, SequentialExecutor, as
 P = Protocol(57, 57)
 
 
-def _same(r1, r2):
-    assert np.array_equal(r1.positions, r2.positions)
-    assert np.array_equal(r1.passes, r2.passes)
-    for name in ("time_in", "visits", "hist", "sums", "hist_censored", "sums_censored", "hops",
-                 "transitions"):
-        assert np.array_equal(getattr(r1.stats, name), getattr(r2.stats, name)), name
+class _Counting(SequentialExecutor):
+    """Runs each task at once and records its chunk in ``calls``."""
+
+    def __init__(self, calls):
+        self.calls = calls
+
+    def submit(self, fn, *a):
+        self.calls.append(a[0][3])
+        return super().submit(fn, *a)
 
 
 @pytest.fixture(scope="module")
@@ -43,17 +46,17 @@ def test_default_regions_are_the_cells(reference):
     assert all(d["n_sojourns"] == 0 and d["n_censored"] > 0 for d in r0.summary())
 
 
-def test_chunks_and_executors_give_identical_results(reference):
+def test_chunks_and_executors_give_identical_results(reference, same_study):
     r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=SequentialExecutor(),
                   chunk_size=7, progress=False, record=True)
-    _same(reference, r)
+    same_study(reference, r)
     assert np.array_equal(reference.labels, r.labels)
     with cf.ThreadPoolExecutor(2) as ex:
-        _same(reference, run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=ex,
+        same_study(reference, run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=ex,
                                    chunk_size=13, progress=False))
 
 
-def test_dask_local_cluster(reference):
+def test_dask_local_cluster(reference, same_study):
     import distributed
     with distributed.LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
                                   dashboard_address=":0") as cluster, distributed.Client(cluster) as client:
@@ -61,14 +64,14 @@ def test_dask_local_cluster(reference):
         assert isinstance(ex, cf.Executor)
         r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, executor=client, chunk_size=16,
                       progress=False)
-    _same(reference, r)
+    same_study(reference, r)
 
 
-def test_local_process_pool(reference):
+def test_local_process_pool(reference, same_study):
     from diffusion.executor import _worker_threads
 
     r = run_study(P, 0.0, tracers=60, iterations=80, seed=5, workers=2, chunk_size=20, progress=False)
-    _same(reference, r)
+    same_study(reference, r)
     ex = as_executor(None, workers=2)
     try:
         assert ex._mp_context.get_start_method() in ("forkserver", "spawn")
@@ -96,7 +99,7 @@ class _Failing(cf.Executor):
 
 
 @pytest.mark.parametrize("exc", [KeyboardInterrupt(), BrokenProcessPool("worker killed")])
-def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
+def test_resume_after_interruption_is_identical(tmp_path, reference, exc, same_study):
     kw = dict(tracers=60, iterations=80, seed=5, chunk_size=10, progress=False, record=True)
     with pytest.raises(type(exc)):
         run_study(P, 0.0, executor=_Failing(4, exc), checkpoint=tmp_path, **kw)
@@ -104,24 +107,19 @@ def test_resume_after_interruption_is_identical(tmp_path, reference, exc):
     assert 2 <= len(done) < 6  # at most the chunks in flight were lost
     calls = []
 
-    class Counting(SequentialExecutor):
-        def submit(self, fn, *a):
-            calls.append(a[0][3])
-            return super().submit(fn, *a)
-
-    r = run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+    r = run_study(P, 0.0, executor=_Counting(calls), checkpoint=tmp_path, **kw)
     assert len(calls) == 6 - len(done)
-    _same(reference, r)
+    same_study(reference, r)
     assert np.array_equal(reference.labels, r.labels)
     # a finished checkpoint replays without running anything
     calls.clear()
-    _same(reference, run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw))
+    same_study(reference, run_study(P, 0.0, executor=_Counting(calls), checkpoint=tmp_path, **kw))
     assert calls == []
     with pytest.raises(ValueError, match="different parameters"):
-        run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **{**kw, "seed": 6})
+        run_study(P, 0.0, executor=_Counting(calls), checkpoint=tmp_path, **{**kw, "seed": 6})
 
 
-def test_a_checkpoint_of_tumbler_0_1_resumes(tmp_path, reference):
+def test_a_checkpoint_of_tumbler_0_1_resumes(tmp_path, reference, same_study):
     """A manifest written before the renames (n_tracers, n_iter, shell) is read under
     the new names (tracers, iterations, radius): the run resumes, identically, and the
     manifest is rewritten in the new names; a different run is still refused."""
@@ -138,14 +136,9 @@ def test_a_checkpoint_of_tumbler_0_1_resumes(tmp_path, reference):
     assert 2 <= len(done) < 6
     calls = []
 
-    class Counting(SequentialExecutor):
-        def submit(self, fn, *a):
-            calls.append(a[0][3])
-            return super().submit(fn, *a)
-
-    r = run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+    r = run_study(P, 0.0, executor=_Counting(calls), checkpoint=tmp_path, **kw)
     assert len(calls) == 6 - len(done)  # resumed, not recomputed
-    _same(reference, r)
+    same_study(reference, r)
     assert np.array_equal(reference.labels, r.labels)
     now = json.loads(mpath.read_text())
     assert now["tracers"] == 60 and now["iterations"] == 80 and now["radius"] == 0.9 and "n_iter" not in now
@@ -155,7 +148,7 @@ def test_a_checkpoint_of_tumbler_0_1_resumes(tmp_path, reference):
     now["n_iter"] = 81
     mpath.write_text(json.dumps(now, sort_keys=True, indent=1))
     with pytest.raises(ValueError, match=r"different parameters \(iterations: 81 != 80\)"):
-        run_study(P, 0.0, executor=Counting(), checkpoint=tmp_path, **kw)
+        run_study(P, 0.0, executor=_Counting(calls), checkpoint=tmp_path, **kw)
 
 
 def test_the_result_json_speaks_the_new_names(reference):
@@ -164,12 +157,12 @@ def test_the_result_json_speaks_the_new_names(reference):
     assert not {"n_tracers", "n_iter", "shell"} & set(d)
 
 
-def test_resume_inside_long_chunks(tmp_path, reference):
+def test_resume_inside_long_chunks(tmp_path, reference, same_study):
     """Chunks run as chains of iteration blocks; an interruption in the middle
     of a chunk resumes from its last block, identically."""
     kw = dict(tracers=60, iterations=80, seed=5, chunk_size=30, iter_block=15, progress=False,
               record=True)
-    _same(reference, run_study(P, 0.0, executor=SequentialExecutor(), **kw))
+    same_study(reference, run_study(P, 0.0, executor=SequentialExecutor(), **kw))
     with pytest.raises(KeyboardInterrupt):
         run_study(P, 0.0, executor=_Failing(4, KeyboardInterrupt()), checkpoint=tmp_path, **kw)
     from diffusion import Checkpoint
@@ -188,7 +181,7 @@ def test_resume_inside_long_chunks(tmp_path, reference):
     # 2 chunks x 6 blocks (80 = 5 x 15 + 5) = 12 tasks; the saved ones are not rerun
     assert len(calls) == 12 - sum(it // 15 for it in its)
     assert sorted(t0 for _, t0 in calls if t0 > 0)[:1] == [min(its)]
-    _same(reference, r)
+    same_study(reference, r)
     assert np.array_equal(reference.labels, r.labels)
 
 
@@ -336,7 +329,7 @@ def test_plots(tmp_path):
     save_figure(plot_itinerary(pos, lab, r.regions).figure, tmp_path / "i.png", close=True)
 
 
-def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
+def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference, same_study):
     """The default chunking follows the worker count; a resumed run keeps the
     stored chunking, so it resumes (identically) with other workers.  A
     truncated chunk file is a clear error, not a traceback."""
@@ -344,10 +337,10 @@ def test_resume_with_other_worker_count_and_corrupt_chunk(tmp_path, reference):
 
     kw = dict(tracers=60, iterations=80, seed=5, progress=False, record=True)
     r1 = run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path, **kw)
-    _same(reference, r1)
+    same_study(reference, r1)
     with cf.ThreadPoolExecutor(2) as ex:
         r2 = run_study(P, 0.0, executor=ex, workers=2, checkpoint=tmp_path, **kw)
-    _same(reference, r2)
+    same_study(reference, r2)
     with pytest.raises(ValueError, match="tracers: 60 != 61"):  # the parameter that changed is named
         run_study(P, 0.0, executor=SequentialExecutor(), workers=1, checkpoint=tmp_path,
                   **{**kw, "tracers": 61})
