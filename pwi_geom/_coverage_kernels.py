@@ -4,8 +4,8 @@ no fastmath: the piece choice and the eps test are sign and order tests).
 The kernel iterates every pixel with exactly the arithmetic of the first
 version (the same products and sums in the same order, no fused operations,
 so every float and every hit is the same; the first version is kept in
-``bench/bench_coverage.py`` for the comparison) and stops a pixel at its
-first hit.  What changed:
+``bench/bench_coverage.py`` for the comparison, and the tests compare with
+the numpy reference) and stops a pixel at its first hit.  What changed:
 
 * it iterates only the pixels it is given (``todo``): pixels already hit,
   or skipped because they lie in a certified cell, cost nothing;
@@ -16,13 +16,20 @@ first hit.  What changed:
   ``c`` on, so that every thread gets the same mix of early and late hits
   (hit times are spread over orders of magnitude and correlated in space: a
   split into contiguous ranges leaves one thread with most of the work);
+* a chunk keeps :data:`LANES` pixels in flight in small arrays and runs them
+  :data:`BLOCK_ITERATIONS` iterations at a time in a loop over the lanes
+  with no branch (the piece of each half iteration is a select of the
+  matrix entries, whose product is the indexed matrix's product), which
+  LLVM's loop vectoriser compiles to packed AVX2 arithmetic once every
+  constant is a scalar of the loop (loaded before it: a load from an array
+  inside the loop blocks the vectoriser); lanes hit or done are retired and
+  refilled between blocks.
 
-Measured (``bench/bench_coverage.py``): branch-free piece selection
-(computing both pieces and selecting, or selecting the matrix entries) and
-interleaving several pixels were no faster on one core than the indexed
-matrix load of the first version, whose loop is bound by the latency of one
-half iteration (a dot product, a compare, a matrix product); the speed-up
-comes from the threads, the skip and the continuation.
+Measured (``bench/bench_coverage.py``, CPU time of one thread, 200 x 200
+pixels, N = 1000): 1.2 to 1.4 times the first version's rate.  The machine
+the project is measured on is an AMD Zen 1 core, whose floating-point units
+are 128 bits wide: a packed 4-double operation issues as two halves, so
+packing gains at most what two doubles per operation give.
 """
 
 from __future__ import annotations
@@ -44,8 +51,14 @@ def pack_actions(normals, mats, ident):
     return np.ascontiguousarray(coef), nrm, np.asarray(ident, dtype=np.bool_)
 
 
+#: Pixels in flight per chunk (lanes of the vectorised loop).
+LANES = 64
+#: Iterations a block of lanes runs between two retire-and-refill passes.
+BLOCK_ITERATIONS = 16
+
+
 @lru_cache(maxsize=None)
-def make_backward_kernel(parallel: bool = False):
+def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int = BLOCK_ITERATIONS):
     """``run(state, hit_at, todo, start, n_iter, sin_eps, coef, nrm, ident, nchunks)``.
 
     ``state (m, 3)``: the current point of every pixel, after ``start``
@@ -55,49 +68,124 @@ def make_backward_kernel(parallel: bool = False):
     iteration ``start + 1`` to ``n_iter``; a pixel is hit when ``|y|`` is
     below ``sin_eps`` after any half iteration (W^-1, then U^-1) and stops
     there; the others leave their point after ``n_iter`` iterations in
-    ``state``.  ``coef``/``nrm``/``ident``: :func:`pack_actions`.  ``nchunks``: how
-    many strided chunks the pixels are dealt to (any value gives the same
-    result).  Returns the number of pixel-iterations done.
+    ``state``.  ``coef``/``nrm``/``ident``: :func:`pack_actions` (an identity
+    action is the identity matrix with a zero normal, so the loop has no
+    case for it).  ``nchunks``: how many strided chunks the pixels are dealt
+    to (any value gives the same result).  Returns the number of
+    pixel-iterations done (up to each pixel's first hit or ``n_iter``).
+
+    ``lanes`` pixels of a chunk are in flight at once: each block runs them
+    ``block`` iterations (fewer when a lane would pass ``n_iter``), in a loop
+    over the lanes that the compiler vectorises (the piece is chosen by a
+    select of the matrix entries, not a branch), then retires the lanes that
+    were hit or reached ``n_iter`` and refills them from the chunk.  A lane
+    hit inside a block runs on to the block's end; only its first hit is
+    kept.
     """
     import numba
 
     from .numba_cache import njit_variant
 
+    def steps(X0, X1, X2, H, T, nl, R, sin_eps, coef, nrm):
+        """``R`` iterations of lanes ``0..nl-1``; ``H[l]`` takes the first hit's iteration."""
+        n10, n11, n12 = nrm[1, 0], nrm[1, 1], nrm[1, 2]
+        n00, n01, n02 = nrm[0, 0], nrm[0, 1], nrm[0, 2]
+        A = coef[1, 0]
+        B = coef[1, 1]
+        a10, a11, a12, a13, a14, a15, a16, a17, a18 = A[0], A[1], A[2], A[3], A[4], A[5], A[6], A[7], A[8]
+        b10, b11, b12, b13, b14, b15, b16, b17, b18 = B[0], B[1], B[2], B[3], B[4], B[5], B[6], B[7], B[8]
+        A = coef[0, 0]
+        B = coef[0, 1]
+        a00, a01, a02, a03, a04, a05, a06, a07, a08 = A[0], A[1], A[2], A[3], A[4], A[5], A[6], A[7], A[8]
+        b00, b01, b02, b03, b04, b05, b06, b07, b08 = B[0], B[1], B[2], B[3], B[4], B[5], B[6], B[7], B[8]
+        for r in range(1, R + 1):
+            for l in range(nl):
+                x0 = X0[l]
+                x1 = X1[l]
+                x2 = X2[l]
+                # W^-1: the piece by the image normal, the products as the indexed matrix of the first version
+                p = n10 * x0 + n11 * x1 + n12 * x2 > 0.0
+                m0 = b10 if p else a10
+                m1 = b11 if p else a11
+                m2 = b12 if p else a12
+                m3 = b13 if p else a13
+                m4 = b14 if p else a14
+                m5 = b15 if p else a15
+                m6 = b16 if p else a16
+                m7 = b17 if p else a17
+                m8 = b18 if p else a18
+                y0 = m0 * x0 + m1 * x1 + m2 * x2
+                y1 = m3 * x0 + m4 * x1 + m5 * x2
+                y2 = m6 * x0 + m7 * x1 + m8 * x2
+                h = abs(y1) < sin_eps
+                # U^-1
+                p = n00 * y0 + n01 * y1 + n02 * y2 > 0.0
+                m0 = b00 if p else a00
+                m1 = b01 if p else a01
+                m2 = b02 if p else a02
+                m3 = b03 if p else a03
+                m4 = b04 if p else a04
+                m5 = b05 if p else a05
+                m6 = b06 if p else a06
+                m7 = b07 if p else a07
+                m8 = b08 if p else a08
+                z0 = m0 * y0 + m1 * y1 + m2 * y2
+                z1 = m3 * y0 + m4 * y1 + m5 * y2
+                z2 = m6 * y0 + m7 * y1 + m8 * y2
+                h = h | (abs(z1) < sin_eps)
+                X0[l] = z0
+                X1[l] = z1
+                X2[l] = z2
+                hv = H[l]
+                tv = T[l] + r
+                H[l] = tv if (h & (hv == 0)) else hv
+
+    run_steps = njit_variant(steps, cache=True, fastmath=False, boundscheck=False)
+
     def chunk(c, state, hit_at, todo, start, n_iter, sin_eps, coef, nrm, ident, nchunks):
         """The pixels todo[c], todo[c + nchunks], ...; returns the pixel-iterations done."""
-        work = 0
         m = todo.shape[0]
-        for q in range(c, m, nchunks):
+        X0 = np.empty(lanes)
+        X1 = np.empty(lanes)
+        X2 = np.empty(lanes)
+        H = np.zeros(lanes, dtype=np.int64)
+        T = np.zeros(lanes, dtype=np.int64)
+        P = np.zeros(lanes, dtype=np.int64)
+        q = np.int64(c)  # a prange index is unsigned: uint64 + int64 would be a float
+        nl = 0
+        while nl < lanes and q < m:
             i = todo[q]
-            x0, x1, x2 = state[i, 0], state[i, 1], state[i, 2]
-            hit = 0
-            t = start
-            while t < n_iter:
-                t += 1
-                for h in range(2):
-                    a = 1 - h
-                    if ident[a]:  # no cut, no rotation: the point is unchanged
-                        if abs(x1) < sin_eps:
-                            hit = t
-                            break
-                        continue
-                    s = nrm[a, 0] * x0 + nrm[a, 1] * x1 + nrm[a, 2] * x2
-                    k = 1 if s > 0.0 else 0
-                    M = coef[a, k]
-                    y0 = M[0] * x0 + M[1] * x1 + M[2] * x2
-                    y1 = M[3] * x0 + M[4] * x1 + M[5] * x2
-                    y2 = M[6] * x0 + M[7] * x1 + M[8] * x2
-                    x0, x1, x2 = y0, y1, y2
-                    if abs(x1) < sin_eps:
-                        hit = t
-                        break
-                if hit:
-                    break
-            work += t - start
-            if hit:
-                hit_at[i] = hit
-            else:
-                state[i, 0], state[i, 1], state[i, 2] = x0, x1, x2
+            X0[nl], X1[nl], X2[nl] = state[i, 0], state[i, 1], state[i, 2]
+            H[nl], T[nl], P[nl] = 0, start, i
+            q += nchunks
+            nl += 1
+        work = 0
+        while nl > 0:
+            R = block
+            for l in range(nl):
+                R = min(R, n_iter - T[l])
+            run_steps(X0, X1, X2, H, T, nl, R, sin_eps, coef, nrm)
+            l = 0
+            while l < nl:
+                T[l] += R
+                if H[l] == 0 and T[l] < n_iter:
+                    l += 1
+                    continue
+                i = P[l]
+                if H[l] > 0:
+                    hit_at[i] = H[l]
+                    work += H[l] - start
+                else:
+                    state[i, 0], state[i, 1], state[i, 2] = X0[l], X1[l], X2[l]
+                    work += n_iter - start
+                if q < m:  # refill the lane from the chunk
+                    i = todo[q]
+                    X0[l], X1[l], X2[l] = state[i, 0], state[i, 1], state[i, 2]
+                    H[l], T[l], P[l] = 0, start - R, i  # T[l] += R above is redone for this lane
+                    q += nchunks
+                else:  # the chunk is empty: the last lane (not visited yet this pass) takes this place
+                    nl -= 1
+                    X0[l], X1[l], X2[l], H[l], T[l], P[l] = X0[nl], X1[nl], X2[nl], H[nl], T[nl], P[nl]
         return work
 
     run_chunk = njit_variant(chunk, cache=True, fastmath=False)

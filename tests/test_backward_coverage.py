@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pwi_geom import Protocol, backward_coverage, backward_hits, lambert_pixels
+from pwi_geom import BackwardSampler, Protocol, backward_coverage, backward_hits, lambert_pixels
 
 
 def test_lambert_pixels_equal_area_and_on_hemisphere():
@@ -86,3 +86,50 @@ def test_arguments_of_the_wrong_kind(kw, word):
 def test_protocol_type_checked():
     with pytest.raises(TypeError, match="protocol"):
         backward_coverage((57, 57))
+
+
+@pytest.mark.parametrize("lanes, block", [(1, 1), (3, 5), (4, 1), (64, 16)])
+@pytest.mark.parametrize("protocol", [Protocol(57, 57), Protocol(45, 0), Protocol(30, 60, axis_angle=60)],
+                         ids=["57-57", "identity-W", "G60"])
+def test_lane_kernel_equals_numpy_reference_state_by_state(protocol, lanes, block):
+    """The lane kernel against the numpy reference: the iteration of every first hit, the point of
+    every pixel not hit, the pixel-iterations, for lane counts below, at and above the vector width,
+    blocks that do not divide the iterations, a drain with fewer pixels than lanes (the 4-lane
+    variant: the chunk empties while lanes are in flight), several chunks and a continued run."""
+    from pwi_geom._coverage_kernels import make_backward_kernel, pack_actions
+    from pwi_geom.backward_coverage import _inverse_arrays, _run_numpy
+
+    ref = BackwardSampler(protocol, 3e-3, 40, method="numpy").run(7).run(61)
+    pts = ref.points.copy()
+    state, hit = pts.copy(), np.zeros(len(pts), dtype=np.int32)
+    kern = make_backward_kernel(False, lanes, block)
+    packed = pack_actions(*_inverse_arrays(protocol))
+    w = kern(state, hit, np.arange(len(pts)), 0, 7, math.sin(3e-3), *packed, 3)
+    w += kern(state, hit, np.flatnonzero(hit == 0), 7, 61, math.sin(3e-3), *packed, 5)
+    assert np.array_equal(hit, ref.hit_at)
+    assert 0 < np.count_nonzero(hit) or protocol.theta_x == 0
+    live = hit == 0
+    # numpy's matrix products may round differently: the states agree to rounding
+    assert live.any() and np.allclose(state[live], ref.state[live], rtol=0, atol=1e-12)
+    assert w == ref.work
+    # a handful of pixels (fewer than the lanes) through one chunk, against a plain Python loop
+    # of the first version's arithmetic (the same products and sums in the same order): equal floats
+    few = np.arange(0, len(pts), 97)
+    s2, h2 = pts.copy(), np.zeros(len(pts), dtype=np.int32)
+    kern(s2, h2, few, 0, 61, math.sin(3e-3), *packed, 1)
+    coef, nrm = packed[0], packed[1]
+    for i in few:
+        x, t_hit = list(pts[i]), 0
+        for t in range(1, 62):
+            for a in (1, 0):
+                s = nrm[a, 0] * x[0] + nrm[a, 1] * x[1] + nrm[a, 2] * x[2]
+                M = coef[a, 1 if s > 0.0 else 0]
+                x = [M[0] * x[0] + M[1] * x[1] + M[2] * x[2], M[3] * x[0] + M[4] * x[1] + M[5] * x[2],
+                     M[6] * x[0] + M[7] * x[1] + M[8] * x[2]]
+                if abs(x[1]) < math.sin(3e-3):
+                    t_hit = t
+                    break
+            if t_hit:
+                break
+        assert h2[i] == t_hit
+        assert t_hit or list(s2[i]) == x
