@@ -357,7 +357,10 @@ class Runner:
             if wait:
                 self.executor.shutdown(wait=True)
             else:
+                # the pool forgets its processes on shutdown: take them first
+                procs = list((getattr(self.executor, "_processes", None) or {}).values())
                 self.executor.shutdown(wait=False, cancel_futures=True)
+                _end_workers(procs)
 
     def __enter__(self):
         return self
@@ -369,6 +372,29 @@ class Runner:
         else:
             self.shutdown(wait=True)
         return False
+
+
+def _end_workers(procs) -> None:
+    """End the running workers of an owned process pool that was shut down
+    without waiting (an interrupted run): ``shutdown(wait=False)`` only
+    cancels the queued tasks, and at exit the interpreter would still wait
+    for the running ones (minutes of a long block after Ctrl-C).  The pool is
+    ours, so its tasks' results are not wanted; each worker gets SIGTERM,
+    then SIGKILL after a second if still there."""
+    live = [p for p in procs if p is not None]
+    for p in live:
+        try:
+            p.terminate()
+        except (OSError, ValueError):  # pragma: no cover - already gone
+            pass
+    deadline = time.monotonic() + 1.0
+    for p in live:
+        try:
+            p.join(max(0.0, deadline - time.monotonic()))
+            if p.is_alive():
+                p.kill()
+        except (OSError, ValueError, AssertionError):  # pragma: no cover - already gone
+            pass
 
 
 class _NotScheduler(ValueError):

@@ -145,3 +145,20 @@ def test_cli_atlas_tolerance(capsys):
     assert "converged coverage: " in capsys.readouterr().out
     assert main(["atlas", "--theta-z", "40", "--theta-x", "65", "--max-iterations", "10"]) == 2
     assert "--max-iterations sets the converged coverage" in capsys.readouterr().err
+
+
+def test_atlas_figure_shows_the_converged_bound_and_gap(tmp_path):
+    """With the converged quantities the figure gains their two maps, which
+    show the stored values (the P <= 20 bound stays beside them)."""
+    from tumbler.atlas.plotting import figure_atlas
+
+    ds = atlas([40, 65], [40, 65], [90], max_period=3, min_area=1e-3, **CONV)
+    fig = figure_atlas(ds, tmp_path / "a.png")
+    titles = [ax.get_title() for ax in fig.axes if ax.get_title()]
+    assert any(t.startswith("converged run: certified") for t in titles)
+    gap_ax = next(ax for ax in fig.axes if ax.get_title().startswith("converged run: gap"))
+    shown = gap_ax.get_images()[0].get_array()
+    assert np.allclose(np.asarray(shown).T, ds["coverage_gap"].values[:, :, 0])
+    assert (tmp_path / "a.png").stat().st_size > 0
+    plain = figure_atlas(atlas([40], [40], [90], max_period=3, min_area=1e-3))
+    assert not any(ax.get_title().startswith("converged") for ax in plain.axes)

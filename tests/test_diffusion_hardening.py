@@ -147,6 +147,34 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         p.stderr.close()
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_an_interrupted_run_ends_its_running_workers():
+    """Ctrl-C (or SIGTERM) inside a run: the pool's running task is not waited
+    for, its worker process ends (before, the interpreter waited at exit for
+    the running blocks, minutes of an atlas run)."""
+    from diffusion import Runner
+
+    with pytest.raises(KeyboardInterrupt):
+        with Runner(None, 2, max_tasks=2) as run:
+            run.submit(0, time.sleep, 120)
+            run.submit(1, time.sleep, 120)
+            deadline = time.monotonic() + 60
+            while time.monotonic() < deadline and len(run.executor._processes or {}) < 2:
+                time.sleep(0.1)
+            pids = set(run.executor._processes)
+            assert len(pids) == 2
+            time.sleep(0.5)  # the tasks are running
+            raise KeyboardInterrupt
+    deadline = time.monotonic() + 10
+    alive = pids
+    while time.monotonic() < deadline:
+        alive = pids & set(_children())
+        if not alive:
+            break
+        time.sleep(0.1)
+    assert not alive, f"workers {sorted(alive)} still run their 120 s task after the interrupt"
+
+
 # -- memory and time -------------------------------------------------------------------------------
 def test_a_study_that_cannot_fit_in_memory_is_refused_before_allocating():
     with pytest.raises(ValueError, match=r"not enough memory: run_study needs about \S+ [kMGT]B, \S+ [kMGT]B available"):

@@ -612,10 +612,27 @@ def atlas(theta_z, theta_x, axis_angle=(90,), *, sense: str = "paper", max_perio
     return ds
 
 
+def spread_order(n: int) -> list[int]:
+    """``0 .. n-1`` coarse to fine: the van der Corput order (indices sorted by
+    their bit-reversed value), so that every prefix is spread over the range.
+
+    >>> spread_order(8)
+    [0, 4, 2, 6, 1, 5, 3, 7]
+    >>> spread_order(5), spread_order(1), spread_order(0)
+    ([0, 4, 2, 1, 3], [0], [])
+    >>> sorted(spread_order(91)) == list(range(91))
+    True
+    """
+    bits = max(1, (n - 1).bit_length())
+    return sorted(range(n), key=lambda i: int(format(i, f"0{bits}b")[::-1], 2))
+
+
 def _compute(ds, path, axes, rows, work, computed, reps, variables, args, executor, workers, progress):
     """Compute the blocks not yet computed and fill each block as soon as the
     blocks its conjugates lie in are computed; write each to the store, values
-    before flags."""
+    before flags.  Blocks are computed coarse to fine (:func:`spread_order`):
+    the store of an interrupted run covers the grid evenly, and its time per
+    block is a sample of the whole run's."""
     from diffusion import Runner
 
     tz, tx, G = axes
@@ -690,7 +707,7 @@ def _compute(ds, path, axes, rows, work, computed, reps, variables, args, execut
     size = dict(zip(todo, n_work))
     with Runner(executor, workers if executor is not None else (workers or 1), max_tasks=len(busy),
                 progress=progress, total=sum(size[b] for b in busy), unit="protocol", desc="atlas") as run:
-        queue = list(busy)
+        queue = [busy[i] for i in spread_order(len(busy))]
 
         def on_done(b, results):
             store(computed_block(b, results))

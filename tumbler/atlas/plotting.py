@@ -10,12 +10,21 @@ __all__ = ["figure_atlas", "PAPER_PROTOCOLS"]
 PAPER_PROTOCOLS = ((57, 57), (90, 90))
 
 
+#: shares on [0, 1]
+_UNIT = ("coverage_upper", "phi", "converged_coverage_upper")
+#: the top of the gap's colour scale (gaps above it, up to 1 on the single-axis lines, saturate)
+_GAP_TOP = {"coverage_gap": 0.1}
+
+
 def _panels(ds):
     out = [("coverage_upper", "exact mixing bound\n(coverage upper)", "viridis", None),
            ("largest_period", "largest cell: period", "tab20", None),
            ("largest_area_sr", "largest cell: area (sr)", "magma", None)]
     if "phi" in ds:
         out.append(("phi", "sampled coverage Phi", "viridis", None))
+    if "converged_coverage_upper" in ds:
+        out.append(("converged_coverage_upper", "converged run: certified\nbound (coverage upper)", "viridis", None))
+        out.append(("coverage_gap", "converged run: gap\n(bound - sampled coverage)", "magma_r", None))
     if "eps" in ds.coords:
         for e, ev in enumerate(ds["eps"].values):
             out.append(("fl_island_area_sr", f"FL island area (sr)\neps = {ev:g}", "cividis", e))
@@ -33,7 +42,8 @@ def _extent(tz, tx):
 
 def figure_atlas(ds, path=None, *, dpi: float = 150):
     """The atlas maps: columns are the quantities (exact bound, largest cell's
-    period and area, Phi where computed, FL island area per eps), rows the axis
+    period and area, Phi where computed, the converged run's bound and gap
+    where computed, FL island area per eps), rows the axis
     angles; the paper's protocols are marked; returns the figure (written
     atomically to ``path`` if given)."""
     import matplotlib.pyplot as plt
@@ -69,8 +79,8 @@ def figure_atlas(ds, path=None, *, dpi: float = 150):
                 norm = LogNorm(vmin=1e-4, vmax=2 * np.pi)
             im = ax.imshow(v, origin="lower", aspect="auto", cmap=cmap, interpolation="nearest",
                            extent=_extent(tz, tx), norm=norm,
-                           vmin=None if norm is not None else (0 if name in ("coverage_upper", "phi") else None),
-                           vmax=None if norm is not None else (1 if name in ("coverage_upper", "phi") else None))
+                           vmin=None if norm is not None else (0 if name in _UNIT or name in _GAP_TOP else None),
+                           vmax=None if norm is not None else (1 if name in _UNIT else _GAP_TOP.get(name)))
             cb = fig.colorbar(im, ax=ax, shrink=0.85)
             if name == "largest_period" and norm is not None:
                 ticks = np.arange(int(np.nanmin(v)), int(np.nanmax(v)) + 1)
