@@ -93,6 +93,16 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     print(f"RESULT coverage_domain_{tag}_gap_min {g.min():+.5f} 1")
     print(f"RESULT coverage_domain_{tag}_gap_max {g.max():.4f} 1")
     out.update(gap_quantiles=q.tolist(), gap_min=float(g.min()), gap_max=float(g.max()))
+    rows_done = np.flatnonzero(done.any(axis=1))
+    out["theta_z_rows_done"] = [float(tz[r]) for r in rows_done]
+    # the record, one entry per protocol: theta_z, theta_x, bound, sampled, gap, P, N, outside share, stopped by
+    Pv, Nv = np.asarray(d["converged_max_period"].values), np.asarray(d["sampled_iterations"].values)
+    Ov, Sv = np.asarray(d["outside_share"].values), np.asarray(d["converged_stopped_by"].values)
+    out["protocols"] = [[float(TZ[a, b]), float(TX[a, b]), round(float(up[a, b]), 6), round(float(samp[a, b]), 6),
+                         round(float(gap[a, b]), 6), int(Pv[a, b]), int(Nv[a, b]), round(float(Ov[a, b]), 6),
+                         _caps(int(Sv[a, b]))] for a, b in np.argwhere(done)]
+    out["protocol_fields"] = ["theta_z", "theta_x", "coverage_upper", "sampled_coverage", "gap", "max_period",
+                              "iterations", "outside_share", "stopped_by"]
     counts = np.histogram(g, bins=np.array(BINS))[0]
     print("\n| gap | protocols | share |\n|---|---|---|")
     for (a, b), c in zip(zip(BINS[:-1], BINS[1:]), counts):
@@ -107,11 +117,12 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     outside = np.asarray(d["outside_share"].values, float)
     single = (np.mod(TZ, 180) == 0) | (np.mod(TX, 180) == 0)
     open_ = done & (gap > tolerance)
-    kinds = {"single-axis line (integrable)": open_ & single}
+    kinds = {"single-axis line (one action the identity: an integrable map, no chaos to sample)": open_ & single}
     rest = open_ & ~single
     stalled = np.array([("sampled_stalled" in _caps(m)) for m in mask.ravel()]).reshape(mask.shape)
-    kinds["sampled side stalled at the period cap (cells beyond the caps)"] = rest & stalled
-    kinds["iteration cap, sampled side still rising (slow filling)"] = rest & ~stalled
+    kinds["many small cells of high period: the sampled side stalled, the period cap reached"] = rest & stalled
+    kinds["slow filling (a fat exceptional set): the iteration cap reached, the sampled side still rising"] = \
+        rest & ~stalled
     print("\n| where the gap stays open (> tolerance) | protocols | median gap | median unhit outside cells |"
           "\n|---|---|---|---|")
     out["open"] = {}
@@ -144,6 +155,9 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     print(f"\n| worst mixing (by upper side) | coverage in | rank between |\n|---|---|---|")
     for i in order[:top]:
         print(f"| ({pts[i, 0]:g}, {pts[i, 1]:g}) | [{lo[i]:.4f}, {hi[i]:.4f}] | {best[i]} and {worst[i]} |")
+    for t in (0.99, 0.95):
+        k = int(np.sum(lo >= t))
+        print(f"RESULT coverage_domain_{tag}_lower_side_at_least_{t} {k / n:.4f} fraction ({k} protocols)")
     ties = worst - best
     print(f"RESULT coverage_domain_{tag}_rank_range_median {np.median(ties):.0f} ranks")
     if G == 90:
@@ -157,9 +171,12 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
                 print(f"| {p} | [{lo[i]:.4f}, {hi[i]:.4f}] | {cu20[a, b]:.4f} | {best[i]} and {worst[i]} |")
     # the P <= 20 map against the converged one
     cu20 = np.asarray(d["coverage_upper"].values, float)[done]
-    drop = cu20 - hi
-    print(f"RESULT coverage_domain_{tag}_bound_drop_median {np.median(drop):.4f} 1 (P <= 20 bound - converged bound)")
-    print(f"RESULT coverage_domain_{tag}_bound_drop_max {np.max(drop):.4f} 1")
+    drop = (cu20 - hi)[np.isfinite(cu20)]  # (a P <= 20 value filled by the exchange may still be pending)
+    if drop.size:
+        print(f"RESULT coverage_domain_{tag}_bound_drop_median {np.median(drop):.4f} 1 (P <= 20 bound - converged bound)")
+        print(f"RESULT coverage_domain_{tag}_bound_drop_q90 {np.quantile(drop, 0.9):.4f} 1")
+        print(f"RESULT coverage_domain_{tag}_bound_drop_max {np.max(drop):.4f} 1")
+        out.update(bound_drop_median=float(np.median(drop)), bound_drop_max=float(np.max(drop)))
     return out
 
 
@@ -201,9 +218,10 @@ def main():
     ap.add_argument("store")
     ap.add_argument("--figure", default=None)
     ap.add_argument("--top", type=int, default=10)
-    ap.add_argument("--json", default=None, help="also write the figures above as JSON")
+    ap.add_argument("--json", default=None, help="also write the figures above and every protocol's values "
+                    "as strict JSON (the run's record)")
     a = ap.parse_args()
-    ds = xr.open_zarr(a.store)
+    ds = xr.open_zarr(a.store, consolidated=False).load()
     tol = float(json.loads(ds.attrs["converged"])["tolerance"]) if "converged" in ds.attrs else 0.02
     res = [report(ds, k, a.top, tol) for k in range(ds.sizes["axis_angle"])]
     if a.figure:
