@@ -151,8 +151,11 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     print(f"\n| best mixing (by lower side) | coverage in | rank between |\n|---|---|---|")
     for i in order[:top]:
         print(f"| ({pts[i, 0]:g}, {pts[i, 1]:g}) | [{lo[i]:.4f}, {hi[i]:.4f}] | {best[i]} and {worst[i]} |")
-    order = np.lexsort((lo, hi))
-    print(f"\n| worst mixing (by upper side) | coverage in | rank between |\n|---|---|---|")
+    sa = single[done]
+    print(f"RESULT coverage_domain_{tag}_single_axis_certified_zero {int(np.sum(sa & (hi == 0)))} of "
+          f"{int(sa.sum())} protocols (single-axis lines: coverage 0 certified)")
+    order = [i for i in np.lexsort((lo, hi)) if not sa[i]]
+    print(f"\n| worst mixing off the single-axis lines (by upper side) | coverage in | rank between |\n|---|---|---|")
     for i in order[:top]:
         print(f"| ({pts[i, 0]:g}, {pts[i, 1]:g}) | [{lo[i]:.4f}, {hi[i]:.4f}] | {best[i]} and {worst[i]} |")
     for t in (0.99, 0.95):
@@ -178,6 +181,40 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
         print(f"RESULT coverage_domain_{tag}_bound_drop_max {np.max(drop):.4f} 1")
         out.update(bound_drop_median=float(np.median(drop)), bound_drop_max=float(np.max(drop)))
     return out
+
+
+def compare_pixels(ds, pixels: int, k: int, seed: int = 18) -> None:
+    """Rerun ``k`` protocols of the store (drawn at random among those with
+    the converged quantities, single-axis lines left out) at ``pixels`` x
+    ``pixels`` with the store's other settings; prints the differences of the
+    bound, the sampled coverage and the gap (the pixel discretisation)."""
+    from pwi_geom import Protocol, converged_coverage
+
+    conv = json.loads(ds.attrs["converged"])  # (floats as their repr texts)
+    kw = {k_: float(conv[k_]) if isinstance(conv[k_], str) else conv[k_]
+          for k_ in ("max_period_limit", "min_area", "min_area_limit", "surface_distance", "max_iterations",
+                     "start_period")}
+    d = ds.isel(axis_angle=0)
+    G = float(ds["axis_angle"].values[0])
+    gap = np.asarray(d["coverage_gap"].values, float)
+    tz, tx = ds["theta_z"].values.astype(float), ds["theta_x"].values.astype(float)
+    cand = [(a, b) for a, b in np.argwhere(np.isfinite(gap)) if tz[a] % 180 and tx[b] % 180]
+    rng = np.random.default_rng(seed)
+    pick = [cand[i] for i in rng.choice(len(cand), size=min(k, len(cand)), replace=False)]
+    rows = []
+    sense = ds.attrs["sense"]
+    for a, b in pick:
+        r = converged_coverage(Protocol(float(tz[a]), float(tx[b]), G, sense), float(conv["tolerance"]),
+                               pixels=pixels, **kw)
+        old = (float(d["converged_coverage_upper"].values[a, b]), float(d["sampled_coverage"].values[a, b]),
+               float(gap[a, b]))
+        rows.append((r["coverage_upper"] - old[0], r["sampled_coverage"] - old[1], r["gap"] - old[2]))
+        print(f"  ({tz[a]:g}, {tx[b]:g}): bound {old[0]:.4f} -> {r['coverage_upper']:.4f}, sampled {old[1]:.4f} -> "
+              f"{r['sampled_coverage']:.4f}, gap {old[2]:+.4f} -> {r['gap']:+.4f}", flush=True)
+    dif = np.abs(np.array(rows))
+    for j, name in enumerate(("bound", "sampled", "gap")):
+        print(f"RESULT coverage_domain_pixels{pixels}_{name}_abs_difference_median {np.median(dif[:, j]):.4f} 1")
+        print(f"RESULT coverage_domain_pixels{pixels}_{name}_abs_difference_max {np.max(dif[:, j]):.4f} 1")
 
 
 def figure(ds, path):
@@ -218,6 +255,9 @@ def main():
     ap.add_argument("store")
     ap.add_argument("--figure", default=None)
     ap.add_argument("--top", type=int, default=10)
+    ap.add_argument("--compare-pixels", type=int, default=None, metavar="PX",
+                    help="rerun a sample of the protocols at PX x PX pixels and print the differences")
+    ap.add_argument("--sample", type=int, default=12, help="protocols of --compare-pixels (default 12)")
     ap.add_argument("--json", default=None, help="also write the figures above and every protocol's values "
                     "as strict JSON (the run's record)")
     a = ap.parse_args()
@@ -226,6 +266,8 @@ def main():
     res = [report(ds, k, a.top, tol) for k in range(ds.sizes["axis_angle"])]
     if a.figure:
         figure(ds, a.figure)
+    if a.compare_pixels:
+        compare_pixels(ds, a.compare_pixels, a.sample)
     if a.json:
         from pwi_geom import write_json
 
