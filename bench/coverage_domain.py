@@ -228,7 +228,7 @@ def figure(ds, path):
     tz, tx = ds["theta_z"].values.astype(float), ds["theta_x"].values.astype(float)
     h = 0.5 * (tz[1] - tz[0])
     ext = (tz[0] - h, tz[-1] + h, tx[0] - h, tx[-1] + h)
-    panels = [("coverage_upper", "certified bound, P <= 20", 0, 1, "viridis"),
+    panels = [("coverage_upper", "certified bound, P <= 20 (exchange-filled)", 0, 1, "viridis"),
               ("converged_coverage_upper", "certified bound, converged run", 0, 1, "viridis"),
               ("coverage_gap", "gap: bound - sampled coverage\n(saturated at 0.05)", 0, 0.05, "magma_r")]
     fig, axes = plt.subplots(len(Gs), 3, figsize=(12, 3.6 * len(Gs)), squeeze=False, constrained_layout=True)
@@ -236,6 +236,9 @@ def figure(ds, path):
         for c, (name, title, lo, hi, cmap) in enumerate(panels):
             ax = axes[r, c]
             v = np.asarray(ds[name].isel(axis_angle=r).values, float).T
+            if name == "coverage_upper" and v.shape[0] == v.shape[1] and np.array_equal(tz, tx):
+                # the P <= 20 bound is exchange-symmetric (section 1): a partner not stored yet is its transpose
+                v = np.where(np.isnan(v), v.T, v)
             im = ax.imshow(v, origin="lower", extent=ext, vmin=lo, vmax=hi, cmap=cmap, interpolation="nearest",
                            aspect="auto")
             fig.colorbar(im, ax=ax, shrink=0.85)
