@@ -771,7 +771,7 @@ def _algebraic_field(K0, items) -> NumberField:
     for j, (mp, ball, expr) in enumerate(gens):
         K, alpha, beta, t = _adjoin(K, mp, ball)
         for name in images:
-            images[name] = images[name](alpha) % K.minpoly
+            images[name] = _horner_mod(images[name], alpha, K.minpoly)
         images[j] = beta
         if t is not None:
             g_sympy = g_sympy + t * expr
@@ -808,17 +808,28 @@ def _pick(polys, ball_fn):
             raise ArithmeticError("could not separate the factors")
 
 
-def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
+def _adjoin(K: NumberField, g: fmpq_poly, beta_ball, method: str = "norm"):
     """``Q(a, b)`` for ``a`` the generator of ``K`` and ``b`` the real root of
     ``g`` enclosed by ``beta_ball``.  Returns ``(L, alpha, beta, t)``: the field,
     the images of ``a`` and ``b`` (polynomials in the generator of ``L``) and the
-    ``t`` of the primitive element ``a + t b`` (None when ``L`` is ``K`` or ``Q(b)``)."""
+    ``t`` of the primitive element ``a + t b`` (None when ``L`` is ``K`` or ``Q(b)``).
+
+    ``t`` is the least positive integer for which ``gamma = a + t b`` is a simple
+    root of ``R(T) = prod (T - a_i - t b_j)`` (the characteristic polynomial of
+    ``a + t b`` on ``Q[x, y]/(f(x), g(y))``, ``f`` the minimal polynomial of ``a``);
+    then ``Q(gamma) = Q(a, b)``.  ``method="norm"`` (the default) gets ``b`` from
+    the derivatives of the norm ``R(T, s)`` (:func:`_norm_data`), one inverse over
+    Q modulo the minimal polynomial ``h`` of ``gamma``; ``method="gcd"`` (the first
+    implementation, kept for comparison) as the root of a gcd over ``Q(gamma)``.
+    Both give the same ``t`` and field, and ``alpha``, ``beta`` are canonical."""
+    if method not in ("norm", "gcd"):
+        raise ValueError(f"method must be 'norm' or 'gcd', got {method!r}")
     g = g / g.leading_coefficient()
     n = g.degree()
     if n == 1:  # b rational
         return K, fmpq_poly([0, 1]), fmpq_poly([-g.coeffs()[0]]), None
-    # (b may lie in K already: then the degree of Q(a + t b) does not grow, and the gcd below
-    # still expresses a and b in it; the field is K with another generator)
+    # (b may lie in K already: then the degree of Q(a + t b) does not grow, and a and b are
+    # still expressed in it; the field is K with another generator)
     if K.degree == 1:
         b = _factor_of(g, beta_ball)
         L = NumberField(b, _index_of(b, beta_ball), ball=beta_ball)
@@ -827,12 +838,31 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
     f = K.minpoly
     m = f.degree()
     for t in range(1, 50):
-        chi = _charpoly_sum(f, g, t)
+        if method == "norm":
+            chi, den, num = _norm_data(f, g, t)
+        else:
+            chi = _charpoly_sum(f, g, t)
         gamma_ball = (lambda p, t=t: K.gen_ball(p) + t * beta_ball(p))
         h = _pick([q for q, _ in chi.factor()[1]], gamma_ball)
         if h.degree() < max(m, n):
             continue  # a + t b does not generate Q(a, b), whose degree is at least m and n
         h = h / h.leading_coefficient()
+        if method == "norm":
+            den_h = den % h
+            if den_h == 0:
+                # gamma is a multiple root of R: a + t b = a_i + t b_j for another pair of
+                # conjugates, a_i != a, and a is not a rational function of gamma
+                # (the gcd below would have degree >= 2)
+                continue
+            L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
+            beta = (num % h) * FieldElement(L, den_h).inverse().p % h
+            alpha = (fmpq_poly([0, 1]) - t * beta) % h
+            # exact proof: f(alpha) = 0 and g(beta) = 0 in L with alpha + t beta = gamma make
+            # (alpha, beta) a pair of conjugates (a_i, b_j) with a_i + t b_j = gamma, and gamma
+            # being a simple root of R (den = R' is not 0 at gamma) there is one: (a, b)
+            if _horner_mod(f, alpha, h) == 0 and _horner_mod(g, beta, h) == 0:
+                return L, alpha, beta, t
+            # pragma: no cover - impossible (the formula is exact); the gcd decides this t
         L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
         # a is the common root of f(x) and g((gamma - x)/t) over L
         F = [L(c) for c in _fracs(f)]
@@ -847,6 +877,121 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
         beta = (L.gen - alpha) / t
         return L, alpha.p, beta.p, t
     raise ArithmeticError("no primitive element found")  # pragma: no cover
+
+
+def _horner_mod(p: fmpq_poly, x: fmpq_poly, h: fmpq_poly) -> fmpq_poly:
+    """``p(x) mod h`` by Horner's rule, reducing at every step (no composition blow-up)."""
+    acc = fmpq_poly([])
+    for c in reversed(p.coeffs()):
+        acc = (acc * x + c) % h
+    return acc
+
+
+# -- the norm R(T, s) = N(f(T - s y)) over E = Q[T][y]/(g(y)) ----------------------------
+# An element of E is a list of n fmpq_poly in T, the coefficients of 1, y, ..., y^(n-1).
+def _e_reduce(z, g):
+    """Reduce a list of coefficients (in y) modulo the monic ``g`` of degree n."""
+    n = g.degree()
+    gc = g.coeffs()
+    z = list(z)
+    for k in range(len(z) - 1, n - 1, -1):
+        c = z[k]
+        if c != 0:
+            for i in range(n):
+                if gc[i] != 0:
+                    z[k - n + i] -= c * gc[i]
+    z = z[:n]
+    return z + [fmpq_poly([])] * (n - len(z))
+
+
+def _e_mul(u, v, g):
+    out = [fmpq_poly([]) for _ in range(len(u) + len(v) - 1)]
+    for i, x in enumerate(u):
+        if x != 0:
+            for j, y in enumerate(v):
+                if y != 0:
+                    out[i + j] += x * y
+    return _e_reduce(out, g)
+
+
+def _power_sums(g):
+    """``Tr(y^k)`` over ``Q[y]/(g)``, k = 0 .. n-1 (Newton's identities, g monic)."""
+    n = g.degree()
+    e = g.coeffs()  # e[n - i] is the coefficient of y^(n - i)
+    p = [fmpq(n)]
+    for k in range(1, n):
+        s = k * e[n - k]
+        for i in range(1, k):
+            s += e[n - i] * p[k - i]
+        p.append(-s)
+    return p
+
+
+def _norm_data(f: fmpq_poly, g: fmpq_poly, t):
+    """``(R, Rp, S)`` for ``R(T, s) = Res_y(f(T - s y), g(y)) = prod (T - a_i - s b_j)`` at
+    ``s = t`` (``f``, ``g`` monic, roots ``a_i``, ``b_j``): ``R(T, t)`` (the characteristic
+    polynomial of ``a + t b`` on ``Q[x, y]/(f, g)``, as :func:`_charpoly_sum`),
+    ``Rp = dR/dT (T, t)`` and ``S = -dR/ds (T, t)``, all exact in ``Q[T]``.
+
+    ``R = N(F)`` for ``F = f(T - t y)`` in ``E = Q[T][y]/(g)`` (norm over ``Q[T]``); with
+    ``F#`` its adjugate (``F F# = N(F)``) Jacobi's formula gives ``dR/dT = Tr(F# f'(T - t y))``
+    and ``dR/ds = -Tr(F# y f'(T - t y))``.  ``F#`` and ``N(F)`` come from the
+    Faddeev-LeVerrier recursion in ``E`` (n products in ``E``, ``n = deg g``); two exact
+    identities are checked: Cayley-Hamilton (``F M_n = -c_0``) and ``Rp == R'``.
+    At a simple root ``gamma = a + t b`` of ``R``: ``b = S(gamma) / Rp(gamma)``.
+
+    >>> R, Rp, S = _norm_data(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1]), 1)
+    >>> R == fmpq_poly([1, 0, -10, 0, 1]), Rp == R.derivative()   # sqrt 2 + sqrt 3
+    (True, True)
+    >>> _, inv, _ = Rp.xgcd(R)                       # b = sqrt 3 = (11 gamma - gamma^3)/2
+    >>> (S * inv) % R == fmpq_poly([0, fmpq(11, 2), 0, fmpq(-1, 2)])
+    True
+    """
+    n = g.degree()
+    T = fmpq_poly([0, 1])
+    zero = fmpq_poly([])
+    if n < 2:  # pragma: no cover - callers handle a rational b
+        raise ValueError("g must have degree >= 2")
+    lin = [T, fmpq_poly([-t])] + [zero] * (n - 2)  # T - t y
+
+    def horner(p):
+        acc = [zero] * n
+        for c in reversed(p.coeffs()):
+            acc = _e_mul(acc, lin, g) if any(x != 0 for x in acc) else [zero] * n
+            acc[0] = acc[0] + c
+        return acc
+
+    F, F1 = horner(f), horner(f.derivative())
+    ps = _power_sums(g)
+
+    def trace(z):
+        s = fmpq_poly([])
+        for zk, pk in zip(z, ps):
+            if zk != 0:
+                s += zk * pk
+        return s
+
+    # Faddeev-LeVerrier: M_1 = 1, c_{n-1} = -Tr(F); M_k = F M_{k-1} + c_{n-k+1},
+    # c_{n-k} = -Tr(F M_k)/k; adj(F) = (-1)^(n+1) M_n, det F = (-1)^n c_0
+    M = [fmpq_poly([1])] + [zero] * (n - 1)
+    FM = F
+    c = -trace(FM)
+    for k in range(2, n + 1):
+        M = list(FM)
+        M[0] = M[0] + c
+        FM = _e_mul(F, M, g)
+        c = -trace(FM) / k
+    if FM[0] != -c or any(x != 0 for x in FM[1:]):  # pragma: no cover - Cayley-Hamilton
+        raise ArithmeticError("the norm recursion failed its Cayley-Hamilton check")
+    R = c if n % 2 == 0 else -c
+    sgn = 1 if n % 2 == 1 else -1
+    P = _e_mul(M, F1, g)  # F# f'(T - t y) up to the sign sgn
+    Rp = sgn * trace(P)
+    yP = _e_reduce([zero] + P, g)
+    S = sgn * trace(yP)
+    if Rp != R.derivative():  # pragma: no cover - Jacobi's formula
+        raise ArithmeticError("the norm's derivative failed its check")
+    return R, Rp, S
 
 
 def _fracs(p: fmpq_poly) -> list[Fraction]:
