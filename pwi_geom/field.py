@@ -751,12 +751,13 @@ def _algebraic_field(K0, items) -> NumberField:
 
     angles = [a for _, a in items]
     gens = []  # (minimal polynomial, ball function, sympy expression) of each cos and sin
-    bound = K0.degree
+    per_angle = []
     for a in angles:
         mc, ms = a.minpolys()
-        bound *= min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
+        per_angle.append(min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree()))
         gens.append((mc, (lambda p, a=a: a.balls(p)[0]), a.cos))
         gens.append((ms, (lambda p, a=a: a.balls(p)[1]), a.sin))
+    bound = K0.degree * _degree_bound(angles, per_angle)
     if bound > MAX_ALGEBRAIC_DEGREE:
         raise ValueError(
             f"the angles {', '.join(a.text for a in angles)} need a number field of degree up to "
@@ -792,6 +793,53 @@ def _algebraic_field(K0, items) -> NumberField:
         L._trig[a.key] = (FieldElement(L, images[2 * i]), FieldElement(L, images[2 * i + 1]))
     _algebraic_cache[cache_key] = L
     return L
+
+
+def _radicals(a) -> set:
+    """The square roots whose field holds ``cos`` and ``sin`` of the angle ``a``: the distinct
+    ``sqrt(...)`` nodes of its ``X`` and the one giving the other function (``sqrt(1 - X^2)``
+    for acos and asin, ``sqrt(1 + X^2)`` for atan)."""
+    out, stack = set(), [a.X]
+    while stack:
+        node = stack.pop()
+        if node[0] == "sqrt":
+            out.add(node)
+        if node[0] != "num":
+            stack.extend(node[1:])
+    out.add(("sqrt-other", "+" if a.func == "atan" else "-", a.X))
+    return out
+
+
+def _degree_bound(angles, per_angle) -> int:
+    """An upper bound on ``[Q(cos, sin of all the angles) : Q]``, before any algebra.
+
+    Two sound bounds, combined over every split of the angles into a set ``A`` and the rest:
+
+    * per angle ``[Q(c, s) : Q] <= min(2 deg c, 2 deg s, deg c deg s)`` (``s^2 = 1 - c^2``);
+    * for ``A``: every ``X`` is written with ``+ - * /`` and ``sqrt``, so its value lies in
+      ``Q(r_1, ..., r_k)``, the ``r_i`` the distinct ``sqrt(...)`` nodes of the texts of ``A``
+      (:func:`_radicals`), ordered so that a node's radicand only holds nodes inside it: a tower
+      of ``k`` steps of degree at most 2, hence ``2^k``; the other function of each angle is one
+      more square root of ``1 -+ X^2`` (a shared node, e.g. the same ``sqrt(5)`` in two angles or
+      ``acos(X)`` and ``asin(X)``, counts once).
+
+    A compositum has degree at most the product of the degrees of its parts, so the least of
+    ``2^k(A) * prod(per_angle outside A)`` is a bound (times the cyclotomic degree, by the caller).
+
+    >>> from pwi_geom.angles import parse_degrees
+    >>> a, b = parse_degrees("acos((3-sqrt(5))/4)"), parse_degrees("asin(sqrt(5)/4)")
+    >>> _degree_bound([a, b], [4, 4]), _degree_bound([a], [4])   # sqrt 5 counted once: 2^3
+    (8, 4)
+    """
+    best = math.prod(per_angle)
+    n = len(angles)
+    rads = [_radicals(a) for a in angles]
+    for mask in range(1, 1 << n):
+        inside = [i for i in range(n) if mask >> i & 1]
+        nodes = set().union(*(rads[i] for i in inside))
+        rest = math.prod(per_angle[i] for i in range(n) if not mask >> i & 1)
+        best = min(best, (1 << len(nodes)) * rest)
+    return best
 
 
 def _pick(polys, ball_fn):

@@ -1,0 +1,173 @@
+"""Fields of algebraic angles (issue 17): the primitive elements by the norm's derivatives
+against the first implementation (a gcd over the new field), and the degree bound."""
+
+from fractions import Fraction
+
+import pytest
+import sympy
+from flint import arb, fmpq, fmpq_poly
+
+from pwi_geom import field as F
+from pwi_geom.angles import parse_degrees
+from pwi_geom.field import NumberField, RealCyclotomicField, field_for_angles
+
+
+def _gens(K0, texts):
+    """The generators ``_algebraic_field`` adjoins (cos, sin of each angle, in its order)."""
+    angles = [parse_degrees(t) for t in texts]
+    items = sorted({a.key: a for a in angles}.items())
+    out = []
+    for _, a in items:
+        mc, ms = a.minpolys()
+        out.append((mc, (lambda p, a=a: a.balls(p)[0])))
+        out.append((ms, (lambda p, a=a: a.balls(p)[1])))
+    return out
+
+
+def _tower(K0, gens, method):
+    K, steps = K0, []
+    for mp, ball in gens:
+        K, alpha, beta, t = F._adjoin(K, mp, ball, method=method)
+        steps.append((K, alpha, beta, t))
+    return steps
+
+
+@pytest.mark.parametrize("N, texts", [
+    (12, ["acos((3-sqrt(5))/4)", "acos(1/3)"]),   # degree 16 over Q(cos 30 deg)
+    (36, ["acos(1/3)", "atan(2)"]),               # Q(cos 10 deg) with sqrt 2 and sqrt 5: 24
+    (4, ["acos(1/3)", "acos(1/4)"]),              # over Q: sqrt 2 and sqrt 15
+    (20, ["acos((3-sqrt(5))/4)"]),                # cos in Q(cos 18 deg) already
+])
+def test_norm_path_equals_gcd_path(N, texts):
+    """The same t, the same field (one cached object) and the same alpha and beta (the
+    representation in the generator is canonical) by both methods, at every step."""
+    K0 = RealCyclotomicField(N)
+    gens = _gens(K0, texts)
+    new, old = _tower(K0, gens, "norm"), _tower(K0, gens, "gcd")
+    assert [s[3] for s in new] == [s[3] for s in old]
+    for (L1, a1, b1, _), (L2, a2, b2, _) in zip(new, old):
+        assert L1 is L2 and a1 == a2 and b1 == b2
+    K = new[-1][0]
+    assert K is field_for_angles(*[parse_degrees(t) for t in texts], Fraction(360, N))
+
+
+def test_norm_path_skips_a_multiple_root():
+    """a = sqrt 2 + sqrt 3, b = sqrt 5 - sqrt 2: a + b = sqrt 3 + sqrt 5 = a' + b' for
+    (a', b') = (sqrt 3 - sqrt 2, sqrt 5 + sqrt 2), a double root of R(T, 1) whose field has
+    degree 4 = max(m, n); neither method may take t = 1 (the gcd has degree 2)."""
+    K = NumberField([1, 0, -10, 0, 1], 3)  # sqrt 2 + sqrt 3
+    x = sympy.Symbol("x")
+    mp = sympy.Poly(sympy.minimal_polynomial(sympy.sqrt(5) - sympy.sqrt(2), x), x)
+    g = fmpq_poly([int(c) for c in reversed(mp.all_coeffs())])
+
+    def ball(p):
+        return arb(5).sqrt() - arb(2).sqrt()
+
+    chi, den, _ = F._norm_data(K.minpoly, g / g.leading_coefficient(), 1)
+    h = fmpq_poly([4, 0, -16, 0, 1])  # sqrt 3 + sqrt 5
+    assert chi % (h * h) == 0 and den % h == 0
+    L1, a1, b1, t1 = F._adjoin(K, g, ball, method="norm")
+    L2, a2, b2, t2 = F._adjoin(K, g, ball, method="gcd")
+    assert t1 == t2 == 2 and L1 is L2 and L1.degree == 8 and a1 == a2 and b1 == b2
+    r2 = (K.gen ** 3 - 9 * K.gen) / 2  # sqrt 2 in K, then in L
+    a, b = L1.from_coeffs(_fracs(a1)), L1.from_coeffs(_fracs(b1))
+    r2L = (a ** 3 - 9 * a) / 2
+    assert (r2L * r2L - 2).is_zero() and r2L.sign() == 1 and r2.sign() == 1
+    assert ((b + r2L) ** 2 - 5).is_zero() and b.sign() == 1
+
+
+def _fracs(p):
+    return [Fraction(int(c.p), int(c.q)) for c in p.coeffs()]
+
+
+@pytest.mark.parametrize("f, g, t", [
+    ([-2, 0, 1], [-3, 0, 1], 1),
+    ([1, 0, -10, 0, 1], [-5, 0, 1], 2),
+    ([-1, -1, 1], [1, 3, 0, -1, 1], 3),            # golden ratio, a quartic
+    ([1, 1, 1, 1, 1], [-2, 0, 0, 1], 1),            # Phi_5 and cbrt 2 (complex roots: pure algebra)
+])
+def test_norm_data_is_the_tensor_charpoly(f, g, t):
+    f, g = fmpq_poly(f), fmpq_poly(g)
+    f, g = f / f.leading_coefficient(), g / g.leading_coefficient()
+    R, Rp, S = F._norm_data(f, g, t)
+    assert R == F._charpoly_sum(f, g, t)
+    assert Rp == R.derivative()
+    # S = -dR/ds at s = t, against exact interpolation of R(T, s) in s
+    n = f.degree() * g.degree()
+    pts = list(range(t, t + n + 1))
+    vals = [F._charpoly_sum(f, g, s) for s in pts]
+    # Lagrange derivative at s = t (the first point): sum_k vals[k] * l_k'(t)
+    dR = fmpq_poly([])
+    for k, sk in enumerate(pts):
+        others = [s for s in pts if s != sk]
+        denom = 1
+        for s in others:
+            denom *= sk - s
+        # l_k'(t) = sum_j prod_{i != j} (t - others_i) / denom
+        num = 0
+        for j in range(len(others)):
+            prod = 1
+            for i, s in enumerate(others):
+                if i != j:
+                    prod *= t - s
+            num += prod
+        dR += vals[k] * fmpq(num, denom)
+    assert S == -dR
+
+
+def test_degree_48_field():
+    """The field of acos((3 - sqrt 5)/4), acos(1/3) at G = 50 (over Q(cos 10 deg), degree 6):
+    degree 48, the bound; cos and sin exact."""
+    a, b = parse_degrees("acos((3-sqrt(5))/4)"), parse_degrees("acos(1/3)")
+    K = field_for_angles(a, b, 50)
+    assert K.degree == 48 == RealCyclotomicField(36).degree * F._degree_bound([a, b], [4, 2])
+    ca, sa, cb, sb = K.cos_deg(a), K.sin_deg(a), K.cos_deg(b), K.sin_deg(b)
+    assert ((ca * 4 - 3) ** 2 - 5).is_zero() and (ca * 4 - 3).sign() == -1
+    assert (sa * sa + ca * ca - 1).is_zero() and sa.sign() == 1
+    assert cb == K(1) / 3 and (sb * sb * 9 - 8).is_zero() and sb.sign() == 1
+    assert (K.cos_deg(50) - K.embed(RealCyclotomicField(36).cos_deg(50))).is_zero()
+
+
+CATALOGUE_1_10_1_4 = ("acos((-sqrt(2)/2+sqrt(sqrt(5)/8+5/8))/(-sqrt(sqrt(5)/8+5/8)-sqrt(2)/2+2))",
+                      "acos(-sqrt(sqrt(5)/8+5/8)-sqrt(2)/2+1)")
+
+
+def test_degree_bound_counts_shared_square_roots():
+    """The catalogue's plane candidate (1/10, 1/4): both cosines lie in Q(sqrt 2, sqrt 5,
+    sqrt(5/8 + sqrt 5/8)) of degree 8, so the bound is 2^5 = 32, while the product of the
+    angles' own bounds (cos of degree 8, sin of degree 16: 16 each, checked by the slow test
+    below) is 256, over the limit."""
+    a, g = (parse_degrees(t) for t in CATALOGUE_1_10_1_4)
+    assert F._degree_bound([a, g], [16, 16]) == 32 < F.MAX_ALGEBRAIC_DEGREE < 256
+    assert F._degree_bound([a], [16]) == 16  # the per-angle bound is never beaten by 2^4
+    assert F._degree_bound([a, a], [16, 16]) == 16  # (a repeated angle shares every node)
+
+
+@pytest.mark.slow
+def test_catalogue_field_has_the_bound_degree():
+    """The field of that candidate is built (sympy's minimal polynomials of the texts take
+    most of the time) and has degree 32, the bound."""
+    from pwi_geom import Protocol
+
+    a, g = (parse_degrees(t) for t in CATALOGUE_1_10_1_4)
+    per = [min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
+           for mc, ms in (x.minpolys() for x in (a, g))]
+    assert per == [16, 16]
+    K = Protocol(CATALOGUE_1_10_1_4[0], CATALOGUE_1_10_1_4[0], CATALOGUE_1_10_1_4[1]).field
+    assert K.degree == 32 == F._degree_bound([a, g], per)
+    ca, sa = K.cos_deg(a), K.sin_deg(a)
+    assert (ca * ca + sa * sa - 1).is_zero() and sa.sign() == 1
+
+
+@pytest.mark.parametrize("texts, G", [
+    (["acos(1/3)", "atan(2)"], 90), (["acos(1/3)", "acos(1/4)"], 45),
+    (["acos((3-sqrt(5))/4)", "asin(sqrt(5)/4)"], 90), (["acos((3-sqrt(5))/4)", "acos(1/3)"], 72),
+    (["acos(sqrt(2)-1)", "acos((sqrt(2)+sqrt(3))/4)"], 30),
+])
+def test_degree_bound_is_above_the_true_degree(texts, G):
+    angles = [parse_degrees(t) for t in texts]
+    per = [min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
+           for mc, ms in (x.minpolys() for x in angles)]
+    K = field_for_angles(*angles, G)
+    K0 = field_for_angles(G)
+    assert K.degree <= K0.degree * F._degree_bound(angles, per) <= K0.degree * per[0] * per[1]
