@@ -899,8 +899,8 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball, method: str = "norm"):
             den_h = den % h
             if den_h == 0:
                 # gamma is a multiple root of R: a + t b = a_i + t b_j for another pair of
-                # conjugates, a_i != a, and a is not a rational function of gamma
-                # (the gcd below would have degree >= 2)
+                # conjugates, a_i != a; both are common roots of f(x) and g((gamma - x)/t),
+                # so the gcd below has degree >= 2 and skips this t as well
                 continue
             L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
             beta = (num % h) * FieldElement(L, den_h).inverse().p % h
