@@ -712,9 +712,10 @@ def field_for_angles(*degrees) -> NumberField:
     angles (``acos(1/3)``): the field generated over that cyclotomic field by
     their cosines and sines, built by successive primitive elements
     ``g + t b`` (characteristic polynomial over the tensor product, its factor
-    vanishing at the real value, and a gcd over the new field giving ``g`` and
-    ``b`` in it).  A bound on the degree (the product of the degrees) is
-    checked before any of this: at most :data:`MAX_ALGEBRAIC_DEGREE`.
+    vanishing at the real value, and ``b`` from the derivatives of the norm,
+    :func:`_adjoin`).  A bound on the degree (:func:`_degree_bound` times the
+    cyclotomic degree) is checked before any of this: at most
+    :data:`MAX_ALGEBRAIC_DEGREE`.
 
     >>> field_for_angles(57, 57, 90).N
     120
