@@ -545,9 +545,25 @@ class AlgebraicAngle:
         return float(self.degrees_ball(80).mid())
 
     def minpolys(self):
-        """Minimal polynomials (python-flint ``fmpq_poly``) of ``(cos, sin)``."""
+        """Minimal polynomials (python-flint ``fmpq_poly``) of ``(cos, sin)``.
+
+        Computed from the expression of ``X`` (:func:`_node_minpoly`: norms over Q and
+        factoring in flint), not by sympy's ``minimal_polynomial`` (the same monic
+        polynomials, minutes faster on nested square roots)."""
         if "mp" not in self._cache:
-            self._cache["mp"] = (_minpoly(self.cos), _minpoly(self.sin))
+            X, one = self.X, ("num", Fraction(1))
+            if self.func == "acos":
+                c, s = X, ("sqrt", ("sub", one, ("mul", X, X)))
+            elif self.func == "asin":
+                c, s = ("sqrt", ("sub", one, ("mul", X, X))), X
+            else:
+                r = ("sqrt", ("add", one, ("mul", X, X)))
+                c, s = ("div", one, r), ("div", X, r)
+            if self.sign < 0:
+                s = ("neg", s)
+            c, s = [(c, s), (("neg", s), c), (("neg", c), ("neg", s)), (s, ("neg", c))][(self.offset // 90) % 4]
+            memo: dict = {}
+            self._cache["mp"] = (_node_minpoly(c, memo), _node_minpoly(s, memo))
         return self._cache["mp"]
 
     @property
@@ -662,6 +678,63 @@ def _text(a: AlgebraicAngle) -> str:
     if a.offset == 0:
         return core if a.sign > 0 else "-" + core
     return f"{a.offset}{'+' if a.sign > 0 else '-'}{core}"
+
+
+def _node_minpoly(node, memo=None):
+    """The minimal polynomial (monic ``fmpq_poly``) of the real number of an expression node.
+
+    Bottom up: a sum's (or product's) roots are among the ``a_i + b_j`` (``a_i b_j``) of its
+    operands' minimal polynomials (:func:`pwi_geom.field._sum_polynomial`, an exact norm),
+    ``sqrt(a)`` is a root of ``p_a(x^2)``, ``-a`` and ``1/b`` of ``p(-x)`` and the reversed
+    ``p``; the minimal polynomial is the irreducible factor vanishing at the node's value,
+    the others excluded by certified balls (:func:`pwi_geom.field._pick`).  Division by zero
+    and square roots of negative numbers are refused before (:func:`_check_domain`).
+
+    >>> P = _Parser("acos((3-sqrt(5))/4)", "x")
+    >>> _node_minpoly(P.angle()[3])
+    x^2 + (-3/2)*x + 1/4
+    """
+    from flint import fmpq, fmpq_poly
+
+    from .field import _pick, _product_polynomial, _sum_polynomial
+
+    if memo is None:
+        memo = {}
+    if node in memo:
+        return memo[node]
+    X = fmpq_poly([0, 1])
+    kind = node[0]
+
+    def monic(p):
+        return p / p.leading_coefficient()
+
+    def pick(p):
+        facs = [monic(q) for q, _ in p.factor()[1]]
+        if len(facs) == 1:
+            return facs[0]
+        return _pick(facs, lambda prec: _arb(node, prec))
+
+    if kind == "num":
+        out = fmpq_poly([-fmpq(node[1].numerator, node[1].denominator), 1])
+    elif kind == "neg":
+        out = monic(_node_minpoly(node[1], memo)(-X))
+    elif kind == "sqrt":
+        pa = _node_minpoly(node[1], memo)
+        out = X if pa == X else pick(pa(X * X))  # sqrt(0) = 0 (its ball would be nan)
+    else:
+        pa, pb = _node_minpoly(node[1], memo), _node_minpoly(node[2], memo)
+        if kind == "sub":
+            pb = monic(pb(-X))
+        elif kind == "div":
+            pb = monic(fmpq_poly(list(reversed(pb.coeffs()))))  # 1/b, b != 0
+        if kind in ("add", "sub"):
+            out = pick(_sum_polynomial(pa, pb))
+        elif pa == X or pb == X:  # a product with a factor 0
+            out = X
+        else:
+            out = pick(_product_polynomial(pa, pb))
+    memo[node] = out
+    return out
 
 
 def _minpoly(expr):

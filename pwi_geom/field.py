@@ -976,6 +976,83 @@ def _power_sums(g):
     return p
 
 
+def _e_trace(z, ps):
+    """``Tr_{E/Q[T]}(z)`` from the power sums ``ps`` of the roots of ``g``."""
+    s = fmpq_poly([])
+    for zk, pk in zip(z, ps):
+        if zk != 0:
+            s += zk * pk
+    return s
+
+
+def _faddeev(F, g, ps):
+    """``(M_n, c_0)`` of the Faddeev-LeVerrier recursion for multiplication by ``F`` in
+    ``E = Q[T][y]/(g)``: ``M_1 = 1``, ``c_{n-1} = -Tr(F)``; ``M_k = F M_{k-1} + c_{n-k+1}``,
+    ``c_{n-k} = -Tr(F M_k)/k``; then ``adj(F) = (-1)^(n+1) M_n`` and ``N(F) = (-1)^n c_0``.
+    Cayley-Hamilton (``F M_n = -c_0``) is checked exactly."""
+    n = g.degree()
+    M = [fmpq_poly([1])] + [fmpq_poly([])] * (n - 1)
+    FM = F
+    c = -_e_trace(FM, ps)
+    for k in range(2, n + 1):
+        M = list(FM)
+        M[0] = M[0] + c
+        FM = _e_mul(F, M, g)
+        c = -_e_trace(FM, ps) / k
+    if FM[0] != -c or any(x != 0 for x in FM[1:]):  # pragma: no cover - Cayley-Hamilton
+        raise ArithmeticError("the norm recursion failed its Cayley-Hamilton check")
+    return M, c
+
+
+def _e_norm(F, g) -> fmpq_poly:
+    """``N_{E/Q[T]}(F)`` for ``F`` in ``E = Q[T][y]/(g)``, ``g`` monic of degree >= 1."""
+    _, c = _faddeev(F, g, _power_sums(g))
+    return c if g.degree() % 2 == 0 else -c
+
+
+def _sum_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
+    """``prod (T - a_i - b_j)`` over the roots of the monic ``f`` and ``g`` (a norm, exact).
+
+    >>> _sum_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([1, 0, -10, 0, 1])
+    True
+    """
+    n = g.degree()
+    if n == 1:
+        return f(fmpq_poly([g.coeffs()[0], 1]))  # f(T - b), b = -g_0
+    zero = fmpq_poly([])
+    lin = [fmpq_poly([0, 1]), fmpq_poly([-1])] + [zero] * (n - 2)  # T - y
+    acc = [zero] * n
+    for c in reversed(f.coeffs()):
+        acc = _e_mul(acc, lin, g)
+        acc[0] = acc[0] + c
+    return _e_norm(acc, g)
+
+
+def _product_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
+    """``prod (T - a_i b_j)`` over the roots of the monic ``f`` and ``g``: the norm of
+    ``y^m f(T/y)`` over ``Q[T][y]/(g)`` (exact).
+
+    >>> _product_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([-6, 0, 1]) ** 2
+    True
+    """
+    m, n = f.degree(), g.degree()
+    fc = f.coeffs()
+    if n == 1:
+        b = -g.coeffs()[0]
+        return fmpq_poly([c * b ** (m - k) for k, c in enumerate(fc)])  # b^m f(T/b)
+    zero = fmpq_poly([])
+    ypow = [fmpq_poly([1])] + [zero] * (n - 1)  # y^(m - k)
+    acc = [zero] * n
+    for k in range(m, -1, -1):
+        if fc[k] != 0:
+            Tk = fmpq_poly([0] * k + [fc[k]])
+            for i in range(n):
+                if ypow[i] != 0:
+                    acc[i] = acc[i] + Tk * ypow[i]
+        ypow = _e_reduce([zero] + ypow, g)
+    return _e_norm(acc, g)
+
+
 def _norm_data(f: fmpq_poly, g: fmpq_poly, t):
     """``(R, Rp, S)`` for ``R(T, s) = Res_y(f(T - s y), g(y)) = prod (T - a_i - s b_j)`` at
     ``s = t`` (``f``, ``g`` monic, roots ``a_i``, ``b_j``): ``R(T, t)`` (the characteristic
@@ -1012,32 +1089,13 @@ def _norm_data(f: fmpq_poly, g: fmpq_poly, t):
 
     F, F1 = horner(f), horner(f.derivative())
     ps = _power_sums(g)
-
-    def trace(z):
-        s = fmpq_poly([])
-        for zk, pk in zip(z, ps):
-            if zk != 0:
-                s += zk * pk
-        return s
-
-    # Faddeev-LeVerrier: M_1 = 1, c_{n-1} = -Tr(F); M_k = F M_{k-1} + c_{n-k+1},
-    # c_{n-k} = -Tr(F M_k)/k; adj(F) = (-1)^(n+1) M_n, det F = (-1)^n c_0
-    M = [fmpq_poly([1])] + [zero] * (n - 1)
-    FM = F
-    c = -trace(FM)
-    for k in range(2, n + 1):
-        M = list(FM)
-        M[0] = M[0] + c
-        FM = _e_mul(F, M, g)
-        c = -trace(FM) / k
-    if FM[0] != -c or any(x != 0 for x in FM[1:]):  # pragma: no cover - Cayley-Hamilton
-        raise ArithmeticError("the norm recursion failed its Cayley-Hamilton check")
+    M, c = _faddeev(F, g, ps)
     R = c if n % 2 == 0 else -c
     sgn = 1 if n % 2 == 1 else -1
     P = _e_mul(M, F1, g)  # F# f'(T - t y) up to the sign sgn
-    Rp = sgn * trace(P)
+    Rp = sgn * _e_trace(P, ps)
     yP = _e_reduce([zero] + P, g)
-    S = sgn * trace(yP)
+    S = sgn * _e_trace(yP, ps)
     if Rp != R.derivative():  # pragma: no cover - Jacobi's formula
         raise ArithmeticError("the norm's derivative failed its check")
     return R, Rp, S

@@ -145,14 +145,17 @@ def test_degree_bound_counts_shared_square_roots():
 
 @pytest.mark.slow
 def test_catalogue_field_has_the_bound_degree():
-    """The field of that candidate is built (sympy's minimal polynomials of the texts take
-    most of the time) and has degree 32, the bound."""
+    """The field of that candidate is built and has degree 32, the bound (and the texts'
+    minimal polynomials are sympy's, which take about a minute for the first text)."""
+    from pwi_geom.angles import _minpoly
+
     from pwi_geom import Protocol
 
     a, g = (parse_degrees(t) for t in CATALOGUE_1_10_1_4)
     per = [min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
            for mc, ms in (x.minpolys() for x in (a, g))]
     assert per == [16, 16]
+    assert [x.minpolys() for x in (a, g)] == [(_minpoly(x.cos), _minpoly(x.sin)) for x in (a, g)]
     K = Protocol(CATALOGUE_1_10_1_4[0], CATALOGUE_1_10_1_4[0], CATALOGUE_1_10_1_4[1]).field
     assert K.degree == 32 == F._degree_bound([a, g], per)
     ca, sa = K.cos_deg(a), K.sin_deg(a)
@@ -171,3 +174,36 @@ def test_degree_bound_is_above_the_true_degree(texts, G):
     K = field_for_angles(*angles, G)
     K0 = field_for_angles(G)
     assert K.degree <= K0.degree * F._degree_bound(angles, per) <= K0.degree * per[0] * per[1]
+
+
+# -- minimal polynomials of the angles' texts (flint norms) against sympy ------------------
+@pytest.mark.parametrize("text", [
+    "acos(1/3)", "asin(1/3)", "atan(2)", "90-acos(1/3)", "180-asin(2/7)", "-atan(3/4)", "270+acos(-1/5)",
+    "acos((3-sqrt(5))/4)", "acos(sqrt(2)-1)", "acos((sqrt(2)+sqrt(3))/4)", "acos((1+sqrt(2)*sqrt(3))/5)",
+    "atan(sqrt(2)/sqrt(3))", "asin(1/(1+sqrt(2)))", "acos(sqrt(sqrt(2)-1))", "acos(sqrt(2)*sqrt(2)/3)",
+    "acos((sqrt(3)-sqrt(2))*(sqrt(3)+sqrt(2))/7)",
+    "acos(-sqrt(sqrt(5)/8+5/8)-sqrt(2)/2+1)", "90+atan(sqrt(5)-2*sqrt(3)/3)",
+])
+def test_minpolys_agree_with_sympy(text):
+    """The same monic minimal polynomials as sympy's minimal_polynomial of the closed forms
+    (including values that are rational or zero written with square roots)."""
+    from pwi_geom.angles import _minpoly
+
+    a = parse_degrees(text)
+    if not hasattr(a, "minpolys"):  # a rational number of degrees (decided from the minpolys)
+        return
+    assert a.minpolys() == (_minpoly(a.cos), _minpoly(a.sin))
+
+
+def test_node_minpoly_of_zero_and_rational_values():
+    from pwi_geom.angles import _Parser, _node_minpoly
+
+    def mp(text):
+        return _node_minpoly(_Parser(f"acos({text})", "x").angle()[3])
+
+    x = fmpq_poly([0, 1])
+    assert mp("sqrt(2)*sqrt(2)-2") == x
+    assert mp("sqrt(sqrt(2)*sqrt(2)-2)") == x           # sqrt of an exact 0
+    assert mp("(sqrt(3)-sqrt(2))*(sqrt(3)+sqrt(2))/2") == x - fmpq(1, 2)
+    assert mp("1/(sqrt(2)+1)-sqrt(2)") == x + 1
+    assert mp("sqrt(3/4)") == x * x - fmpq(3, 4)
