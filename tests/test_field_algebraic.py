@@ -207,3 +207,24 @@ def test_node_minpoly_of_zero_and_rational_values():
     assert mp("(sqrt(3)-sqrt(2))*(sqrt(3)+sqrt(2))/2") == x - fmpq(1, 2)
     assert mp("1/(sqrt(2)+1)-sqrt(2)") == x + 1
     assert mp("sqrt(3/4)") == x * x - fmpq(3, 4)
+
+
+@pytest.mark.slow
+def test_every_plane_candidate_is_within_the_degree_limit():
+    """All 132 plane candidates of denominators up to 12 (52 of them over the limit by the
+    product bound) have a degree bound of at most 64 (parsing the 264 texts: about a minute)."""
+    import math
+
+    from tumbler.periodic import plane_candidates
+
+    worst, old_refused = 0, 0
+    for c in plane_candidates((2, 3, 4, 5, 6, 8, 10, 12), ("right",)):
+        angs = [parse_degrees(c.theta), parse_degrees(c.axis_angle)]
+        alg = [a for _, a in sorted({a.key: a for a in angs if hasattr(a, "key")}.items())]
+        rat = [a for a in angs if not hasattr(a, "key")]
+        K0 = field_for_angles(*rat) if rat else RealCyclotomicField(4)
+        per = [min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
+               for mc, ms in (a.minpolys() for a in alg)]
+        old_refused += K0.degree * math.prod(per) > F.MAX_ALGEBRAIC_DEGREE
+        worst = max(worst, K0.degree * F._degree_bound(alg, per))
+    assert worst == 64 and old_refused == 52
