@@ -1016,6 +1016,8 @@ def _sum_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
     >>> _sum_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([1, 0, -10, 0, 1])
     True
     """
+    if g.degree() > f.degree():  # symmetric: the norm over the smaller algebra is cheaper
+        f, g = g, f
     n = g.degree()
     if n == 1:
         return f(fmpq_poly([g.coeffs()[0], 1]))  # f(T - b), b = -g_0
@@ -1035,6 +1037,8 @@ def _product_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
     >>> _product_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([-6, 0, 1]) ** 2
     True
     """
+    if g.degree() > f.degree():  # symmetric: the norm over the smaller algebra is cheaper
+        f, g = g, f
     m, n = f.degree(), g.degree()
     fc = f.coeffs()
     if n == 1:
