@@ -712,9 +712,10 @@ def field_for_angles(*degrees) -> NumberField:
     angles (``acos(1/3)``): the field generated over that cyclotomic field by
     their cosines and sines, built by successive primitive elements
     ``g + t b`` (characteristic polynomial over the tensor product, its factor
-    vanishing at the real value, and a gcd over the new field giving ``g`` and
-    ``b`` in it).  A bound on the degree (the product of the degrees) is
-    checked before any of this: at most :data:`MAX_ALGEBRAIC_DEGREE`.
+    vanishing at the real value, and ``b`` from the derivatives of the norm,
+    :func:`_adjoin`).  A bound on the degree (:func:`_degree_bound` times the
+    cyclotomic degree) is checked before any of this: at most
+    :data:`MAX_ALGEBRAIC_DEGREE`.
 
     >>> field_for_angles(57, 57, 90).N
     120
@@ -751,12 +752,13 @@ def _algebraic_field(K0, items) -> NumberField:
 
     angles = [a for _, a in items]
     gens = []  # (minimal polynomial, ball function, sympy expression) of each cos and sin
-    bound = K0.degree
+    per_angle = []
     for a in angles:
         mc, ms = a.minpolys()
-        bound *= min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree())
+        per_angle.append(min(2 * mc.degree(), 2 * ms.degree(), mc.degree() * ms.degree()))
         gens.append((mc, (lambda p, a=a: a.balls(p)[0]), a.cos))
         gens.append((ms, (lambda p, a=a: a.balls(p)[1]), a.sin))
+    bound = K0.degree * _degree_bound(angles, per_angle)
     if bound > MAX_ALGEBRAIC_DEGREE:
         raise ValueError(
             f"the angles {', '.join(a.text for a in angles)} need a number field of degree up to "
@@ -771,7 +773,7 @@ def _algebraic_field(K0, items) -> NumberField:
     for j, (mp, ball, expr) in enumerate(gens):
         K, alpha, beta, t = _adjoin(K, mp, ball)
         for name in images:
-            images[name] = images[name](alpha) % K.minpoly
+            images[name] = _horner_mod(images[name], alpha, K.minpoly)
         images[j] = beta
         if t is not None:
             g_sympy = g_sympy + t * expr
@@ -794,6 +796,53 @@ def _algebraic_field(K0, items) -> NumberField:
     return L
 
 
+def _radicals(a) -> set:
+    """The square roots whose field holds ``cos`` and ``sin`` of the angle ``a``: the distinct
+    ``sqrt(...)`` nodes of its ``X`` and the one giving the other function (``sqrt(1 - X^2)``
+    for acos and asin, ``sqrt(1 + X^2)`` for atan)."""
+    out, stack = set(), [a.X]
+    while stack:
+        node = stack.pop()
+        if node[0] == "sqrt":
+            out.add(node)
+        if node[0] != "num":
+            stack.extend(node[1:])
+    out.add(("sqrt-other", "+" if a.func == "atan" else "-", a.X))
+    return out
+
+
+def _degree_bound(angles, per_angle) -> int:
+    """An upper bound on ``[Q(cos, sin of all the angles) : Q]``, before any algebra.
+
+    Two sound bounds, combined over every split of the angles into a set ``A`` and the rest:
+
+    * per angle ``[Q(c, s) : Q] <= min(2 deg c, 2 deg s, deg c deg s)`` (``s^2 = 1 - c^2``);
+    * for ``A``: every ``X`` is written with ``+ - * /`` and ``sqrt``, so its value lies in
+      ``Q(r_1, ..., r_k)``, the ``r_i`` the distinct ``sqrt(...)`` nodes of the texts of ``A``
+      (:func:`_radicals`), ordered so that a node's radicand only holds nodes inside it: a tower
+      of ``k`` steps of degree at most 2, hence ``2^k``; the other function of each angle is one
+      more square root of ``1 -+ X^2`` (a shared node, e.g. the same ``sqrt(5)`` in two angles or
+      ``acos(X)`` and ``asin(X)``, counts once).
+
+    A compositum has degree at most the product of the degrees of its parts, so the least of
+    ``2^k(A) * prod(per_angle outside A)`` is a bound (times the cyclotomic degree, by the caller).
+
+    >>> from pwi_geom.angles import parse_degrees
+    >>> a, b = parse_degrees("acos((3-sqrt(5))/4)"), parse_degrees("asin(sqrt(5)/4)")
+    >>> _degree_bound([a, b], [4, 4]), _degree_bound([a], [4])   # sqrt 5 counted once: 2^3
+    (8, 4)
+    """
+    best = math.prod(per_angle)
+    n = len(angles)
+    rads = [_radicals(a) for a in angles]
+    for mask in range(1, 1 << n):
+        inside = [i for i in range(n) if mask >> i & 1]
+        nodes = set().union(*(rads[i] for i in inside))
+        rest = math.prod(per_angle[i] for i in range(n) if not mask >> i & 1)
+        best = min(best, (1 << len(nodes)) * rest)
+    return best
+
+
 def _pick(polys, ball_fn):
     """The one polynomial of ``polys`` vanishing at the number of ``ball_fn`` (refined until one)."""
     prec = 64
@@ -808,17 +857,28 @@ def _pick(polys, ball_fn):
             raise ArithmeticError("could not separate the factors")
 
 
-def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
+def _adjoin(K: NumberField, g: fmpq_poly, beta_ball, method: str = "norm"):
     """``Q(a, b)`` for ``a`` the generator of ``K`` and ``b`` the real root of
     ``g`` enclosed by ``beta_ball``.  Returns ``(L, alpha, beta, t)``: the field,
     the images of ``a`` and ``b`` (polynomials in the generator of ``L``) and the
-    ``t`` of the primitive element ``a + t b`` (None when ``L`` is ``K`` or ``Q(b)``)."""
+    ``t`` of the primitive element ``a + t b`` (None when ``L`` is ``K`` or ``Q(b)``).
+
+    ``t`` is the least positive integer for which ``gamma = a + t b`` is a simple
+    root of ``R(T) = prod (T - a_i - t b_j)`` (the characteristic polynomial of
+    ``a + t b`` on ``Q[x, y]/(f(x), g(y))``, ``f`` the minimal polynomial of ``a``);
+    then ``Q(gamma) = Q(a, b)``.  ``method="norm"`` (the default) gets ``b`` from
+    the derivatives of the norm ``R(T, s)`` (:func:`_norm_data`), one inverse over
+    Q modulo the minimal polynomial ``h`` of ``gamma``; ``method="gcd"`` (the first
+    implementation, kept for comparison) as the root of a gcd over ``Q(gamma)``.
+    Both give the same ``t`` and field, and ``alpha``, ``beta`` are canonical."""
+    if method not in ("norm", "gcd"):
+        raise ValueError(f"method must be 'norm' or 'gcd', got {method!r}")
     g = g / g.leading_coefficient()
     n = g.degree()
     if n == 1:  # b rational
         return K, fmpq_poly([0, 1]), fmpq_poly([-g.coeffs()[0]]), None
-    # (b may lie in K already: then the degree of Q(a + t b) does not grow, and the gcd below
-    # still expresses a and b in it; the field is K with another generator)
+    # (b may lie in K already: then the degree of Q(a + t b) does not grow, and a and b are
+    # still expressed in it; the field is K with another generator)
     if K.degree == 1:
         b = _factor_of(g, beta_ball)
         L = NumberField(b, _index_of(b, beta_ball), ball=beta_ball)
@@ -827,12 +887,31 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
     f = K.minpoly
     m = f.degree()
     for t in range(1, 50):
-        chi = _charpoly_sum(f, g, t)
+        if method == "norm":
+            chi, den, num = _norm_data(f, g, t)
+        else:
+            chi = _charpoly_sum(f, g, t)
         gamma_ball = (lambda p, t=t: K.gen_ball(p) + t * beta_ball(p))
         h = _pick([q for q, _ in chi.factor()[1]], gamma_ball)
         if h.degree() < max(m, n):
             continue  # a + t b does not generate Q(a, b), whose degree is at least m and n
         h = h / h.leading_coefficient()
+        if method == "norm":
+            den_h = den % h
+            if den_h == 0:
+                # gamma is a multiple root of R: a + t b = a_i + t b_j for another pair of
+                # conjugates, a_i != a; both are common roots of f(x) and g((gamma - x)/t),
+                # so the gcd below has degree >= 2 and skips this t as well
+                continue
+            L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
+            beta = (num % h) * FieldElement(L, den_h).inverse().p % h
+            alpha = (fmpq_poly([0, 1]) - t * beta) % h
+            # exact proof: f(alpha) = 0 and g(beta) = 0 in L with alpha + t beta = gamma make
+            # (alpha, beta) a pair of conjugates (a_i, b_j) with a_i + t b_j = gamma, and gamma
+            # being a simple root of R (den = R' is not 0 at gamma) there is one: (a, b)
+            if _horner_mod(f, alpha, h) == 0 and _horner_mod(g, beta, h) == 0:
+                return L, alpha, beta, t
+            # pragma: no cover - impossible (the formula is exact); the gcd decides this t
         L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
         # a is the common root of f(x) and g((gamma - x)/t) over L
         F = [L(c) for c in _fracs(f)]
@@ -847,6 +926,183 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball):
         beta = (L.gen - alpha) / t
         return L, alpha.p, beta.p, t
     raise ArithmeticError("no primitive element found")  # pragma: no cover
+
+
+def _horner_mod(p: fmpq_poly, x: fmpq_poly, h: fmpq_poly) -> fmpq_poly:
+    """``p(x) mod h`` by Horner's rule, reducing at every step (no composition blow-up)."""
+    acc = fmpq_poly([])
+    for c in reversed(p.coeffs()):
+        acc = (acc * x + c) % h
+    return acc
+
+
+# -- the norm R(T, s) = N(f(T - s y)) over E = Q[T][y]/(g(y)) ----------------------------
+# An element of E is a list of n fmpq_poly in T, the coefficients of 1, y, ..., y^(n-1).
+def _e_reduce(z, g):
+    """Reduce a list of coefficients (in y) modulo the monic ``g`` of degree n."""
+    n = g.degree()
+    gc = g.coeffs()
+    z = list(z)
+    for k in range(len(z) - 1, n - 1, -1):
+        c = z[k]
+        if c != 0:
+            for i in range(n):
+                if gc[i] != 0:
+                    z[k - n + i] -= c * gc[i]
+    z = z[:n]
+    return z + [fmpq_poly([])] * (n - len(z))
+
+
+def _e_mul(u, v, g):
+    out = [fmpq_poly([]) for _ in range(len(u) + len(v) - 1)]
+    for i, x in enumerate(u):
+        if x != 0:
+            for j, y in enumerate(v):
+                if y != 0:
+                    out[i + j] += x * y
+    return _e_reduce(out, g)
+
+
+def _power_sums(g):
+    """``Tr(y^k)`` over ``Q[y]/(g)``, k = 0 .. n-1 (Newton's identities, g monic)."""
+    n = g.degree()
+    e = g.coeffs()  # e[n - i] is the coefficient of y^(n - i)
+    p = [fmpq(n)]
+    for k in range(1, n):
+        s = k * e[n - k]
+        for i in range(1, k):
+            s += e[n - i] * p[k - i]
+        p.append(-s)
+    return p
+
+
+def _e_trace(z, ps):
+    """``Tr_{E/Q[T]}(z)`` from the power sums ``ps`` of the roots of ``g``."""
+    s = fmpq_poly([])
+    for zk, pk in zip(z, ps):
+        if zk != 0:
+            s += zk * pk
+    return s
+
+
+def _faddeev(F, g, ps):
+    """``(M_n, c_0)`` of the Faddeev-LeVerrier recursion for multiplication by ``F`` in
+    ``E = Q[T][y]/(g)``: ``M_1 = 1``, ``c_{n-1} = -Tr(F)``; ``M_k = F M_{k-1} + c_{n-k+1}``,
+    ``c_{n-k} = -Tr(F M_k)/k``; then ``adj(F) = (-1)^(n+1) M_n`` and ``N(F) = (-1)^n c_0``.
+    Cayley-Hamilton (``F M_n = -c_0``) is checked exactly."""
+    n = g.degree()
+    M = [fmpq_poly([1])] + [fmpq_poly([])] * (n - 1)
+    FM = F
+    c = -_e_trace(FM, ps)
+    for k in range(2, n + 1):
+        M = list(FM)
+        M[0] = M[0] + c
+        FM = _e_mul(F, M, g)
+        c = -_e_trace(FM, ps) / k
+    if FM[0] != -c or any(x != 0 for x in FM[1:]):  # pragma: no cover - Cayley-Hamilton
+        raise ArithmeticError("the norm recursion failed its Cayley-Hamilton check")
+    return M, c
+
+
+def _e_norm(F, g) -> fmpq_poly:
+    """``N_{E/Q[T]}(F)`` for ``F`` in ``E = Q[T][y]/(g)``, ``g`` monic of degree >= 1."""
+    _, c = _faddeev(F, g, _power_sums(g))
+    return c if g.degree() % 2 == 0 else -c
+
+
+def _sum_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
+    """``prod (T - a_i - b_j)`` over the roots of the monic ``f`` and ``g`` (a norm, exact).
+
+    >>> _sum_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([1, 0, -10, 0, 1])
+    True
+    """
+    if g.degree() > f.degree():  # symmetric: the norm over the smaller algebra is cheaper
+        f, g = g, f
+    n = g.degree()
+    if n == 1:
+        return f(fmpq_poly([g.coeffs()[0], 1]))  # f(T - b), b = -g_0
+    zero = fmpq_poly([])
+    lin = [fmpq_poly([0, 1]), fmpq_poly([-1])] + [zero] * (n - 2)  # T - y
+    acc = [zero] * n
+    for c in reversed(f.coeffs()):
+        acc = _e_mul(acc, lin, g)
+        acc[0] = acc[0] + c
+    return _e_norm(acc, g)
+
+
+def _product_polynomial(f: fmpq_poly, g: fmpq_poly) -> fmpq_poly:
+    """``prod (T - a_i b_j)`` over the roots of the monic ``f`` and ``g``: the norm of
+    ``y^m f(T/y)`` over ``Q[T][y]/(g)`` (exact).
+
+    >>> _product_polynomial(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1])) == fmpq_poly([-6, 0, 1]) ** 2
+    True
+    """
+    if g.degree() > f.degree():  # symmetric: the norm over the smaller algebra is cheaper
+        f, g = g, f
+    m, n = f.degree(), g.degree()
+    fc = f.coeffs()
+    if n == 1:
+        b = -g.coeffs()[0]
+        return fmpq_poly([c * b ** (m - k) for k, c in enumerate(fc)])  # b^m f(T/b)
+    zero = fmpq_poly([])
+    ypow = [fmpq_poly([1])] + [zero] * (n - 1)  # y^(m - k)
+    acc = [zero] * n
+    for k in range(m, -1, -1):
+        if fc[k] != 0:
+            Tk = fmpq_poly([0] * k + [fc[k]])
+            for i in range(n):
+                if ypow[i] != 0:
+                    acc[i] = acc[i] + Tk * ypow[i]
+        ypow = _e_reduce([zero] + ypow, g)
+    return _e_norm(acc, g)
+
+
+def _norm_data(f: fmpq_poly, g: fmpq_poly, t):
+    """``(R, Rp, S)`` for ``R(T, s) = Res_y(f(T - s y), g(y)) = prod (T - a_i - s b_j)`` at
+    ``s = t`` (``f``, ``g`` monic, roots ``a_i``, ``b_j``): ``R(T, t)`` (the characteristic
+    polynomial of ``a + t b`` on ``Q[x, y]/(f, g)``, as :func:`_charpoly_sum`),
+    ``Rp = dR/dT (T, t)`` and ``S = -dR/ds (T, t)``, all exact in ``Q[T]``.
+
+    ``R = N(F)`` for ``F = f(T - t y)`` in ``E = Q[T][y]/(g)`` (norm over ``Q[T]``); with
+    ``F#`` its adjugate (``F F# = N(F)``) Jacobi's formula gives ``dR/dT = Tr(F# f'(T - t y))``
+    and ``dR/ds = -Tr(F# y f'(T - t y))``.  ``F#`` and ``N(F)`` come from the
+    Faddeev-LeVerrier recursion in ``E`` (n products in ``E``, ``n = deg g``); two exact
+    identities are checked: Cayley-Hamilton (``F M_n = -c_0``) and ``Rp == R'``.
+    At a simple root ``gamma = a + t b`` of ``R``: ``b = S(gamma) / Rp(gamma)``.
+
+    >>> R, Rp, S = _norm_data(fmpq_poly([-2, 0, 1]), fmpq_poly([-3, 0, 1]), 1)
+    >>> R == fmpq_poly([1, 0, -10, 0, 1]), Rp == R.derivative()   # sqrt 2 + sqrt 3
+    (True, True)
+    >>> _, inv, _ = Rp.xgcd(R)                       # b = sqrt 3 = (11 gamma - gamma^3)/2
+    >>> (S * inv) % R == fmpq_poly([0, fmpq(11, 2), 0, fmpq(-1, 2)])
+    True
+    """
+    n = g.degree()
+    T = fmpq_poly([0, 1])
+    zero = fmpq_poly([])
+    if n < 2:  # pragma: no cover - callers handle a rational b
+        raise ValueError("g must have degree >= 2")
+    lin = [T, fmpq_poly([-t])] + [zero] * (n - 2)  # T - t y
+
+    def horner(p):
+        acc = [zero] * n
+        for c in reversed(p.coeffs()):
+            acc = _e_mul(acc, lin, g) if any(x != 0 for x in acc) else [zero] * n
+            acc[0] = acc[0] + c
+        return acc
+
+    F, F1 = horner(f), horner(f.derivative())
+    ps = _power_sums(g)
+    M, c = _faddeev(F, g, ps)
+    R = c if n % 2 == 0 else -c
+    sgn = 1 if n % 2 == 1 else -1
+    P = _e_mul(M, F1, g)  # F# f'(T - t y) up to the sign sgn
+    Rp = sgn * _e_trace(P, ps)
+    yP = _e_reduce([zero] + P, g)
+    S = sgn * _e_trace(yP, ps)
+    if Rp != R.derivative():  # pragma: no cover - Jacobi's formula
+        raise ArithmeticError("the norm's derivative failed its check")
+    return R, Rp, S
 
 
 def _fracs(p: fmpq_poly) -> list[Fraction]:
