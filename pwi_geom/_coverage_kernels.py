@@ -98,6 +98,8 @@ def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int 
         B = coef[0, 1]
         a00, a01, a02, a03, a04, a05, a06, a07, a08 = A[0], A[1], A[2], A[3], A[4], A[5], A[6], A[7], A[8]
         b00, b01, b02, b03, b04, b05, b06, b07, b08 = B[0], B[1], B[2], B[3], B[4], B[5], B[6], B[7], B[8]
+        # the two halves are written out, with the 42 constants as scalars of this function: a call,
+        # or a load from an array inside the lane loop, keeps LLVM's loop vectoriser off it
         for r in range(1, R + 1):
             for l in range(nl):
                 x0 = X0[l]

@@ -90,6 +90,18 @@ def _children():
     return out
 
 
+def _still_alive(pids, seconds):
+    """The processes of ``pids`` still alive (not zombies) after waiting up to ``seconds`` for them to end."""
+    deadline = time.monotonic() + seconds
+    alive = set(pids)
+    while time.monotonic() < deadline:
+        alive = set(pids) & set(_children())
+        if not alive:
+            break
+        time.sleep(0.1)
+    return alive
+
+
 def _descendants(pid):
     tab = _children()
     found, todo = set(), [pid]
@@ -127,13 +139,7 @@ def test_workers_exit_when_the_parent_is_killed(tmp_path):
         seen |= _descendants(p.pid)
         os.kill(p.pid, signal.SIGKILL)
         p.wait(timeout=10)
-        deadline = time.monotonic() + 10
-        alive = seen
-        while time.monotonic() < deadline:
-            alive = seen & set(_children())
-            if not alive:
-                break
-            time.sleep(0.25)
+        alive = _still_alive(seen, 10)
         assert not alive, f"processes {sorted(alive)} of the killed study are still alive 10 s later"
     finally:
         if p.poll() is None:
@@ -165,13 +171,7 @@ def test_an_interrupted_run_ends_its_running_workers():
             assert len(pids) == 2
             time.sleep(0.5)  # the tasks are running
             raise KeyboardInterrupt
-    deadline = time.monotonic() + 10
-    alive = pids
-    while time.monotonic() < deadline:
-        alive = pids & set(_children())
-        if not alive:
-            break
-        time.sleep(0.1)
+    alive = _still_alive(pids, 10)
     assert not alive, f"workers {sorted(alive)} still run their 120 s task after the interrupt"
 
 
