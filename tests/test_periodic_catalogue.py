@@ -162,9 +162,39 @@ def test_recorded_periodic_protocols_return_by_float_iteration(row):
     """Every periodic protocol of the recorded catalogue (docs/periodic_catalogue.json):
     float iteration returns every random point after the recorded pointwise period,
     not all after a proper divisor, and the tiles' recorded areas add up to 2 pi."""
-    p = Protocol(row["theta"], row["theta"], row["axis_angle"], row["sense"])
+    p = Protocol(row["theta_z"], row["theta_x"], row["axis_angle"], row["sense"])
     N = row["pointwise_period"]
     q = _bed()
     assert _returns(p, q, N).all()
     assert not any(_returns(p, q, d).all() for d in range(1, N) if N % d == 0)
     assert math.fsum(t["area_sr"] for t in row["tiles"]) == pytest.approx(2 * math.pi, abs=1e-9)
+
+
+def test_catalogue_file_resumes_and_workers_do_not_change_verdicts(tmp_path, monkeypatch):
+    """``periodic_catalogue(out=...)``: the file holds the catalogue returned; two worker
+    processes give the same verdicts as one; a rerun keeps the decided rows and decides
+    only the missing and the refused ("not expressible") ones; other settings are refused."""
+    import tumbler.periodic as tp
+
+    out = tmp_path / "cat.json"
+    one = tp.periodic_catalogue((2, 3, 4), ("right",), 12)
+    two = tp.periodic_catalogue((2, 3, 4), ("right",), 12, workers=2, out=out)
+    strip = [{k: v for k, v in r.items() if k != "seconds"} for r in one["candidates"]]
+    assert [{k: v for k, v in r.items() if k != "seconds"} for r in two["candidates"]] == strip
+    assert json.loads(out.read_text())["candidates"] == json.loads(json.dumps(two["candidates"]))
+    assert two["done"] == two["n_candidates"] == len(plane_candidates((2, 3, 4), ("right",)))
+    rec = json.loads(out.read_text())
+    gone, refused = rec["candidates"][0], rec["candidates"][1]
+    rec["candidates"] = [dict(refused, verdict="not expressible")] + rec["candidates"][2:]
+    out.write_text(json.dumps(rec))
+    asked = []
+    real = tp.decide_candidate
+    monkeypatch.setattr(tp, "decide_candidate", lambda c, *a: asked.append((str(c.alpha), str(c.beta))) or real(c, *a))
+    again = tp.periodic_catalogue((2, 3, 4), ("right",), 12, out=out)
+    assert sorted(asked) == sorted([(gone["alpha"], gone["beta"]), (refused["alpha"], refused["beta"])])
+    assert [{k: v for k, v in r.items() if k != "seconds"} for r in again["candidates"]] == strip
+    with pytest.raises(ValueError, match="out: .* other settings"):
+        tp.periodic_catalogue((2, 3, 4), ("right",), 13, out=out)
+    out.write_text("{")
+    with pytest.raises(ValueError, match="not a catalogue"):
+        tp.periodic_catalogue((2, 3, 4), ("right",), 12, out=out)

@@ -56,7 +56,7 @@ import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-__all__ = ["PlaneCandidate", "plane_candidates", "decide_candidate", "periodic_catalogue", "DENOMINATORS",
+__all__ = ["PlaneCandidate", "plane_candidates", "decide_candidate", "periodic_catalogue", "catalogue_row", "DENOMINATORS",
            "rotoreflection_cosines"]
 
 #: denominators of the rotoreflection angles (multiples of pi) whose cosines are square-root expressions
@@ -171,26 +171,116 @@ def decide_candidate(cand: PlaneCandidate, max_period: int = 60, max_atoms: int 
     return out
 
 
-def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int = 60, max_atoms: int = 4000,
-                       progress: bool = False) -> dict:
-    """Enumerate :func:`plane_candidates` and decide each
-    (:func:`decide_candidate`): the catalogue as a JSON-friendly dict."""
-    cands = plane_candidates(denominators, senses)
-    it = cands
-    if progress:
-        from tqdm.auto import tqdm
+def catalogue_row(cand: PlaneCandidate, result: dict) -> dict:
+    """One candidate and its verdict as a row of the catalogue's JSON."""
+    return {"sense": cand.sense, "alpha": f"{cand.alpha}", "beta": f"{cand.beta}",
+            "alpha_deg": float(180 * cand.alpha), "beta_deg": float(180 * cand.beta),
+            "theta_z": cand.theta, "theta_x": cand.theta, "axis_angle": cand.axis_angle,
+            "theta_deg": cand.theta_deg, "axis_angle_deg": cand.axis_angle_deg, **result}
 
-        it = tqdm(cands, desc="candidates", unit="protocol")
-    rows = []
-    for c in it:
-        r = decide_candidate(c, max_period, max_atoms)
-        rows.append({"sense": c.sense, "alpha": f"{c.alpha}", "beta": f"{c.beta}",
-                     "alpha_deg": float(180 * c.alpha), "beta_deg": float(180 * c.beta),
-                     "theta_z": c.theta, "theta_x": c.theta, "axis_angle": c.axis_angle,
-                     "theta_deg": c.theta_deg, "axis_angle_deg": c.axis_angle_deg, **r})
-    counts = {}
-    for r in rows:
-        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-    return {"family": "theta_z = theta_x; rotoreflection angles of g = W o M equal to pi*a/q with q in "
-                      f"{list(denominators)}", "senses": list(senses), "max_period": max_period,
-            "max_atoms": max_atoms, "counts": counts, "candidates": rows}
+
+def _cost_key(cand: PlaneCandidate):
+    """Cheapest fields first (the lcm of the two denominators), so that a run
+    stopped early has decided whole classes of denominators."""
+    return (math.lcm(cand.alpha.denominator, cand.beta.denominator), cand.sense, cand.alpha, cand.beta)
+
+
+def _settings(denominators, senses, max_period, max_atoms) -> dict:
+    return {"denominators": list(denominators), "senses": list(senses), "max_period": max_period,
+            "max_atoms": max_atoms}
+
+
+def _resumed(out, settings: dict) -> dict:
+    """The decided rows of an earlier catalogue at ``out`` made with the same
+    settings, by ``(sense, alpha, beta)``.  Rows the grammar or the degree limit
+    refused (``"not expressible"``) are decided again: those limits belong to
+    the code, not to the settings."""
+    import json
+    import os
+
+    if out is None or not os.path.exists(out):
+        return {}
+    try:
+        with open(out) as fh:
+            old = json.load(fh)
+        same = {k: old[k] for k in settings} == settings
+        rows = old["candidates"]
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise ValueError(f"out: {out} exists and is not a catalogue of this program ({exc}); "
+                         "move it away or choose another path") from None
+    if not same:
+        raise ValueError(f"out: {out} was made with other settings "
+                         f"({ {k: old.get(k) for k in settings} }, asked {settings}); "
+                         "move it away or choose another path")
+    return {(r["sense"], r["alpha"], r["beta"]): r for r in rows if r.get("verdict") != "not expressible"}
+
+
+def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int = 60, max_atoms: int = 4000,
+                       *, executor=None, workers: int | None = None, out=None, progress: bool = False) -> dict:
+    """Enumerate :func:`plane_candidates` and decide each
+    (:func:`decide_candidate`): the catalogue as a JSON-friendly dict.
+
+    Parameters
+    ----------
+    denominators, senses
+        As for :func:`plane_candidates`.
+    max_period, max_atoms
+        As for :func:`decide_candidate`.
+    executor : None, Executor or distributed.Client
+        Where the candidates are decided (:func:`diffusion.as_executor`); the
+        verdicts do not depend on it.  ``None``: ``workers`` local processes.
+    workers : int, optional
+        Local processes for ``executor=None`` (default 1: in this process).
+    out : path, optional
+        A JSON file rewritten (atomically) after every decided candidate, so an
+        interrupted run keeps what it decided; if it already holds a catalogue
+        of the same settings, its decided candidates are kept (the run resumes).
+    progress : bool
+        A progress bar of candidates.
+
+    Candidates are decided cheapest field first; the rows are returned (and
+    written) in the order of :func:`plane_candidates`, with ``done`` and
+    ``n_candidates`` saying how far a partial file got, and
+    ``candidate_seconds`` the candidates' own times summed (not the wall time).
+    """
+    from diffusion import Runner
+
+    from pwi_geom import atomic_write_text, check_output_path, dumps_json
+
+    cands = plane_candidates(denominators, senses)
+    settings = _settings(denominators, senses, max_period, max_atoms)
+    if out is not None:
+        check_output_path(out, "out", suffixes=(".json",))
+    rows = _resumed(out, settings)
+    keys = [(c.sense, f"{c.alpha}", f"{c.beta}") for c in cands]
+    seconds = [0.0]
+
+    def catalogue() -> dict:
+        done = [rows[k] for k in keys if k in rows]
+        counts = {}
+        for r in done:
+            counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+        return {"family": "theta_z = theta_x; rotoreflection angles of g = W o M equal to pi*a/q with q in "
+                          f"{list(denominators)}", **settings, "n_candidates": len(cands), "done": len(done),
+                "counts": counts, "candidate_seconds": round(seconds[0], 1), "candidates": done}
+
+    todo = sorted((i for i, k in enumerate(keys) if k not in rows), key=lambda i: _cost_key(cands[i]))
+    with Runner(executor, workers if executor is not None else (workers or 1), max_tasks=max(1, len(todo)),
+                progress=progress, total=len(todo), unit="protocol", desc="candidates") as run:
+
+        def on_done(i, result):
+            r = dict(result)
+            if r.get("verdict") != "periodic":
+                r.pop("tiles", None)
+            rows[keys[i]] = catalogue_row(cands[i], r)
+            seconds[0] += r.get("seconds", 0.0)
+            if out is not None:
+                atomic_write_text(out, dumps_json(catalogue(), indent=1) + "\n")
+            run.advance(1)
+
+        while todo or run.in_flight:
+            while todo and not run.full:
+                i = todo.pop(0)
+                run.submit(i, decide_candidate, cands[i], max_period, max_atoms)
+            run.wait(on_done)
+    return catalogue()

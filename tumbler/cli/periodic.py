@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import sys
 
-from .args import add_progress_arg, add_yes_arg, parse_int, progress_from_args
+from .args import (add_out_arg, add_progress_arg, add_workers_arg, add_yes_arg, check_outputs, parse_int,
+                   parse_workers, progress_from_args)
 
 #: seconds per candidate used for the estimate (measured on the 2-core machine: 0.1 to 25 s, mean about 4)
 SECONDS_PER_CANDIDATE = 5.0
@@ -29,6 +30,10 @@ def register(sub):
     p.add_argument("--max-atoms", default="4000", metavar="N",
                    help="a candidate whose partition exceeds N atoms is undecided at that level (default 4000)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
+    add_out_arg(p, "FILE.json", "also write the catalogue to FILE.json, rewritten after every decided candidate; "
+                                "if FILE.json holds a catalogue of the same settings, its decided candidates are "
+                                "kept (an interrupted run resumes)")
+    add_workers_arg(p, "local worker processes deciding candidates (default: the usable CPUs; the verdicts do not depend on it)")
     add_progress_arg(p)
     add_yes_arg(p)
     p.set_defaults(func=run_periodic)
@@ -44,36 +49,30 @@ def _denominators(text: str) -> tuple[int, ...]:
 def run_periodic(args) -> int:
     from pwi_geom import dumps_json
 
-    from ..periodic import decide_candidate, plane_candidates
+    from ..periodic import periodic_catalogue, plane_candidates
 
     dens = _denominators(args.denominators)
     P = parse_int(args.max_period, "--max-period", 1, 200)
     N = parse_int(args.max_atoms, "--max-atoms", 1, 10 ** 6)
-    senses = ("right", "paper") if args.sense == "both" else (args.sense,)
-    cands = plane_candidates(dens, senses)
-    est = SECONDS_PER_CANDIDATE * len(cands)
-    if est > LIMIT_SECONDS and not args.yes:
-        raise ValueError(f"--denominators {','.join(map(str, dens))}: {len(cands)} candidates, estimated "
-                         f"{est / 60:.0f} minutes (over {LIMIT_SECONDS // 60}); pass --yes to run")
-    it = cands
-    if progress_from_args(args):
-        from tqdm.auto import tqdm
+    from .resources import usable_cpus
 
-        it = tqdm(cands, desc="candidates", unit="protocol", file=sys.stderr)
-    rows = []
-    for c in it:
-        r = decide_candidate(c, P, N)
-        rows.append({"sense": c.sense, "alpha": str(c.alpha), "beta": str(c.beta),
-                     "theta_z": c.theta, "theta_x": c.theta, "axis_angle": c.axis_angle,
-                     "theta_deg": c.theta_deg, "axis_angle_deg": c.axis_angle_deg, **r})
-    counts = {}
-    for r in rows:
-        counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
+    workers = parse_workers(args.workers) or usable_cpus()  # the default of every subcommand
+    senses = ("right", "paper") if args.sense == "both" else (args.sense,)
+    check_outputs(args, files={"--out": (".json",)})
+    n = len(plane_candidates(dens, senses))
+    est = SECONDS_PER_CANDIDATE * n / workers
+    if est > LIMIT_SECONDS and not args.yes:
+        raise ValueError(f"--denominators {','.join(map(str, dens))}: {n} candidates, estimated "
+                         f"{est / 60:.0f} minutes on {workers} worker(s) (over {LIMIT_SECONDS // 60}); "
+                         "pass --yes to run")
+    try:
+        cat = periodic_catalogue(dens, senses, P, N, workers=workers, out=args.out,
+                                 progress=progress_from_args(args))
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("out: ", "--out: ", 1)) from None
+    rows, counts = cat["candidates"], cat["counts"]
     if args.json:
-        out = {"family": "theta_z = theta_x, rotoreflection angles pi*a/q of g = W o M",
-               "denominators": list(dens), "senses": list(senses), "max_period": P, "max_atoms": N,
-               "counts": counts, "candidates": rows}
-        sys.stdout.write(dumps_json(out, indent=1) + "\n")
+        sys.stdout.write(dumps_json(cat, indent=1) + "\n")
         return 0
     print(f"{len(rows)} candidates (theta_z = theta_x, rotoreflection angles pi*a/q, q in "
           f"{','.join(map(str, dens))}): " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
