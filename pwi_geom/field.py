@@ -771,7 +771,13 @@ def _algebraic_field(K0, items) -> NumberField:
     # images of the cyclotomic generator and of each generator, as polynomials in the current one
     images = {"c": fmpq_poly([0, 1])}
     for j, (mp, ball, expr) in enumerate(gens):
-        K, alpha, beta, t = _adjoin(K, mp, ball)
+        if j % 2 and K.degree > 1 and mp.degree() > 1:
+            # a sine, its cosine images[j - 1] in K: s^2 = 1 - c^2 is quadratic over K
+            # (the minimal polynomial of s over Q has up to twice the degree of c's)
+            w = (fmpq_poly([1]) - images[j - 1] * images[j - 1]) % K.minpoly
+            K, alpha, beta, t = _adjoin_sqrt(K, w, ball)
+        else:
+            K, alpha, beta, t = _adjoin(K, mp, ball)
         for name in images:
             images[name] = _horner_mod(images[name], alpha, K.minpoly)
         images[j] = beta
@@ -925,6 +931,68 @@ def _adjoin(K: NumberField, g: fmpq_poly, beta_ball, method: str = "norm"):
         alpha = -D[0] / D[1]
         beta = (L.gen - alpha) / t
         return L, alpha.p, beta.p, t
+    raise ArithmeticError("no primitive element found")  # pragma: no cover
+
+
+def _adjoin_sqrt(K: NumberField, w: fmpq_poly, s_ball):
+    """``K(s)`` for ``s`` the real square root of ``w`` (an element of ``K``, a polynomial
+    in its generator ``a``) enclosed by ``s_ball``: as :func:`_adjoin`, ``(L, alpha, beta,
+    t)`` with ``gamma = a + t s``, but from the relative quadratic ``s^2 = w`` instead of
+    the minimal polynomial of ``s`` over Q.
+
+    The characteristic polynomial of ``gamma`` on ``K[y]/(y^2 - w)`` is the norm
+    ``R(T) = N_{K[T]/Q[T]}((T - x)^2 - t^2 w(x))``, of degree ``2m`` (``m = [K : Q]``)
+    where the minimal polynomial route has ``m deg(s)`` (1,024 for the plane
+    candidates of lcm 40, against 64 here).  With ``R(T, l) = N((T - l x)^2 - t^2
+    w(x)) = prod (T - l a_i -+ t s_i)``, Jacobi's formula at a simple root
+    ``gamma`` of ``R`` gives ``a = -(dR/dl)(gamma, 1) / R'(gamma)``, so ``a`` (and
+    ``s = (gamma - a) / t``) lie in ``Q(gamma)``: ``Q(gamma) = K(s)``.  Whether ``s``
+    lies in ``K`` already does not matter (then ``Q(gamma) = K``); the same exact
+    checks as :func:`_adjoin` prove the result (``f(alpha) = 0``, ``beta^2 = w(alpha)``).
+
+    >>> from pwi_geom.field import NumberField
+    >>> K = NumberField(fmpq_poly([-2, 0, 1]), 1)        # Q(sqrt 2), a = sqrt 2
+    >>> L, alpha, beta, t = _adjoin_sqrt(K, fmpq_poly([3]), lambda p: arb(3).sqrt())
+    >>> L.minpoly == fmpq_poly([1, 0, -10, 0, 1]), t    # gamma = sqrt 2 + sqrt 3
+    (True, 1)
+    >>> alpha == fmpq_poly([0, fmpq(-9, 2), 0, fmpq(1, 2)]), beta == fmpq_poly([0, fmpq(11, 2), 0, fmpq(-1, 2)])
+    (True, True)
+    """
+    f = K.minpoly
+    m = f.degree()
+    if m < 2:  # pragma: no cover - callers use _adjoin over Q
+        raise ValueError("K must have degree >= 2")
+    w = w % f
+    T = fmpq_poly([0, 1])
+    zero = fmpq_poly([])
+    ps = _power_sums(f)
+    for t in range(1, 50):
+        # (T - x)^2 - t^2 w(x), d/dT of it, and d/dl of (T - l x)^2 at l = 1, in Q[T][x]/(f)
+        F = [T * T, -2 * T, fmpq_poly([1])] + [zero] * max(0, m - 3)
+        for i, c in enumerate(w.coeffs()):
+            F[i] = F[i] - t * t * c
+        F = _e_reduce(F, f)
+        FT = _e_reduce([2 * T, fmpq_poly([-2])], f)
+        Fl = _e_reduce([zero, -2 * T, fmpq_poly([2])], f)
+        M, c = _faddeev(F, f, ps)
+        R = c if m % 2 == 0 else -c
+        sgn = 1 if m % 2 == 1 else -1
+        Rp = sgn * _e_trace(_e_mul(M, FT, f), ps)
+        Rl = sgn * _e_trace(_e_mul(M, Fl, f), ps)
+        if Rp != R.derivative():  # pragma: no cover - Jacobi's formula
+            raise ArithmeticError("the norm's derivative failed its check")
+        gamma_ball = (lambda p, t=t: K.gen_ball(p) + t * s_ball(p))
+        h = _pick([q for q, _ in R.factor()[1]], gamma_ball)
+        h = h / h.leading_coefficient()
+        den_h = Rp % h
+        if den_h == 0:
+            continue  # gamma a multiple root of R: another t
+        L = NumberField(h, _index_of(h, gamma_ball), ball=gamma_ball)
+        alpha = (-Rl % h) * FieldElement(L, den_h).inverse().p % h
+        beta = (fmpq_poly([0, 1]) - alpha) * fmpq(1, t) % h
+        if _horner_mod(f, alpha, h) == 0 and (beta * beta - _horner_mod(w, alpha, h)) % h == 0:
+            return L, alpha, beta, t
+        raise ArithmeticError("the relative quadratic adjunction failed its check")  # pragma: no cover
     raise ArithmeticError("no primitive element found")  # pragma: no cover
 
 

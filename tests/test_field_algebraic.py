@@ -1,6 +1,7 @@
 """Fields of algebraic angles (issue 17): the primitive elements by the norm's derivatives
 against the first implementation (a gcd over the new field), and the degree bound."""
 
+import math
 from fractions import Fraction
 
 import pytest
@@ -49,6 +50,56 @@ def test_norm_path_equals_gcd_path(N, texts):
         assert L1 is L2 and a1 == a2 and b1 == b2
     K = new[-1][0]
     assert K is field_for_angles(*[parse_degrees(t) for t in texts], Fraction(360, N))
+
+
+@pytest.mark.parametrize("N, texts", [
+    (12, ["acos((3-sqrt(5))/4)", "acos(1/3)"]),
+    (36, ["acos(1/3)", "atan(2)"]),
+    (4, ["acos(1/3)", "acos(1/4)"]),
+    (20, ["acos((3-sqrt(5))/4)"]),
+    (4, ["acos(sqrt(2)-1)", "acos((sqrt(2)+sqrt(3))/4)"]),
+])
+def test_sine_by_its_square_equals_the_minimal_polynomial_path(N, texts):
+    """Adjoining a sine by ``s^2 = 1 - c^2`` over the field that holds its cosine
+    (``_adjoin_sqrt``) gives what adjoining it by its minimal polynomial over Q gives:
+    the same t, field, alpha and beta, at every sine of the tower."""
+    K0 = RealCyclotomicField(N)
+    gens = _gens(K0, texts)
+    steps = _tower(K0, gens, "norm")
+    for j in range(1, len(gens), 2):
+        K, _, cos_img, _ = steps[j - 1]
+        if K.degree == 1:
+            continue
+        w = (fmpq_poly([1]) - cos_img * cos_img) % K.minpoly
+        got = F._adjoin_sqrt(K, w, gens[j][1])
+        want = F._adjoin(K, gens[j][0], gens[j][1])
+        assert got[3] == want[3] and got[0] is want[0] and got[1] == want[1] and got[2] == want[2]
+
+
+def test_sine_in_the_field_already():
+    """``s^2 = w`` with ``s`` in ``K``: ``K(s) = K`` (sqrt 3 over Q(sqrt 2 + sqrt 3))."""
+    K = NumberField([1, 0, -10, 0, 1], 3)  # gamma = sqrt 2 + sqrt 3, sqrt 3 = (11 g - g^3)/2
+    L, alpha, beta, t = F._adjoin_sqrt(K, fmpq_poly([3]), lambda p: arb(3).sqrt())
+    assert L.degree == 4
+    b = F.FieldElement(L, beta)
+    assert (b * b - 3).is_zero() and b.sign() == 1
+
+
+@pytest.mark.slow
+def test_degree_64_plane_candidate_field():
+    """The plane candidate (1/10, 1/8) of the catalogue: its field has degree 64 (the sines
+    adjoined by their squares; by their minimal polynomials over Q, of degree 32, the
+    norm had degree 1,024 and the build did not finish in 10 minutes); cos and sin exact."""
+    from tumbler.periodic import plane_candidates
+
+    c = [x for x in plane_candidates((8, 10), ("right",)) if (str(x.alpha), str(x.beta)) == ("1/10", "1/8")][0]
+    p = c.protocol()
+    K = p.field
+    assert K.degree == 64
+    for a in (parse_degrees(c.theta), parse_degrees(c.axis_angle)):
+        ca, sa = K.cos_deg(a), K.sin_deg(a)
+        assert (ca * ca + sa * sa - 1).is_zero() and sa.sign() == 1
+        assert abs(float(ca) - math.cos(math.radians(float(a)))) < 1e-12
 
 
 def test_norm_path_skips_a_multiple_root():
