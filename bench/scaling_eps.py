@@ -28,7 +28,7 @@ def main():
         out = scaling_study(cases, tracers=1000, iterations=2000, seed=0, progress=False)
         print("tubes" if tubes else "cones", f"({time.perf_counter() - t0:.0f} s)")
         for pt in out["points"]:
-            print(f"  {pt['protocol']} eps {pt['eps']} d {pt['diameter']:.3f} {pt['name']} "
+            print(f"  ({pt['protocol']['theta_z']}, {pt['protocol']['theta_x']}, {pt['protocol']['axis_angle']}) eps {pt['eps']} d {pt['diameter']:.3f} {pt['name']} "
                   f"size/d {pt['size_R'] / pt['diameter']:.1f} T {pt['mean_residence']:.1f} "
                   f"[{pt['ci95'][0]:.1f}, {pt['ci95'][1]:.1f}] (size/d)^2 {pt['diffusive_estimate']:.0f}")
         f = out["fit"]

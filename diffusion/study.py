@@ -624,7 +624,8 @@ def scaling_study(cases, *, tracers: int = 400, iterations: int = 2000, seed: in
     Returns
     -------
     dict
-        ``points``: one per (case, island set) with ``size_R`` (island size
+        ``points``: one per (case, island set) with ``protocol`` (its
+        ``to_dict()``: the angles as given and in degrees), ``size_R`` (island size
         in units of R on the tracers' shell), ``diameter``,
         ``mean_residence``, ``ci95``, ``diffusive_estimate``; ``fit``: the
         power law ``T = C (size_R/d)^b`` (:func:`fit_power_law`, weights from
@@ -657,7 +658,7 @@ def scaling_study(cases, *, tracers: int = 400, iterations: int = 2000, seed: in
             res = run_study(prot, eps, opts.pop("regions", None), tracers=n_tracers, iterations=n_iter,
                             seed=seed + k, executor=ex, progress=progress, **opts)
             for d in res.summary():
-                points.append({"protocol": repr(prot), "eps": eps, "diameter": res.params["diameter"],
+                points.append({"protocol": res.params["protocol_dict"], "eps": eps, "diameter": res.params["diameter"],
                                "name": d["name"], "period": d["period"], "size_R": d["size_R"],
                                "mean_residence": d["mean_residence"], "ci95": d["ci95"],
                                "n_sojourns": d["n_sojourns"], "n_censored": d["n_censored"],

@@ -230,6 +230,8 @@ def test_residence_grows_with_island_size_over_diameter():
                         progress=False)
     means = [p["mean_residence"] for p in out["points"] if p["name"] == "A"]
     assert means[0] > means[1] > means[2]
+    # each point names its protocol as the other studies do: the texts and the degrees
+    assert all(p["protocol"] == P.to_dict() for p in out["points"])
     assert 1.3 < out["fit"]["exponent"] < 2.7
 
 
