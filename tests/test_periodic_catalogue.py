@@ -110,7 +110,13 @@ def test_cli_periodic_json_and_errors(capsys):
     row = [r for r in d["candidates"] if r["beta"] == "1/2"][0]
     assert row["theta_z"] == "acos(1/3)" and row["periodic_period"] == 6 and row["pointwise_period"] == 6
     assert math.fsum(t["area_sr"] for t in row["tiles"]) == pytest.approx(2 * math.pi, abs=1e-12)
+    assert main(["periodic", "--denominators", "2,3", "--alpha", "1/3", "--sense", "right", "--json",
+                 "--no-progress"]) == 0
+    d = json.loads(capsys.readouterr().out)
+    assert d["alphas"] == ["1/3"] and {r["alpha"] for r in d["candidates"]} == {"1/3"}
     for args, word in [(["--denominators", "1"], "--denominators must be an integer in [2, 60]"),
+                       (["--alpha", "1"], "--alpha must be fractions in (0, 1)"),
+                       (["--alpha", "a"], "--alpha must be fractions in (0, 1)"),
                        (["--denominators", ""], "--denominators must be integers"),
                        (["--max-period", "0"], "--max-period must be an integer in [1, 200]"),
                        (["--denominators", "2,3,4,5,6,8,10,12"], "pass --yes")]:
@@ -198,3 +204,17 @@ def test_catalogue_file_resumes_and_workers_do_not_change_verdicts(tmp_path, mon
     out.write_text("{")
     with pytest.raises(ValueError, match="not a catalogue"):
         tp.periodic_catalogue((2, 3, 4), ("right",), 12, out=out)
+
+
+def test_candidates_of_given_smaller_angles():
+    """``alphas``: only the candidates whose smaller angle is one of them, from any
+    denominator (1/5 with the denominators 2, 3: the pairs (1/5, 1/3), (1/5, 1/2), (1/5, 2/3)
+    and (1/5, 1/5)); the CLI's --alpha, its errors."""
+    c = plane_candidates((2, 3), ("right",), alphas=["1/5"])
+    assert sorted(str(x.beta) for x in c) == ["1/2", "1/3", "1/5", "2/3"]
+    assert {str(x.alpha) for x in c} == {"1/5"}
+    full = {(str(x.alpha), str(x.beta)) for x in plane_candidates((2, 3, 5), ("right",))}
+    assert {(str(x.alpha), str(x.beta)) for x in c} <= full
+    for bad in (["0"], ["1"], ["x"], [0.2], []):
+        with pytest.raises(ValueError, match="alphas"):
+            plane_candidates((2, 3), ("right",), alphas=bad)

@@ -95,10 +95,34 @@ class PlaneCandidate:
         return Protocol(self.theta, self.theta, self.axis_angle, self.sense)
 
 
-def plane_candidates(denominators=DENOMINATORS, senses=SENSES) -> list[PlaneCandidate]:
+def _alphas(alphas) -> tuple[Fraction, ...] | None:
+    if alphas is None:
+        return None
+    out = []
+    for a in alphas:
+        try:
+            f = Fraction(a) if not isinstance(a, float) else None
+        except (ValueError, ZeroDivisionError):
+            f = None
+        if f is None or not 0 < f < 1:
+            raise ValueError(f"alphas must be fractions in (0, 1) (angles in units of pi, e.g. '1/3'), got {a!r}")
+        out.append(f)
+    if not out:
+        raise ValueError("alphas must hold at least one fraction in (0, 1)")
+    return tuple(sorted(set(out)))
+
+
+def plane_candidates(denominators=DENOMINATORS, senses=SENSES, alphas=None) -> list[PlaneCandidate]:
     """Every protocol of the plane whose half map ``g`` has both rotoreflection
     angles rational multiples of pi with denominators in ``denominators``
-    (module docstring), in each sense, sorted by ``(sense, alpha, beta)``."""
+    (module docstring), in each sense, sorted by ``(sense, alpha, beta)``.
+    ``alphas`` (fractions of pi, optional): only the candidates whose smaller
+    angle ``alpha`` is one of them, which need not have a denominator in
+    ``denominators``.
+
+    >>> [str(c.beta) for c in plane_candidates((2, 3, 4), ("right",), alphas=["1/3"])]
+    ['1/3', '1/2']
+    """
     import sympy
 
     for q in denominators:
@@ -107,11 +131,14 @@ def plane_candidates(denominators=DENOMINATORS, senses=SENSES) -> list[PlaneCand
     for s in senses:
         if s not in SENSES:
             raise ValueError(f"sense must be one of {SENSES}, got {s!r}")
-    angs = sorted({Fraction(a, q) for q in denominators for a in range(1, q)})
+    only = _alphas(alphas)
+    angs = sorted({Fraction(a, q) for q in denominators for a in range(1, q)} | set(only or ()))
     cos = {f: _cos_text(f) for f in angs}
     out = []
     for sense in senses:
         for a in angs:
+            if only is not None and a not in only:
+                continue
             for b in angs:
                 if a > b:
                     continue
@@ -185,9 +212,12 @@ def _cost_key(cand: PlaneCandidate):
     return (math.lcm(cand.alpha.denominator, cand.beta.denominator), cand.sense, cand.alpha, cand.beta)
 
 
-def _settings(denominators, senses, max_period, max_atoms) -> dict:
-    return {"denominators": list(denominators), "senses": list(senses), "max_period": max_period,
-            "max_atoms": max_atoms}
+def _settings(denominators, senses, max_period, max_atoms, alphas=None) -> dict:
+    out = {"denominators": list(denominators), "senses": list(senses), "max_period": max_period,
+           "max_atoms": max_atoms}
+    if alphas is not None:
+        out["alphas"] = [str(a) for a in alphas]
+    return out
 
 
 def _resumed(out, settings: dict) -> dict:
@@ -203,7 +233,7 @@ def _resumed(out, settings: dict) -> dict:
     try:
         with open(out) as fh:
             old = json.load(fh)
-        same = {k: old[k] for k in settings} == settings
+        same = all(old[k] == settings[k] for k in settings) and old.get("alphas") == settings.get("alphas")
         rows = old["candidates"]
     except (OSError, ValueError, KeyError, TypeError) as exc:
         raise ValueError(f"out: {out} exists and is not a catalogue of this program ({exc}); "
@@ -216,13 +246,14 @@ def _resumed(out, settings: dict) -> dict:
 
 
 def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int = 60, max_atoms: int = 4000,
-                       *, executor=None, workers: int | None = None, out=None, progress: bool = False) -> dict:
+                       *, alphas=None, executor=None, workers: int | None = None, out=None,
+                       progress: bool = False) -> dict:
     """Enumerate :func:`plane_candidates` and decide each
     (:func:`decide_candidate`): the catalogue as a JSON-friendly dict.
 
     Parameters
     ----------
-    denominators, senses
+    denominators, senses, alphas
         As for :func:`plane_candidates`.
     max_period, max_atoms
         As for :func:`decide_candidate`.
@@ -247,8 +278,9 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
 
     from pwi_geom import atomic_write_text, check_output_path, dumps_json
 
-    cands = plane_candidates(denominators, senses)
-    settings = _settings(denominators, senses, max_period, max_atoms)
+    alphas = _alphas(alphas)
+    cands = plane_candidates(denominators, senses, alphas)
+    settings = _settings(denominators, senses, max_period, max_atoms, alphas)
     if out is not None:
         check_output_path(out, "out", suffixes=(".json",))
     rows = _resumed(out, settings)
@@ -260,8 +292,11 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
         counts = {}
         for r in done:
             counts[r["verdict"]] = counts.get(r["verdict"], 0) + 1
-        return {"family": "theta_z = theta_x; rotoreflection angles of g = W o M equal to pi*a/q with q in "
-                          f"{list(denominators)}", **settings, "n_candidates": len(cands), "done": len(done),
+        family = ("theta_z = theta_x; rotoreflection angles of g = W o M equal to pi*a/q with q in "
+                  f"{list(denominators)}")
+        if alphas is not None:
+            family += f"; the smaller angle pi times one of {[str(a) for a in alphas]}"
+        return {"family": family, **settings, "n_candidates": len(cands), "done": len(done),
                 "counts": counts, "candidate_seconds": round(seconds[0], 1), "candidates": done}
 
     todo = sorted((i for i, k in enumerate(keys) if k not in rows), key=lambda i: _cost_key(cands[i]))

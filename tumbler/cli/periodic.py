@@ -23,6 +23,9 @@ def register(sub):
     p.add_argument("--denominators", default="2,3,4,6", metavar="Q,...",
                    help="denominators q of the rotoreflection angles pi*a/q, integers in [2, 60] "
                         "(default 2,3,4,6; 5, 8, 10, 12 add angles whose cosines need square roots)")
+    p.add_argument("--alpha", default=None, metavar="A,...",
+                   help="only the candidates whose smaller rotoreflection angle is pi*A, A fractions in (0, 1) "
+                        "(e.g. 1/3,1/5; any denominator); default: every angle of --denominators")
     p.add_argument("--sense", choices=("right", "paper", "both"), default="both",
                    help="rotation senses enumerated (default both)")
     p.add_argument("--max-period", default="60", metavar="P",
@@ -46,6 +49,25 @@ def _denominators(text: str) -> tuple[int, ...]:
     return tuple(sorted({parse_int(s, "--denominators", 2, 60) for s in parts}))
 
 
+def _alpha_list(text: str):
+    from fractions import Fraction
+
+    parts = [s.strip() for s in str(text).split(",") if s.strip()]
+    out = []
+    for s in parts:
+        try:
+            f = Fraction(s)
+        except (ValueError, ZeroDivisionError):
+            f = None
+        if f is None or not 0 < f < 1:
+            raise ValueError(f"--alpha must be fractions in (0, 1) separated by commas (units of pi, e.g. 1/3,1/5), "
+                             f"got {s!r}")
+        out.append(f)
+    if not out:
+        raise ValueError(f"--alpha must be fractions in (0, 1) separated by commas, got {text!r}")
+    return out
+
+
 def run_periodic(args) -> int:
     from pwi_geom import dumps_json
 
@@ -58,15 +80,16 @@ def run_periodic(args) -> int:
 
     workers = parse_workers(args.workers) or usable_cpus()  # the default of every subcommand
     senses = ("right", "paper") if args.sense == "both" else (args.sense,)
+    alphas = None if args.alpha is None else _alpha_list(args.alpha)
     check_outputs(args, files={"--out": (".json",)})
-    n = len(plane_candidates(dens, senses))
+    n = len(plane_candidates(dens, senses, alphas))
     est = SECONDS_PER_CANDIDATE * n / workers
     if est > LIMIT_SECONDS and not args.yes:
         raise ValueError(f"--denominators {','.join(map(str, dens))}: {n} candidates, estimated "
                          f"{est / 60:.0f} minutes on {workers} worker(s) (over {LIMIT_SECONDS // 60}); "
                          "pass --yes to run")
     try:
-        cat = periodic_catalogue(dens, senses, P, N, workers=workers, out=args.out,
+        cat = periodic_catalogue(dens, senses, P, N, alphas=alphas, workers=workers, out=args.out,
                                  progress=progress_from_args(args))
     except ValueError as exc:
         raise ValueError(str(exc).replace("out: ", "--out: ", 1)) from None
@@ -74,8 +97,7 @@ def run_periodic(args) -> int:
     if args.json:
         sys.stdout.write(dumps_json(cat, indent=1) + "\n")
         return 0
-    print(f"{len(rows)} candidates (theta_z = theta_x, rotoreflection angles pi*a/q, q in "
-          f"{','.join(map(str, dens))}): " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
+    print(f"{len(rows)} candidates ({cat['family']}): " + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())))
     for r in rows:
         head = (f"{r['sense']:>5} alpha=pi*{r['alpha']} beta=pi*{r['beta']}: theta_z = theta_x = {r['theta_z']} "
                 f"({r['theta_deg']:.6f}), G = {r['axis_angle']} ({r['axis_angle_deg']:.6f}): {r['verdict']}")
