@@ -119,7 +119,7 @@ def test_cli_periodic_json_and_errors(capsys):
                        (["--alpha", "a"], "--alpha must be fractions in (0, 1)"),
                        (["--denominators", ""], "--denominators must be integers"),
                        (["--max-period", "0"], "--max-period must be an integer in [1, 200]"),
-                       (["--denominators", "2,3,4,5,6,8,10,12"], "pass --yes")]:
+                       (["--denominators", ",".join(map(str, range(2, 61)))], "pass --yes")]:
         assert main(["periodic", *args]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and word in err[0], err

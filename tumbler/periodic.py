@@ -56,7 +56,7 @@ import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-__all__ = ["PlaneCandidate", "plane_candidates", "decide_candidate", "periodic_catalogue", "catalogue_row", "DENOMINATORS",
+__all__ = ["PlaneCandidate", "plane_candidates", "decide_candidate", "periodic_catalogue", "catalogue_row", "count_plane_candidates", "DENOMINATORS",
            "rotoreflection_cosines"]
 
 #: denominators of the rotoreflection angles (multiples of pi) whose cosines are square-root expressions
@@ -110,6 +110,26 @@ def _alphas(alphas) -> tuple[Fraction, ...] | None:
     if not out:
         raise ValueError("alphas must hold at least one fraction in (0, 1)")
     return tuple(sorted(set(out)))
+
+
+def count_plane_candidates(denominators=DENOMINATORS, senses=SENSES, alphas=None) -> int:
+    """How many candidates :func:`plane_candidates` gives, counted with float
+    cosines (no exact algebra, so a run can be estimated before it starts).
+
+    >>> count_plane_candidates((2, 3, 4), ("right",)) == len(plane_candidates((2, 3, 4), ("right",)))
+    True
+    """
+    only = _alphas(alphas)
+    angs = sorted({Fraction(a, q) for q in denominators for a in range(1, q)} | set(only or ()))
+    cos = [math.cos(math.pi * f) for f in angs]
+    n = 0
+    for i, a in enumerate(angs):
+        if only is not None and a not in only:
+            continue
+        for j in range(i, len(angs)):
+            s = cos[i] + cos[j]
+            n += 1e-12 < s < 2 - 1e-12
+    return n * len(senses)
 
 
 def plane_candidates(denominators=DENOMINATORS, senses=SENSES, alphas=None) -> list[PlaneCandidate]:

@@ -7,10 +7,9 @@ import sys
 from .args import (add_out_arg, add_progress_arg, add_workers_arg, add_yes_arg, check_outputs, parse_int,
                    parse_workers, progress_from_args)
 
-#: seconds per candidate used for the estimate (measured on the 2-core machine: 0.1 to 25 s, mean about 4)
-SECONDS_PER_CANDIDATE = 5.0
-#: runs estimated longer than this need --yes
-LIMIT_SECONDS = 600
+#: seconds per candidate for the estimate (the recorded catalogue, denominators up to 12 on the
+#: 2-core machine: 0.04 to 700 s, median 4 s, mean 26 s; below the median so that a refusal is sure)
+SECONDS_PER_CANDIDATE = 2.0
 
 
 def register(sub):
@@ -36,7 +35,7 @@ def register(sub):
     add_out_arg(p, "FILE.json", "also write the catalogue to FILE.json, rewritten after every decided candidate; "
                                 "if FILE.json holds a catalogue of the same settings, its decided candidates are "
                                 "kept (an interrupted run resumes)")
-    add_workers_arg(p, "local worker processes deciding candidates (default: the usable CPUs; the verdicts do not depend on it)")
+    add_workers_arg(p, "local worker processes deciding candidates (the verdicts do not depend on it)")
     add_progress_arg(p)
     add_yes_arg(p)
     p.set_defaults(func=run_periodic)
@@ -71,7 +70,7 @@ def _alpha_list(text: str):
 def run_periodic(args) -> int:
     from pwi_geom import dumps_json
 
-    from ..periodic import periodic_catalogue, plane_candidates
+    from ..periodic import periodic_catalogue
 
     dens = _denominators(args.denominators)
     P = parse_int(args.max_period, "--max-period", 1, 200)
@@ -82,12 +81,12 @@ def run_periodic(args) -> int:
     senses = ("right", "paper") if args.sense == "both" else (args.sense,)
     alphas = None if args.alpha is None else _alpha_list(args.alpha)
     check_outputs(args, files={"--out": (".json",)})
-    n = len(plane_candidates(dens, senses, alphas))
-    est = SECONDS_PER_CANDIDATE * n / workers
-    if est > LIMIT_SECONDS and not args.yes:
-        raise ValueError(f"--denominators {','.join(map(str, dens))}: {n} candidates, estimated "
-                         f"{est / 60:.0f} minutes on {workers} worker(s) (over {LIMIT_SECONDS // 60}); "
-                         "pass --yes to run")
+    from ..periodic import count_plane_candidates
+    from .resources import check_time
+
+    n = count_plane_candidates(dens, senses, alphas)
+    check_time(SECONDS_PER_CANDIDATE * n / workers, f"--denominators {','.join(map(str, dens))}: {n} candidates "
+               f"on {workers} worker(s)", args.yes)
     try:
         cat = periodic_catalogue(dens, senses, P, N, alphas=alphas, workers=workers, out=args.out,
                                  progress=progress_from_args(args))
