@@ -115,7 +115,7 @@ def test_cli_periodic_json_and_errors(capsys):
     d = json.loads(capsys.readouterr().out)
     assert d["alphas"] == ["1/3"] and {r["alpha"] for r in d["candidates"]} == {"1/3"}
     for args, word in [(["--denominators", "1"], "--denominators must be an integer in [2, 60]"),
-                       (["--alpha", "1"], "--alpha must be fractions in (0, 1)"),
+                       (["--alpha", "1"], "--alpha must be fractions in (0, 1)"), (["--alpha", ","], "--alpha must hold at least one"),
                        (["--alpha", "a"], "--alpha must be fractions in (0, 1)"),
                        (["--denominators", ""], "--denominators must be integers"),
                        (["--max-period", "0"], "--max-period must be an integer in [1, 200]"),
@@ -157,15 +157,22 @@ def test_periodic_protocols_of_denominator_five(alpha, beta, theta, G):
 def _record_periodic():
     import pathlib
 
-    rec = json.loads((pathlib.Path(__file__).parent.parent / "docs" / "periodic_catalogue.json").read_text())
-    return [r for r in rec["candidates"] if r["verdict"] == "periodic"]
+    out, seen = [], set()
+    for name in ("periodic_catalogue.json", "periodic_catalogue_alpha.json"):
+        rec = json.loads((pathlib.Path(__file__).parent.parent / "docs" / name).read_text())
+        for r in rec["candidates"]:
+            if r["verdict"] == "periodic" and (r["alpha"], r["beta"]) not in seen:
+                seen.add((r["alpha"], r["beta"]))
+                out.append(r)
+    return out
 
 
 @pytest.mark.parametrize("row", [pytest.param(r, id=f"{r['alpha']}-{r['beta']}",
                                               marks=[pytest.mark.slow] if r["field_degree"] > 8 else [])
                                  for r in _record_periodic()])
 def test_recorded_periodic_protocols_return_by_float_iteration(row):
-    """Every periodic protocol of the recorded catalogue (docs/periodic_catalogue.json):
+    """Every periodic protocol of the recorded catalogues (docs/periodic_catalogue.json and
+    docs/periodic_catalogue_alpha.json, the smaller angle pi/3 or pi/5 at denominators 15 to 24):
     float iteration returns every random point after the recorded pointwise period,
     not all after a proper divisor, and the tiles' recorded areas add up to 2 pi."""
     p = Protocol(row["theta_z"], row["theta_x"], row["axis_angle"], row["sense"])

@@ -48,25 +48,6 @@ def _denominators(text: str) -> tuple[int, ...]:
     return tuple(sorted({parse_int(s, "--denominators", 2, 60) for s in parts}))
 
 
-def _alpha_list(text: str):
-    from fractions import Fraction
-
-    parts = [s.strip() for s in str(text).split(",") if s.strip()]
-    out = []
-    for s in parts:
-        try:
-            f = Fraction(s)
-        except (ValueError, ZeroDivisionError):
-            f = None
-        if f is None or not 0 < f < 1:
-            raise ValueError(f"--alpha must be fractions in (0, 1) separated by commas (units of pi, e.g. 1/3,1/5), "
-                             f"got {s!r}")
-        out.append(f)
-    if not out:
-        raise ValueError(f"--alpha must be fractions in (0, 1) separated by commas, got {text!r}")
-    return out
-
-
 def run_periodic(args) -> int:
     from pwi_geom import dumps_json
 
@@ -79,12 +60,15 @@ def run_periodic(args) -> int:
 
     workers = parse_workers(args.workers) or usable_cpus()  # the default of every subcommand
     senses = ("right", "paper") if args.sense == "both" else (args.sense,)
-    alphas = None if args.alpha is None else _alpha_list(args.alpha)
+    alphas = None if args.alpha is None else [a.strip() for a in str(args.alpha).split(",") if a.strip()]
     check_outputs(args, files={"--out": (".json",)})
     from ..periodic import count_plane_candidates
     from .resources import check_time
 
-    n = count_plane_candidates(dens, senses, alphas)
+    try:
+        n = count_plane_candidates(dens, senses, alphas)  # checks the alphas, as the library says them
+    except ValueError as exc:
+        raise ValueError(str(exc).replace("alphas must", "--alpha must", 1)) from None
     check_time(SECONDS_PER_CANDIDATE * n / workers, f"--denominators {','.join(map(str, dens))}: {n} candidates "
                f"on {workers} worker(s)", args.yes)
     try:
