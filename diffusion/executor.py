@@ -381,20 +381,18 @@ def _end_workers(procs) -> None:
     for the running ones (minutes of a long block after Ctrl-C).  The pool is
     ours, so its tasks' results are not wanted; each worker gets SIGTERM,
     then SIGKILL after a second if still there."""
+    from contextlib import suppress
+
     live = [p for p in procs if p is not None]
     for p in live:
-        try:
+        with suppress(OSError, ValueError):  # a worker already gone
             p.terminate()
-        except (OSError, ValueError):  # pragma: no cover - already gone
-            pass
     deadline = time.monotonic() + 1.0
     for p in live:
-        try:
+        with suppress(OSError, ValueError, AssertionError):  # a worker already gone
             p.join(max(0.0, deadline - time.monotonic()))
             if p.is_alive():
                 p.kill()
-        except (OSError, ValueError, AssertionError):  # pragma: no cover - already gone
-            pass
 
 
 class _NotScheduler(ValueError):
