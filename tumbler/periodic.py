@@ -56,8 +56,8 @@ import time
 from dataclasses import dataclass, field
 from fractions import Fraction
 
-__all__ = ["PlaneCandidate", "plane_candidates", "decide_candidate", "periodic_catalogue", "catalogue_row", "count_plane_candidates", "DENOMINATORS",
-           "rotoreflection_cosines"]
+__all__ = ["PlaneCandidate", "plane_candidates", "count_plane_candidates", "decide_candidate", "periodic_catalogue",
+           "catalogue_row", "DENOMINATORS", "rotoreflection_cosines"]
 
 #: denominators of the rotoreflection angles (multiples of pi) whose cosines are square-root expressions
 DENOMINATORS = (2, 3, 4, 5, 6, 8, 10, 12)
@@ -292,7 +292,8 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
     Candidates are decided cheapest field first; the rows are returned (and
     written) in the order of :func:`plane_candidates`, with ``done`` and
     ``n_candidates`` saying how far a partial file got, and
-    ``candidate_seconds`` the candidates' own times summed (not the wall time).
+    ``candidate_seconds`` the decided candidates' own times summed (resumed
+    ones included; not the wall time).
     """
     from diffusion import Runner
 
@@ -305,7 +306,6 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
         check_output_path(out, "out", suffixes=(".json",))
     rows = _resumed(out, settings)
     keys = [(c.sense, f"{c.alpha}", f"{c.beta}") for c in cands]
-    seconds = [0.0]
 
     def catalogue() -> dict:
         done = [rows[k] for k in keys if k in rows]
@@ -317,7 +317,8 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
         if alphas is not None:
             family += f"; the smaller angle pi times one of {[str(a) for a in alphas]}"
         return {"family": family, **settings, "n_candidates": len(cands), "done": len(done),
-                "counts": counts, "candidate_seconds": round(seconds[0], 1), "candidates": done}
+                "counts": counts, "candidate_seconds": round(math.fsum(r.get("seconds", 0.0) for r in done), 1),
+                "candidates": done}
 
     todo = sorted((i for i, k in enumerate(keys) if k not in rows), key=lambda i: _cost_key(cands[i]))
     with Runner(executor, workers if executor is not None else (workers or 1), max_tasks=max(1, len(todo)),
@@ -328,7 +329,6 @@ def periodic_catalogue(denominators=DENOMINATORS, senses=SENSES, max_period: int
             if r.get("verdict") != "periodic":
                 r.pop("tiles", None)
             rows[keys[i]] = catalogue_row(cands[i], r)
-            seconds[0] += r.get("seconds", 0.0)
             if out is not None:
                 atomic_write_text(out, dumps_json(catalogue(), indent=1) + "\n")
             run.advance(1)
