@@ -225,3 +225,21 @@ def test_candidates_of_given_smaller_angles():
     for bad in (["0"], ["1"], ["x"], [0.2], []):
         with pytest.raises(ValueError, match="alphas"):
             plane_candidates((2, 3), ("right",), alphas=bad)
+
+
+def test_cli_periodic_out_resumes_and_names_the_option(tmp_path, capsys):
+    """``--out``: the file is the printed catalogue; a rerun resumes from it; a file of
+    other settings or not a catalogue is refused naming --out."""
+    out = tmp_path / "c.json"
+    args = ["periodic", "--denominators", "2,3", "--sense", "right", "--no-progress", "--workers", "1"]
+    assert main([*args, "--json", "--out", str(out)]) == 0
+    printed = json.loads(capsys.readouterr().out)
+    assert json.loads(out.read_text()) == printed and printed["done"] == 2
+    assert main([*args, "--json", "--out", str(out)]) == 0
+    assert json.loads(capsys.readouterr().out)["candidates"] == printed["candidates"]  # resumed: same rows
+    assert main([*args, "--max-period", "7", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "--out: " in err and "other settings" in err
+    out.write_text("[1, 2]")
+    assert main([*args, "--out", str(out)]) == 2
+    assert "--out: " in capsys.readouterr().err and out.read_text() == "[1, 2]"

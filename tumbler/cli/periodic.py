@@ -68,14 +68,18 @@ def run_periodic(args) -> int:
     try:
         n = count_plane_candidates(dens, senses, alphas)  # checks the alphas, as the library says them
     except ValueError as exc:
-        raise ValueError(str(exc).replace("alphas must", "--alpha must", 1)) from None
+        if not str(exc).startswith("alphas must"):
+            raise
+        raise ValueError("--alpha" + str(exc)[len("alphas"):]) from None
     check_time(SECONDS_PER_CANDIDATE * n / workers, f"--denominators {','.join(map(str, dens))}: {n} candidates "
                f"on {workers} worker(s)", args.yes)
     try:
         cat = periodic_catalogue(dens, senses, P, N, alphas=alphas, workers=workers, out=args.out,
                                  progress=progress_from_args(args))
     except ValueError as exc:
-        raise ValueError(str(exc).replace("out: ", "--out: ", 1)) from None
+        if not str(exc).startswith("out: "):
+            raise
+        raise ValueError("--" + str(exc)) from None
     rows, counts = cat["candidates"], cat["counts"]
     if args.json:
         sys.stdout.write(dumps_json(cat, indent=1) + "\n")
