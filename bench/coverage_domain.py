@@ -136,7 +136,7 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     hard = rest & (gap > tolerance)
     if hard.any():
         order = np.argsort(-gap[hard])[:top]
-        print(f"\nThe largest open gaps off the single-axis lines (P reached, N, pixels outside the cells):")
+        print("\nThe largest open gaps off the single-axis lines (P reached, N, pixels outside the cells):")
         for i in order:
             a, b = np.argwhere(hard)[i]
             print(f"  ({tz[a]:g}, {tx[b]:g}): bound {up[a, b]:.4f}, sampled {samp[a, b]:.4f}, gap {gap[a, b]:.4f}, "
@@ -148,14 +148,14 @@ def report(ds, G_index: int, top: int, tolerance: float) -> dict:
     best, worst = rank_ranges(lo, hi)
     pts = np.stack([TZ[done], TX[done]], axis=1)
     order = np.lexsort((-hi, -lo))
-    print(f"\n| best mixing (by lower side) | coverage in | rank between |\n|---|---|---|")
+    print("\n| best mixing (by lower side) | coverage in | rank between |\n|---|---|---|")
     for i in order[:top]:
         print(f"| ({pts[i, 0]:g}, {pts[i, 1]:g}) | [{lo[i]:.4f}, {hi[i]:.4f}] | {best[i]} and {worst[i]} |")
     sa = single[done]
     print(f"RESULT coverage_domain_{tag}_single_axis_certified_zero {int(np.sum(sa & (hi == 0)))} of "
           f"{int(sa.sum())} protocols (single-axis lines: coverage 0 certified)")
     order = [i for i in np.lexsort((lo, hi)) if not sa[i]]
-    print(f"\n| worst mixing off the single-axis lines (by upper side) | coverage in | rank between |\n|---|---|---|")
+    print("\n| worst mixing off the single-axis lines (by upper side) | coverage in | rank between |\n|---|---|---|")
     for i in order[:top]:
         print(f"| ({pts[i, 0]:g}, {pts[i, 1]:g}) | [{lo[i]:.4f}, {hi[i]:.4f}] | {best[i]} and {worst[i]} |")
     for t in (0.99, 0.95):

@@ -68,6 +68,8 @@ def _cell(x, cap, side):
 
 
 def main(argv=None):
+    from diffusion import Runner
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("record", help="a domain record (bench/coverage_domain.py --json)")
     ap.add_argument("--sample", type=int, default=12, help="protocols sampled (0: all)")
@@ -100,8 +102,6 @@ def main(argv=None):
     kw = {"max_period_limit": a.max_period_limit, "min_area_limit": a.min_area_limit,
           "max_iterations": a.max_iterations}
     runs, totals = [], []
-    from diffusion import Runner
-
     for grid in rec["axis_angles"]:
         f = grid["protocol_fields"]
         rows = [dict(zip(f, p)) for p in grid["protocols"]]
