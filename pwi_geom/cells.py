@@ -278,11 +278,20 @@ def rotation_axis(R):
     return "halfturn", next(col for col in cols if not all(x.is_zero() for x in col))
 
 
+@lru_cache(maxsize=None)
+def _proper_divisors(p):
+    return tuple(q for q in range(1, p) if p % q == 0)
+
+
 def _primitive_period(word):
-    """Least number of iterations q such that the word is (w[:2q])^(p/q)."""
+    """Least number of iterations q such that the word is (w[:2q])^(p/q).
+
+    >>> _primitive_period((0, 1) * 6), _primitive_period((0, 1, 1, 0) * 3), _primitive_period((0, 1, 1, 0))
+    (1, 2, 2)
+    """
     p = len(word) // 2
-    for q in range(1, p + 1):
-        if p % q == 0 and word == word[:2 * q] * (p // q):
+    for q in _proper_divisors(p):
+        if word == word[:2 * q] * (p // q):
             return q
     return p
 
@@ -305,6 +314,10 @@ class CellSearch:
         Completeness threshold in steradians (atoms below it are dropped).
     """
 
+    #: carry the first cell of an orbit to the orbit's other cells (:meth:`_shifted_cell`)
+    #: instead of computing each from its atom (False: the direct computation, for tests)
+    _carry_orbits = True
+
     def __init__(self, protocol, max_period: int = 10, min_area: float = 0.0):
         from .protocol import check_protocol
 
@@ -320,6 +333,8 @@ class CellSearch:
         self.level = 0
         self._orders = protocol.field.possible_rotation_orders()
         self.candidates_exact = 0
+        #: cells carried from the first cell of their orbit (:meth:`_shifted_cell`)
+        self.cells_shifted = 0
         #: coverage convergence: (period, cells so far, certified coverage upper bound)
         self.history: list[tuple[int, int, float]] = []
         #: the least level n searched at which the protocol is certified periodic
@@ -376,14 +391,58 @@ class CellSearch:
 
     # ---------------------------------------------------------------------------
     def _scan_level(self, p):
+        first = {}  # orbit key -> the first cell found of that orbit at this level
         for at in self.partition.atoms:
             if _primitive_period(at.word) != p:
                 continue
             if self._float_excludes(at):
                 continue
-            cell = self._exact_cell(at, p)
+            key = _canonical_rotation(at.word)
+            rep = first.get(key)
+            if rep is not None and rep.rotation_order != 1 and self._carry_orbits:
+                cell = self._shifted_cell(rep, at.word)
+            else:
+                cell = self._exact_cell(at, p)
             if cell is not None:
                 self.cells.append(cell)
+                first.setdefault(key, cell)
+
+    def _shifted_cell(self, rep, word):
+        """The cell of ``word``, a cyclic shift of ``rep.word`` by ``s``
+        iterations: the image of ``rep`` under ``f^s``, on which ``f^s`` is the
+        exact rotation ``B`` of the word's first ``s`` iterations.
+
+        The points of ``rep`` have the itinerary ``rep.word^inf``; ``f^s`` maps
+        them isometrically onto the points of itinerary ``word^inf`` (each
+        point of itinerary ``word^inf`` is ``f^s`` of its ``f^(p-s)``, whose
+        itinerary is ``rep.word^inf``), so the cell of ``word`` is ``B(rep)``:
+        the same rotation angle about the centre ``B c`` (``B`` conjugates
+        ``f^p``, and the skew part of ``B R B^T`` is ``B`` times that of
+        ``R``: the same exact centre as the fixed-point computation), the same
+        radius and area, the polygon's normals carried by ``B``.  Its centre
+        is interior to the atom of ``word`` (``B`` is an isometry near the
+        interior point ``c``).  ``B`` is the memoised rotation of a prefix of
+        ``rep.word``; the search finds the orbit's other cells this way
+        without forming their rotations (cells with ``f^p`` the identity,
+        whose centre is chosen in the atom, are computed directly).
+        """
+        self.cells_shifted += 1
+        K = self.protocol.field
+        p = len(word) // 2
+        s = next(j for j in range(p) if rep.word[2 * j:] + rep.word[:2 * j] == word)
+        B = self.partition.exact_rotations(rep.word[:2 * s])
+        c = tuple(K.dot(B[i], rep.center) for i in range(3))
+        cv = LazyVec.from_exact(c)
+        polygon = None
+        if rep.polygon is not None:
+            polygon = SphericalPolygon([LazyVec.from_exact(tuple(K.dot(B[i], e.exact) for i in range(3)))
+                                        for e in rep.polygon.edges], [False] * rep.polygon.n_edges)
+        return Cell(period=rep.period, orbit=rep.orbit, word=word, center=c, center_float=np.array(cv.approx),
+                    rotation_cos=rep.rotation_cos, rotation_deg=rep.rotation_deg,
+                    rotation_fraction=rep.rotation_fraction, rotation_order=rep.rotation_order, shape=rep.shape,
+                    radius_sin2_ratio=rep.radius_sin2_ratio, radius_rad=rep.radius_rad, polygon=polygon,
+                    area_interval_sr=rep.area_interval_sr, radius_interval=rep.radius_interval,
+                    _sin_sign=rep._sin_sign)
 
     def _float_excludes(self, at) -> bool:
         """True when a float computation with an error bound proves that the

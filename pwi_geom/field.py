@@ -224,6 +224,24 @@ class NumberField:
         p = fmpq_poly([_to_fmpq(Fraction(a) if isinstance(a, str) else a) for a in coeffs])
         return FieldElement(self, p % self.minpoly)
 
+    def dot(self, xs, ys) -> "FieldElement":
+        """``sum x_i y_i`` of elements of this field, reduced once (a product of
+        two elements is reduced modulo the minimal polynomial, the costly
+        step at a high degree; the sum of products needs one reduction).
+
+        >>> from pwi_geom.field import RealCyclotomicField
+        >>> K = RealCyclotomicField(360)
+        >>> a, b, c, d = K.cos_deg(1), K.sin_deg(1), K.cos_deg(7), K.sin_deg(7)
+        >>> K.dot([a, b], [c, d]) == a * c + b * d == K.cos_deg(6)
+        True
+        >>> K.dot([], []) == K.zero
+        True
+        """
+        acc = fmpq_poly()
+        for x, y in zip(xs, ys):
+            acc += x.p * y.p
+        return FieldElement(self, acc % self.minpoly)
+
     def embed(self, x: "FieldElement") -> "FieldElement":
         """Embed an element of the cyclotomic subfield this field was built over."""
         if self._cyclotomic is None or x.K is not self._cyclotomic[0]:

@@ -25,15 +25,15 @@ from __future__ import annotations
 import math
 
 from .vocabulary import deprecated_alias, renamed
-from .exact_linalg import matmul
 from .polygon import lower_hemisphere
-from .predicates import LazyVec, side
+from .predicates import LazyVec, float_side_of_all, side, vertex_crosses
 from .validation import check_int
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
 
 _EP = 1.0e-15      # bound on the error (Frobenius) of a float piece matrix
 _ROUND = 2.0e-15   # rounding of a 3x3 product of rotations / a matvec
+_CUT_ERR = 2.3e-16  # error of a float cut normal (<= 2 ulp(1))
 
 
 def _mat_float(M):
@@ -50,6 +50,33 @@ def _mul(A, B):
             A[6] * B[2] + A[7] * B[5] + A[8] * B[8])
 
 
+def _sparse_rows(M):
+    """The rows of an exact matrix as ``("copy", k)`` (the unit row ``e_k``)
+    or ``("sum", [(k, M[i][k]) for the nonzero entries])``."""
+    rows = []
+    for row in M:
+        nz = [(k, x) for k, x in enumerate(row) if not x.is_zero()]
+        if len(nz) == 1 and nz[0][1] == 1:
+            rows.append(("copy", nz[0][0]))
+        else:
+            rows.append(("sum", nz))
+    return tuple(rows)
+
+
+def _sparse_matmul(K, rows, B):
+    """``M B`` for ``rows = _sparse_rows(M)``: the zero entries of ``M`` are
+    skipped, its unit rows copy a row of ``B``, and each entry is one
+    :meth:`NumberField.dot` (one reduction); equal to :func:`pwi_geom.exact_linalg.matmul`."""
+    out = []
+    for kind, r in rows:
+        if kind == "copy":
+            out.append(B[r])
+        else:
+            xs = [x for _, x in r]
+            out.append(tuple(K.dot(xs, [B[k][j] for k, _ in r]) for j in range(3)))
+    return tuple(out)
+
+
 class ExactRotations:
     """Exact accumulated rotation of a word (memoised by prefix)."""
 
@@ -60,6 +87,7 @@ class ExactRotations:
         self.identity = I
         acts = protocol.exact_actions
         self.pieces = [(a.rotation, a.flipped) if not a.identity else (I, I) for a in acts]
+        self._rows = [tuple(_sparse_rows(M) for M in pair) for pair in self.pieces]
         self._memo: dict[tuple, tuple] = {(): I}
 
     def __call__(self, word: tuple) -> tuple:
@@ -71,8 +99,9 @@ class ExactRotations:
         while word[:k] not in self._memo:
             k -= 1
         R = self._memo[word[:k]]
+        K = self.protocol.field
         for j in range(k, len(word)):
-            R = matmul(self.pieces[j % 2][word[j]], R)
+            R = _sparse_matmul(K, self._rows[j % 2][word[j]], R)
             self._memo[word[:j + 1]] = R
         return R
 
@@ -139,7 +168,7 @@ class Partition:
         v = (R[0] * n[0] + R[3] * n[1] + R[6] * n[2],
              R[1] * n[0] + R[4] * n[1] + R[7] * n[2],
              R[2] * n[0] + R[5] * n[1] + R[8] * n[2])
-        err = atom.eR + 2.3e-16 + _ROUND  # float cut normal error <= 2 ulp(1)
+        err = atom.eR + _CUT_ERR + _ROUND
         word = atom.word
         rot = self.exact_rotations
         ne = self._cut_exact[k % 2]
@@ -160,9 +189,28 @@ class Partition:
             for at in self.atoms:
                 out.append(Atom(at.word + (0,), at.poly, at.R, at.eR))
         else:
+            nx, ny, nz = self._cut_float[a]
             for at in self.atoms:
+                poly = at.poly
+                if len(poly.edges) >= 3:
+                    # most atoms are not cut: prove it in floats from the polygon's cached
+                    # vertex crosses before building the pulled-back cut (same floats and
+                    # bounds as the split would use)
+                    R = at.R
+                    crosses = poly._crosses
+                    if crosses is None:
+                        crosses = poly._crosses = vertex_crosses(poly.edges)
+                    sgn = float_side_of_all((R[0] * nx + R[3] * ny + R[6] * nz, R[1] * nx + R[4] * ny + R[7] * nz,
+                                             R[2] * nx + R[5] * ny + R[8] * nz), at.eR + _CUT_ERR + _ROUND, crosses)
+                    if sgn:
+                        e = at.eR + _EP + _ROUND
+                        if sgn > 0:
+                            out.append(Atom(at.word + (0,), poly, _mul(P0, R), e))
+                        else:
+                            out.append(Atom(at.word + (1,), poly, _mul(P1, R), e))
+                        continue
                 m = self._pullback(at, k)
-                pos, neg = at.poly.split(m, pos_closed=False)
+                pos, neg = poly._split(m, False)
                 e = at.eR + _EP + _ROUND
                 if pos is not None:
                     out.append(Atom(at.word + (0,), pos, _mul(P0, at.R), e))

@@ -38,7 +38,8 @@ import numpy as np
 from flint import arb
 
 from .field import _Precision
-from .predicates import LazyVec, exact_cross, exact_dot, exact_is_zero, exact_sign, orient, side
+from .predicates import (LazyVec, exact_cross, exact_dot, exact_is_zero, exact_sign, orient, orient_vertices, side,
+                         vertex_crosses)
 from .vocabulary import renamed
 
 __all__ = ["SphericalPolygon", "lower_hemisphere"]
@@ -55,13 +56,18 @@ class SphericalPolygon:
         Whether each edge belongs to the polygon (ownership of its boundary).
     """
 
-    __slots__ = ("edges", "closed")
+    # a polygon is never changed after construction: its float area, float
+    # area enclosure and float vertex cross products are cached on first use
+    __slots__ = ("edges", "closed", "_area", "_area_iv", "_crosses")
 
     def __init__(self, edges, closed):
         if len(edges) != len(closed) or not edges:
             raise ValueError("edges and closed must be non-empty lists of equal length")
         self.edges = list(edges)
         self.closed = list(closed)
+        self._area = None
+        self._area_iv = None
+        self._crosses = None
 
     @property
     def n_edges(self) -> int:
@@ -80,7 +86,9 @@ class SphericalPolygon:
         ``-n``, closed unless ``pos_closed``).  A part with empty interior is
         ``None``.
         """
-        n = normal
+        return self._split(normal, pos_closed)
+
+    def _split(self, n, pos_closed):
         k = len(self.edges)
         E = self.edges
         if k == 1:
@@ -92,7 +100,9 @@ class SphericalPolygon:
                     SphericalPolygon([m, -n], [self.closed[0], not pos_closed]))
         if k == 2:
             return self._split_lune(n, pos_closed)
-        s = [orient(n, E[i], E[(i + 1) % k]) for i in range(k)]
+        if self._crosses is None:
+            self._crosses = vertex_crosses(E)
+        s = orient_vertices(n, E, self._crosses)
         has_pos = any(x > 0 for x in s)
         has_neg = any(x < 0 for x in s)
         if not has_neg:
@@ -240,6 +250,11 @@ class SphericalPolygon:
     @property
     def area_sr(self) -> float:
         """Area in steradians (float, for plotting): ``2 pi - sum of exterior angles``."""
+        if self._area is None:
+            self._area = self._area_float()
+        return self._area
+
+    def _area_float(self) -> float:
         k = len(self.edges)
         if k == 1:
             return 2 * math.pi
@@ -276,10 +291,15 @@ class SphericalPolygon:
 
     def area_interval(self, exact: bool = False) -> tuple[float, float]:
         """Certified ``(lo, hi)`` floats enclosing the area."""
+        if not exact and self._area_iv is not None:
+            return self._area_iv
         b = self.area_ball(exact=exact, prec=128 if exact else 64)
         lo = float(b.lower())
         hi = float(b.upper())
-        return (max(0.0, math.nextafter(lo, -math.inf)), math.nextafter(hi, math.inf))
+        iv = (max(0.0, math.nextafter(lo, -math.inf)), math.nextafter(hi, math.inf))
+        if not exact:
+            self._area_iv = iv
+        return iv
 
     def same_set(self, other: "SphericalPolygon") -> bool:
         """Exact equality of the closed polygons (same normals up to positive

@@ -28,7 +28,7 @@ from .exact_linalg import det as exact_det
 from .exact_linalg import dot as exact_dot
 
 __all__ = [
-    "LazyVec", "orient", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
+    "LazyVec", "orient", "orient_vertices", "vertex_crosses", "float_side_of_all", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
     "exact_dot", "exact_cross", "exact_det", "exact_sign", "exact_is_zero",
 ]
 
@@ -150,6 +150,105 @@ def orient(a: LazyVec, b: LazyVec, c: LazyVec) -> int:
         return -1
     _STATS["exact"] += 1
     return exact_det(a.exact, b.exact, c.exact).sign()
+
+
+def vertex_crosses(edges) -> list:
+    """Float cross products ``b x c`` of the consecutive normals
+    ``b = edges[i]``, ``c = edges[i + 1]`` (cyclically), with the two error
+    bounds: the terms :func:`orient_vertices` reuses for every cut.
+
+    >>> from pwi_geom.field import RealCyclotomicField
+    >>> K = RealCyclotomicField(4)
+    >>> E = [LazyVec.from_exact(tuple(K(x) for x in v)) for v in ((1, 0, 0), (0, 1, 0), (0, 0, 1))]
+    >>> [c[:3] for c in vertex_crosses(E)]
+    [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0), (0.0, 1.0, 0.0)]
+    """
+    k = len(edges)
+    out = []
+    for i in range(k):
+        b, c = edges[i], edges[(i + 1) % k]
+        bx, by, bz = b.approx
+        cx, cy, cz = c.approx
+        out.append((by * cz - bz * cy, bz * cx - bx * cz, bx * cy - by * cx, b.err, c.err))
+    return out
+
+
+def orient_vertices(a: LazyVec, edges, crosses) -> list:
+    """``[orient(a, edges[i], edges[i + 1]) for i in range(k)]`` (cyclically)
+    from the cached :func:`vertex_crosses` of ``edges``: the same floats, the
+    same error bound and the same exact fallback as :func:`orient`, so the
+    same signs and counts.
+
+    >>> from pwi_geom.field import RealCyclotomicField
+    >>> K = RealCyclotomicField(4)
+    >>> V = lambda *c: LazyVec.from_exact(tuple(K(x) for x in c))
+    >>> E = [V(1, 0, 0), V(0, 1, 0), V(0, 0, 1)]
+    >>> n = V(1, 1, 0)        # the vertices are e_z, e_x, e_y; the cut passes through e_z
+    >>> orient_vertices(n, E, vertex_crosses(E)) == [orient(n, E[i], E[(i + 1) % 3]) for i in range(3)]
+    True
+    >>> orient_vertices(n, E, vertex_crosses(E))   # n . e_z = 0 exactly: decided exactly
+    [0, 1, 1]
+    """
+    ax, ay, az = a.approx
+    ea = a.err
+    out = []
+    nf = 0
+    k = len(crosses)
+    for i in range(k):
+        X, Y, Z, eb, ec = crosses[i]
+        d = ax * X + ay * Y + az * Z
+        e = ea + eb + ec
+        g = 1.0 + e
+        bound = e * g * g * 1.01 + _DET_ROUND * g * g * g   # as in orient
+        if d > bound:
+            nf += 1
+            out.append(1)
+        elif d < -bound:
+            nf += 1
+            out.append(-1)
+        else:
+            _STATS["exact"] += 1
+            out.append(exact_det(a.exact, edges[i].exact, edges[(i + 1) % k].exact).sign())
+    _STATS["float"] += nf
+    return out
+
+
+def float_side_of_all(approx, err, crosses) -> int:
+    """``1`` (``-1``) when float64 with the error bound of :func:`orient`
+    proves every vertex of the polygon of :func:`vertex_crosses` ``crosses``
+    strictly on the positive (negative) side of the great circle of normal
+    ``approx`` (error ``err``), else ``0``: then the caller decides with
+    :func:`orient_vertices`.  The decisions are counted as
+    :func:`orient_vertices` counts them (only when they are all proven).
+
+    >>> from pwi_geom.field import RealCyclotomicField
+    >>> K = RealCyclotomicField(4)
+    >>> E = [LazyVec.from_exact(tuple(K(x) for x in v)) for v in ((1, 0, 0), (0, 1, 0), (0, 0, 1))]
+    >>> X = vertex_crosses(E)
+    >>> float_side_of_all((1.0, 1.0, 1.0), 0.0, X), float_side_of_all((-1.0, -1.0, -1.0), 0.0, X)
+    (1, -1)
+    >>> float_side_of_all((1.0, -1.0, 0.0), 0.0, X), float_side_of_all((1.0, 1.0, 0.0), 0.0, X)
+    (0, 0)
+    """
+    ax, ay, az = approx
+    sgn = 0
+    for X, Y, Z, eb, ec in crosses:
+        d = ax * X + ay * Y + az * Z
+        e = err + eb + ec
+        g = 1.0 + e
+        bound = e * g * g * 1.01 + _DET_ROUND * g * g * g   # as in orient
+        if d > bound:
+            if sgn < 0:
+                return 0
+            sgn = 1
+        elif d < -bound:
+            if sgn > 0:
+                return 0
+            sgn = -1
+        else:
+            return 0
+    _STATS["float"] += len(crosses)
+    return sgn
 
 
 def side(n: LazyVec, p: LazyVec) -> int:

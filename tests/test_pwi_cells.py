@@ -237,3 +237,53 @@ def test_polygon_cell_boundaries_lie_on_the_cell(angles):
         assert np.all(d > -1e-9)                      # inside the closed polygon
         assert np.all(np.min(np.abs(d), axis=1) < 1e-9)  # on an edge
         assert np.allclose(b[0], b[-1])
+
+
+# -- the orbit's cells carried from its first cell ------------------------------------------------
+def _cell_fields(c):
+    d = c.to_dict()
+    d["center_exact"] = tuple(str(x.p) for x in c.center)
+    d["rotation_cos_exact"] = str(c.rotation_cos.p)
+    d["radius_sin2"] = None if c.radius_sin2_ratio is None else str(c.radius_sin2.p)
+    d["polygon_normals"] = (None if c.polygon is None else
+                            sorted(str(tuple(str(x.p) for x in e.exact)) for e in c.polygon.edges))
+    return d
+
+
+@pytest.mark.parametrize("angles, G, P, A", [((57, 57), 90, 12, 1e-4), ((45, 45), 60, 10, 1e-4),
+                                             ((30, 50), 30, 9, 1e-4), ((90, 90), 90, 3, 0.0),
+                                             (("acos(1/3)", "acos(1/3)"), 60, 6, 0.0)])
+def test_carried_cells_equal_the_direct_computation(angles, G, P, A):
+    """The cells of an orbit carried by f^s from its first cell are the cells the
+    atom-by-atom computation finds: same words, exact centres, exact rotation cosines,
+    radii (sin^2 r as a field element), areas, and the same polygons (normals up to
+    scale); and carrying is what happened (not a vacuous comparison)."""
+    prot = Protocol(*angles, axis_angle=G)
+    fast = CellSearch(prot, max_period=P, min_area=A)
+    fast.run()
+    slow = CellSearch(prot, max_period=P, min_area=A)
+    slow._carry_orbits = False
+    slow.run()
+    assert fast.cells_shifted > 0 and slow.cells_shifted == 0
+    assert fast.candidates_exact + fast.cells_shifted == slow.candidates_exact
+    a, b = fast.sorted_cells(), slow.sorted_cells()
+    assert [c.word for c in a] == [c.word for c in b]
+    for x, y in zip(a, b):
+        fx, fy = _cell_fields(x), _cell_fields(y)
+        if x.polygon is not None:   # same normals up to a positive factor
+            assert all(any(_same_ray(m, n) for n in y.polygon.edges) for m in x.polygon.edges)
+            fx.pop("polygon_normals"), fy.pop("polygon_normals")
+        if fx != fy:  # areas may differ in the last ulp of the enclosure, nothing else
+            lo = max(fx["area_interval_sr"][0], fy["area_interval_sr"][0])
+            hi = min(fx["area_interval_sr"][1], fy["area_interval_sr"][1])
+            assert lo <= hi
+            for f in (fx, fy):
+                f.pop("area_interval_sr"), f.pop("area_sr")
+            assert fx == fy
+
+
+def _same_ray(m, n):
+    from pwi_geom.predicates import exact_cross, side
+
+    return all(x.is_zero() for x in exact_cross(m.exact, n.exact)) and side(m, n) > 0
+

@@ -122,3 +122,49 @@ def _check_owners(p):
         else:  # on a dropped lower-dimensional piece: no 2-D atom has its word
             assert itinerary(v, p, 3) not in {a.word for a in P.atoms}
     assert owned > 0
+
+
+# -- the float fast paths of the cut: the same signs as orient --------------------------------------
+def test_orient_vertices_and_float_side_of_all_agree_with_orient():
+    """Random polygons (atoms of several protocols) against random cuts, and
+    cuts through their vertices (exact zeros): orient_vertices gives orient's
+    signs, and float_side_of_all says +-1 only when every sign is that."""
+    from pwi_geom.predicates import LazyVec, float_side_of_all, orient, orient_vertices, vertex_crosses
+
+    rng = np.random.default_rng(3)
+    seen = {1: 0, -1: 0, 0: 0}
+    for angles in ((57, 57), (30, 50), (45, 90)):
+        part = Partition(Protocol(*angles))
+        part.iterate(3)
+        polys = [a.poly for a in part.atoms if a.poly.n_edges >= 3]
+        K = part.protocol.field
+        for poly in polys:
+            E = poly.edges
+            X = vertex_crosses(E)
+            cuts = [LazyVec.from_exact(tuple(K(int(x)) for x in v))
+                    for v in rng.integers(-3, 4, size=(4, 3)) if np.any(v)]
+            cuts.append(LazyVec.from_exact(tuple(sum(E[i].exact[j] for i in (0, 1)) for j in range(3))))
+            for n in cuts:
+                ref = [orient(n, E[i], E[(i + 1) % len(E)]) for i in range(len(E))]
+                assert orient_vertices(n, E, X) == ref
+                s = float_side_of_all(n.approx, n.err, X)
+                seen[s] += 1
+                if s:
+                    assert set(ref) == {s}
+    assert min(seen.values()) > 0
+
+
+def test_exact_rotations_equal_the_plain_matrix_products():
+    """The sparse, once-reduced products of ExactRotations equal matmul of the pieces."""
+    from pwi_geom.exact_linalg import matmul
+    from pwi_geom.partition import ExactRotations
+
+    rng = np.random.default_rng(5)
+    for prot in (Protocol(11, 61), Protocol(45, 45, axis_angle=60), Protocol("acos(1/3)", 50, axis_angle=30)):
+        rot = ExactRotations(prot)
+        for _ in range(3):
+            word = tuple(int(b) for b in rng.integers(0, 2, size=12))
+            R = rot.identity
+            for j, b in enumerate(word):
+                R = matmul(rot.pieces[j % 2][b], R)
+            assert rot(word) == R
