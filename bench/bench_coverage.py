@@ -104,6 +104,20 @@ def kernels(quick):
     print(f"RESULT coverage_kernel_new_serial_over_first_serial {t['first_serial'] / t['new_serial']:.2f} ratio")
     print(f"RESULT coverage_kernel_new_parallel_over_first_parallel "
           f"{t['first_parallel'] / t['new_parallel']:.2f} ratio")
+    # (57, 57) is at G = 90, where the kernel's aligned variant runs (2 x 2 products); at G = 60 the
+    # general one: its serial CPU rate against the first kernel on the same protocol
+    g = Protocol(30, 60, axis_angle=60)
+    s, arr = BackwardSampler(g, eps, px), _inverse_arrays(g)
+    pts = np.ascontiguousarray(s.points)
+    first_kernel(False)(pts[:8].copy(), 2, math.sin(eps), *arr)
+    BackwardSampler(g, eps, 8).run(2)
+    ref = BackwardSampler(g, eps, px).run(N)
+    assert np.array_equal(first_kernel(False)(pts, N, math.sin(eps), *arr).astype(bool), ref.hits())
+    c_old = _best(lambda: first_kernel(False)(pts, N, math.sin(eps), *arr), reps, time.thread_time)
+    c_new = _best(lambda: BackwardSampler(g, eps, px).run(N), reps, time.thread_time)
+    print(f"RESULT coverage_kernel_g60_new_serial_cpu_pixel_iterations_per_s {ref.work / c_new:.3e} "
+          "pixel-iterations/s")
+    print(f"RESULT coverage_kernel_g60_new_serial_over_first_serial_cpu {c_old / c_new:.2f} ratio")
 
 
 def skip_and_continuation(quick):

@@ -2,7 +2,11 @@
 
 1. Time to find all cells of (57, 57) with area >= 1e-5 of the hemisphere and
    period <= 50, and the share of predicates that needed the exact path.
-2. Throughput of the float point map (points per second): compiled kernel
+2. The cell search of (57, 57) to P = 30 (A = 1e-4 sr) with each orbit's cells
+   carried from its first cell by ``f^s`` (the default) against the same
+   search computing every cell from its atom (``CellSearch._carry_orbits =
+   False``), same process: the ratio, and that the cells are the same.
+3. Throughput of the float point map (points per second): compiled kernel
    against the plain numpy implementation, same points, same run.
 
 Output lines ``RESULT <name> <value> <unit>``.  Run: ``python bench/bench_pwi.py``.
@@ -30,6 +34,21 @@ def main():
     print(f"RESULT pwi_cells_5757_P50_exact_share {st['exact_share']:.3e} fraction")
     print(f"RESULT pwi_cells_5757_P50_predicates {st['total']} predicates")
     print(f"RESULT pwi_cells_5757_P50_coverage_upper {coverage_upper(cells):.6f} fraction")
+
+    times = {}
+    words = {}
+    for carry in (False, True, False, True):
+        s = CellSearch(p, max_period=30, min_area=1e-4)
+        s._carry_orbits = carry
+        t = time.perf_counter()
+        s.run()
+        times.setdefault(carry, []).append(time.perf_counter() - t)
+        words[carry] = [(c.word, c.area_interval_sr) for c in s.sorted_cells()]
+    assert words[True] == words[False]
+    t_direct, t_carry = min(times[False]), min(times[True])
+    print(f"RESULT pwi_cells_5757_P30_direct_seconds {t_direct:.3f} s")
+    print(f"RESULT pwi_cells_5757_P30_carried_seconds {t_carry:.3f} s")
+    print(f"RESULT pwi_cells_carry_speedup {t_direct / t_carry:.2f} ratio")
 
     rng = np.random.default_rng(0)
     pts = rng.normal(size=(200_000, 3))

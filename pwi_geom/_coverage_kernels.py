@@ -51,6 +51,24 @@ def pack_actions(normals, mats, ident):
     return np.ascontiguousarray(coef), nrm, np.asarray(ident, dtype=np.bool_)
 
 
+def is_aligned(coef, nrm) -> bool:
+    """Whether the packed actions (:func:`pack_actions`) are the ``G = 90``
+    pattern: ``U^-1`` acts on ``(x, y)`` only (both pieces keep ``z``, the
+    normal has no ``z`` part) and ``W^-1`` on ``(y, z)`` only.  Then the
+    aligned kernel drops the products by the zero and unit entries: the same
+    floats up to the sign of a zero, which no test of the loop sees
+    (``> 0.0``, ``abs(.) < sin_eps``), so the same hits and points.
+
+    >>> import numpy as np
+    >>> eye = np.tile(np.eye(3).ravel(), (2, 2, 1))
+    >>> is_aligned(eye, np.zeros((2, 3))), is_aligned(eye, np.ones((2, 3)))
+    (True, False)
+    """
+    u, w = coef[0], coef[1]
+    return bool(np.all(u[:, [2, 5, 6, 7, 8]] == [0.0, 0.0, 0.0, 0.0, 1.0]) and nrm[0, 2] == 0.0
+                and np.all(w[:, [0, 1, 2, 3, 6]] == [1.0, 0.0, 0.0, 0.0, 0.0]) and nrm[1, 0] == 0.0)
+
+
 #: Pixels in flight per chunk (lanes of the vectorised loop).
 LANES = 64
 #: Iterations a block of lanes runs between two retire-and-refill passes.
@@ -58,7 +76,8 @@ BLOCK_ITERATIONS = 16
 
 
 @lru_cache(maxsize=None)
-def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int = BLOCK_ITERATIONS):
+def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int = BLOCK_ITERATIONS,
+                         aligned: bool = False):
     """``run(state, hit_at, todo, start, n_iter, sin_eps, coef, nrm, ident, nchunks)``.
 
     ``state (m, 3)``: the current point of every pixel, after ``start``
@@ -81,6 +100,10 @@ def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int 
     were hit or reached ``n_iter`` and refills them from the chunk.  A lane
     hit inside a block runs on to the block's end; only its first hit is
     kept.
+
+    ``aligned``: the actions have the pattern of :func:`is_aligned` (every
+    protocol at ``G = 90``); the loop then does 2 x 2 products (12
+    multiplications an iteration instead of 24, 4 selects instead of 18).
     """
     import numba
 
@@ -142,7 +165,50 @@ def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int 
                 tv = T[l] + r
                 H[l] = tv if (h & (hv == 0)) else hv
 
-    run_steps = njit_variant(steps, cache=True, fastmath=False, boundscheck=False)
+    def steps_aligned(X0, X1, X2, H, T, nl, R, sin_eps, coef, nrm):
+        """:func:`steps` for actions of the :func:`is_aligned` pattern: W^-1 keeps x0, U^-1 keeps x2;
+        the dropped terms are products by exact zeros (and x * 1.0 = x)."""
+        n11, n12 = nrm[1, 1], nrm[1, 2]
+        n00, n01 = nrm[0, 0], nrm[0, 1]
+        A = coef[1, 0]
+        B = coef[1, 1]
+        a14, a15, a17, a18 = A[4], A[5], A[7], A[8]
+        b14, b15, b17, b18 = B[4], B[5], B[7], B[8]
+        A = coef[0, 0]
+        B = coef[0, 1]
+        a00, a01, a03, a04 = A[0], A[1], A[3], A[4]
+        b00, b01, b03, b04 = B[0], B[1], B[3], B[4]
+        for r in range(1, R + 1):
+            for l in range(nl):
+                x0 = X0[l]
+                x1 = X1[l]
+                x2 = X2[l]
+                # W^-1 on (x1, x2)
+                p = n11 * x1 + n12 * x2 > 0.0
+                m4 = b14 if p else a14
+                m5 = b15 if p else a15
+                m7 = b17 if p else a17
+                m8 = b18 if p else a18
+                y1 = m4 * x1 + m5 * x2
+                y2 = m7 * x1 + m8 * x2
+                h = abs(y1) < sin_eps
+                # U^-1 on (x0, y1)
+                p = n00 * x0 + n01 * y1 > 0.0
+                m0 = b00 if p else a00
+                m1 = b01 if p else a01
+                m3 = b03 if p else a03
+                m4 = b04 if p else a04
+                z0 = m0 * x0 + m1 * y1
+                z1 = m3 * x0 + m4 * y1
+                h = h | (abs(z1) < sin_eps)
+                X0[l] = z0
+                X1[l] = z1
+                X2[l] = y2
+                hv = H[l]
+                tv = T[l] + r
+                H[l] = tv if (h & (hv == 0)) else hv
+
+    run_steps = njit_variant(steps_aligned if aligned else steps, cache=True, fastmath=False, boundscheck=False)
 
     def chunk(c, state, hit_at, todo, start, n_iter, sin_eps, coef, nrm, ident, nchunks):
         """The pixels todo[c], todo[c + nchunks], ...; returns the pixel-iterations done."""

@@ -167,11 +167,12 @@ class BackwardSampler:
             return self
         todo = self.todo()
         if self.method == "numba":
-            from ._coverage_kernels import make_backward_kernel, pack_actions
+            from ._coverage_kernels import is_aligned, make_backward_kernel, pack_actions
 
             nchunks = max(1, min(len(todo), 256 if self.parallel else 1))
-            w = make_backward_kernel(self.parallel)(self.state, self.hit_at, todo, self.iterations, iterations,
-                                                    self._sin_eps, *pack_actions(*self._arrays), nchunks)
+            packed = pack_actions(*self._arrays)
+            kernel = make_backward_kernel(self.parallel, aligned=is_aligned(packed[0], packed[1]))
+            w = kernel(self.state, self.hit_at, todo, self.iterations, iterations, self._sin_eps, *packed, nchunks)
         else:
             w = _run_numpy(self.state, self.hit_at, todo, self.iterations, iterations, self._sin_eps,
                            *self._arrays)

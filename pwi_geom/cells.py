@@ -24,6 +24,12 @@ happen to be found are reported too but are not claimed complete.  Every
 combinatorial decision (containment of ``c``, finite order, which edge is
 nearest) is exact or float-with-proof; the areas are certified intervals.
 
+The ``p`` cells of an orbit have the cyclic shifts of one word: the first
+one found at a level is computed from its atom as above, the others are its
+images under ``f^s`` (:meth:`CellSearch._shifted_cell`), which gives the
+same exact centres, rotations, radii and areas without forming their words'
+rotations.
+
 Examples
 --------
 >>> from pwi_geom import Protocol

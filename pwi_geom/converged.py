@@ -56,10 +56,11 @@ DEFAULT_START_PERIOD = 10
 
 
 # lower bounds of the cost (measured on the 2-core machine, rounded up in speed): the cell search of
-# (57, 57) took 1.4 s to P = 20 and 23 s to P = 40 at A = 1e-4 (about P^4); the sampler ran 3e7 to 6e7
-# pixel-iterations per second and thread.
-CELL_SECONDS_P20 = 0.1
-PIXEL_ITERATIONS_PER_S = 2e8
+# (57, 57) takes 0.12 s to P = 20 and 0.9 s to P = 40 at A = 1e-4 on one quiet core (the search grows
+# about as P^3 to P^4); the sampler runs 2.1e8 (G != 90) to 2.8e8 (G = 90) pixel-iterations per second
+# and thread.
+CELL_SECONDS_P20 = 0.03
+PIXEL_ITERATIONS_PER_S = 3e8
 BYTES_PER_PIXEL = 120
 
 
@@ -72,7 +73,7 @@ def converged_cost(max_period_limit: int, min_area: float, min_area_limit: float
 
     >>> s, b = converged_cost(40, 1e-4, 1e-4, 400, 100000)
     >>> round(s, 2), b
-    (2.23, 19200000.0)
+    (0.9, 19200000.0)
     """
     seconds = CELL_SECONDS_P20 * (max_period_limit / 20) ** 4 * \
         (1 + math.log10(min_area / min_area_limit) if min_area_limit > 0 else 10)

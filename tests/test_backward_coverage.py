@@ -89,21 +89,25 @@ def test_protocol_type_checked():
 
 
 @pytest.mark.parametrize("lanes, block", [(1, 1), (3, 5), (4, 1), (64, 16)])
-@pytest.mark.parametrize("protocol", [Protocol(57, 57), Protocol(45, 0), Protocol(30, 60, axis_angle=60)],
-                         ids=["57-57", "identity-W", "G60"])
-def test_lane_kernel_equals_numpy_reference_state_by_state(protocol, lanes, block):
+@pytest.mark.parametrize("protocol, aligned", [(Protocol(57, 57), False), (Protocol(57, 57), True),
+                                               (Protocol(45, 0), True), (Protocol(30, 60, axis_angle=60), False)],
+                         ids=["57-57", "57-57-aligned", "identity-W-aligned", "G60"])
+def test_lane_kernel_equals_numpy_reference_state_by_state(protocol, aligned, lanes, block):
     """The lane kernel against the numpy reference: the iteration of every first hit, the point of
     every pixel not hit, the pixel-iterations, for lane counts below, at and above the vector width,
     blocks that do not divide the iterations, a drain with fewer pixels than lanes (the 4-lane
-    variant: the chunk empties while lanes are in flight), several chunks and a continued run."""
-    from pwi_geom._coverage_kernels import make_backward_kernel, pack_actions
+    variant: the chunk empties while lanes are in flight), several chunks and a continued run;
+    the general kernel and the aligned one (G = 90: 2 x 2 products), which must give the same
+    floats as the general arithmetic (up to the sign of a zero)."""
+    from pwi_geom._coverage_kernels import is_aligned, make_backward_kernel, pack_actions
     from pwi_geom.backward_coverage import _inverse_arrays, _run_numpy
 
     ref = BackwardSampler(protocol, 3e-3, 40, method="numpy").run(7).run(61)
     pts = ref.points.copy()
     state, hit = pts.copy(), np.zeros(len(pts), dtype=np.int32)
-    kern = make_backward_kernel(False, lanes, block)
+    kern = make_backward_kernel(False, lanes, block, aligned)
     packed = pack_actions(*_inverse_arrays(protocol))
+    assert is_aligned(packed[0], packed[1]) == (protocol.axis_angle == 90)
     w = kern(state, hit, np.arange(len(pts)), 0, 7, math.sin(3e-3), *packed, 3)
     w += kern(state, hit, np.flatnonzero(hit == 0), 7, 61, math.sin(3e-3), *packed, 5)
     assert np.array_equal(hit, ref.hit_at)
