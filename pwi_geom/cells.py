@@ -50,7 +50,7 @@ from fractions import Fraction
 import numpy as np
 from flint import arb
 
-from .field import _Precision, _euler_phi
+from .field import _Precision
 from .exact_linalg import is_identity, matmul, matpow
 from .partition import Partition
 from .polygon import SphericalPolygon

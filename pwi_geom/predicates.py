@@ -124,7 +124,6 @@ class LazyVec:
     def __neg__(self):
         a = self.approx
         ex = self._exact
-        th = self._thunk
         if ex is not None:
             return LazyVec((-a[0], -a[1], -a[2]), self.err, exact=tuple(-x for x in ex))
         return LazyVec((-a[0], -a[1], -a[2]), self.err, thunk=lambda: tuple(-x for x in self.exact))

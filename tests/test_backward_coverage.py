@@ -100,7 +100,7 @@ def test_lane_kernel_equals_numpy_reference_state_by_state(protocol, aligned, la
     the general kernel and the aligned one (G = 90: 2 x 2 products), which must give the same
     floats as the general arithmetic (up to the sign of a zero)."""
     from pwi_geom._coverage_kernels import is_aligned, make_backward_kernel, pack_actions
-    from pwi_geom.backward_coverage import _inverse_arrays, _run_numpy
+    from pwi_geom.backward_coverage import _inverse_arrays
 
     ref = BackwardSampler(protocol, 3e-3, 40, method="numpy").run(7).run(61)
     pts = ref.points.copy()
