@@ -103,7 +103,7 @@ def make_backward_kernel(parallel: bool = False, lanes: int = LANES, block: int 
 
     ``aligned``: the actions have the pattern of :func:`is_aligned` (every
     protocol at ``G = 90``); the loop then does 2 x 2 products (12
-    multiplications an iteration instead of 24, 4 selects instead of 18).
+    multiplications an iteration instead of 24, 8 selects instead of 18).
     """
     import numba
 
