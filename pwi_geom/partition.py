@@ -26,7 +26,7 @@ import math
 
 from .vocabulary import deprecated_alias, renamed
 from .polygon import lower_hemisphere
-from .predicates import LazyVec, float_side_of_all, side, vertex_crosses
+from .predicates import LazyVec, float_side_of_all, side
 from .validation import check_int
 
 __all__ = ["Atom", "Partition", "ExactRotations"]
@@ -197,11 +197,9 @@ class Partition:
                     # vertex crosses before building the pulled-back cut (same floats and
                     # bounds as the split would use)
                     R = at.R
-                    crosses = poly._crosses
-                    if crosses is None:
-                        crosses = poly._crosses = vertex_crosses(poly.edges)
                     sgn = float_side_of_all((R[0] * nx + R[3] * ny + R[6] * nz, R[1] * nx + R[4] * ny + R[7] * nz,
-                                             R[2] * nx + R[5] * ny + R[8] * nz), at.eR + _CUT_ERR + _ROUND, crosses)
+                                             R[2] * nx + R[5] * ny + R[8] * nz), at.eR + _CUT_ERR + _ROUND,
+                                            poly.vertex_crosses())
                     if sgn:
                         e = at.eR + _EP + _ROUND
                         if sgn > 0:

@@ -100,9 +100,7 @@ class SphericalPolygon:
                     SphericalPolygon([m, -n], [self.closed[0], not pos_closed]))
         if k == 2:
             return self._split_lune(n, pos_closed)
-        if self._crosses is None:
-            self._crosses = vertex_crosses(E)
-        s = orient_vertices(n, E, self._crosses)
+        s = orient_vertices(n, E, self.vertex_crosses())
         has_pos = any(x > 0 for x in s)
         has_neg = any(x < 0 for x in s)
         if not has_neg:
@@ -110,6 +108,14 @@ class SphericalPolygon:
         if not has_pos:
             return (None, self)
         return (self._side_part(s, n, 1, pos_closed), self._side_part(s, -n, -1, not pos_closed))
+
+    def vertex_crosses(self) -> list:
+        """The float cross products of consecutive edge normals with their
+        error bounds (:func:`pwi_geom.predicates.vertex_crosses`), computed
+        once per polygon: a cut's float side tests reuse them."""
+        if self._crosses is None:
+            self._crosses = vertex_crosses(self.edges)
+        return self._crosses
 
     def _side_part(self, s, n, sgn, closed_new):
         k = len(self.edges)

@@ -28,7 +28,8 @@ from .exact_linalg import det as exact_det
 from .exact_linalg import dot as exact_dot
 
 __all__ = [
-    "LazyVec", "orient", "orient_vertices", "vertex_crosses", "float_side_of_all", "side", "sign_dot", "predicate_stats", "reset_predicate_stats",
+    "LazyVec", "orient", "orient_vertices", "vertex_crosses", "float_side_of_all", "side", "sign_dot",
+    "predicate_stats", "reset_predicate_stats",
     "exact_dot", "exact_cross", "exact_det", "exact_sign", "exact_is_zero",
 ]
 
@@ -39,6 +40,14 @@ _DET_ROUND = 6 * 4.5 * _U
 _DOT_ROUND = 3 * 3.5 * _U
 
 _STATS = {"float": 0, "exact": 0}
+
+
+def _det_bound(e: float) -> float:
+    """Bound on the float error of ``det(a, b, c)`` for unit approximations
+    whose errors sum to ``e`` (input errors through the trilinear form, plus
+    the rounding of its evaluation)."""
+    g = 1.0 + e
+    return e * g * g * 1.01 + _DET_ROUND * g * g * g
 
 
 def predicate_stats() -> dict:
@@ -138,9 +147,7 @@ def orient(a: LazyVec, b: LazyVec, c: LazyVec) -> int:
     bx, by, bz = b.approx
     cx, cy, cz = c.approx
     d = ax * (by * cz - bz * cy) + ay * (bz * cx - bx * cz) + az * (bx * cy - by * cx)
-    e = a.err + b.err + c.err
-    g = 1.0 + e
-    bound = e * g * g * 1.01 + _DET_ROUND * g * g * g
+    bound = _det_bound(a.err + b.err + c.err)
     if d > bound:
         _STATS["float"] += 1
         return 1
@@ -196,9 +203,7 @@ def orient_vertices(a: LazyVec, edges, crosses) -> list:
     for i in range(k):
         X, Y, Z, eb, ec = crosses[i]
         d = ax * X + ay * Y + az * Z
-        e = ea + eb + ec
-        g = 1.0 + e
-        bound = e * g * g * 1.01 + _DET_ROUND * g * g * g   # as in orient
+        bound = _det_bound(ea + eb + ec)
         if d > bound:
             nf += 1
             out.append(1)
@@ -233,9 +238,7 @@ def float_side_of_all(approx, err, crosses) -> int:
     sgn = 0
     for X, Y, Z, eb, ec in crosses:
         d = ax * X + ay * Y + az * Z
-        e = err + eb + ec
-        g = 1.0 + e
-        bound = e * g * g * 1.01 + _DET_ROUND * g * g * g   # as in orient
+        bound = _det_bound(err + eb + ec)
         if d > bound:
             if sgn < 0:
                 return 0
